@@ -1,0 +1,245 @@
+"""Machinery for frozen, validated configuration dataclasses (stdlib only).
+
+Every config section in ProCompNav is a ``@dataclass(frozen=True)`` whose ``__post_init__`` calls
+the ``check_*`` helpers below, so a bad value fails on construction with a message naming the field
+and the allowed values. This module turns nested dicts (from YAML) into such dataclasses, applies
+``--set a.b.c=value`` overrides by dotted path, and turns configs back into plain dicts for records.
+
+Example:
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True)
+    ... class Inner:
+    ...     tau: float = 0.9
+    ...     def __post_init__(self):
+    ...         check_range("tau", self.tau, 0.0, 1.0)
+    >>> @dataclass(frozen=True)
+    ... class Outer:
+    ...     inner: Inner = Inner()
+    >>> override(Outer(), ["inner.tau=0.5"]).inner.tau
+    0.5
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+from procompnav.errors import ConfigError
+
+__all__ = [
+    "check_choice",
+    "check_positive",
+    "check_range",
+    "from_dict",
+    "load_yaml",
+    "override",
+    "to_dict",
+]
+
+T = TypeVar("T")
+
+
+def check_range(name: str, value: float, lo: float | None = None, hi: float | None = None) -> None:
+    """Raise :class:`ConfigError` unless ``lo <= value <= hi`` (either bound may be ``None``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{name} must be a number, got {value!r}")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        lo_s = "-inf" if lo is None else repr(lo)
+        hi_s = "inf" if hi is None else repr(hi)
+        raise ConfigError(f"{name}={value!r} is out of range; allowed: [{lo_s}, {hi_s}]")
+
+
+def check_positive(name: str, value: float) -> None:
+    """Raise :class:`ConfigError` unless ``value > 0``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+        raise ConfigError(f"{name}={value!r} must be a positive number")
+
+
+def check_choice(name: str, value: object, choices: Iterable[object]) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is one of ``choices``."""
+    allowed = list(choices)
+    if value not in allowed:
+        raise ConfigError(f"{name}={value!r} is not allowed; choose one of {allowed}")
+
+
+def _convert(tp: Any, value: Any, path: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if tp is Any:
+        return value
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(arg, value, path)
+            except ConfigError as exc:
+                errors.append(str(exc))
+        raise ConfigError(f"{path}: {value!r} does not fit {tp}: {'; '.join(errors)}")
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        if isinstance(value, tp):
+            return value
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{path}: expected a mapping for {tp.__name__}, got {value!r}")
+        return from_dict(tp, value, _path=path)
+    if origin in (tuple, list):
+        if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+            raise ConfigError(f"{path}: expected a list, got {value!r}")
+        item_tp = args[0] if args else Any
+        items = [_convert(item_tp, v, f"{path}[{i}]") for i, v in enumerate(value)]
+        return tuple(items) if origin is tuple else items
+    if origin is dict or tp is dict:
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"{path}: expected a mapping, got {value!r}")
+        return dict(value)
+    if origin is typing.Literal:
+        if value not in args:
+            raise ConfigError(f"{path}={value!r} is not allowed; choose one of {list(args)}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: expected a number, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            raise ConfigError(f"{path}: expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {value!r}")
+        return value
+    return value
+
+
+def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
+    """Build the config dataclass ``cls`` from a (nested) mapping, rejecting unknown keys.
+
+    Raises:
+        ConfigError: an unknown key, a value of the wrong type, or a value ``cls`` rejects.
+    """
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"{cls!r} is not a dataclass")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        where = _path or cls.__name__
+        raise ConfigError(f"{where}: unknown field(s) {unknown}; known fields: {sorted(fields)}")
+    kwargs = {}
+    for name, value in data.items():
+        path = f"{_path}.{name}" if _path else name
+        kwargs[name] = _convert(hints[name], value, path)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        if _path and not str(exc).startswith(_path):
+            raise ConfigError(f"{_path}.{exc}") from None
+        raise
+
+
+def to_dict(cfg: Any) -> Any:
+    """Turn a config dataclass (or nested structure) into plain JSON/YAML-able data."""
+    if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
+        return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
+    if isinstance(cfg, (list, tuple)):
+        return [to_dict(v) for v in cfg]
+    if isinstance(cfg, Mapping):
+        return {str(k): to_dict(v) for k, v in cfg.items()}
+    if isinstance(cfg, Path):
+        return str(cfg)
+    return cfg
+
+
+def _parse_scalar(text: str) -> Any:
+    try:
+        import yaml
+    except ImportError:  # pragma: no cover - pyyaml is a base dependency
+        return text
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _merge(base: dict[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in patch.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merge(dict(out[key]), value)
+        else:
+            out[key] = value
+    return out
+
+
+def override(cfg: T, assignments: Iterable[str] | Mapping[str, Any]) -> T:
+    """Return a copy of ``cfg`` with dotted-path assignments applied and re-validated.
+
+    Args:
+        cfg: a config dataclass instance.
+        assignments: strings ``"rcj.tau=0.9"`` (values parsed as YAML scalars) or a mapping
+            ``{"rcj.tau": 0.9}``, or a nested mapping ``{"rcj": {"tau": 0.9}}``.
+
+    Raises:
+        ConfigError: a malformed assignment, an unknown path or an invalid value.
+    """
+    patch: dict[str, Any] = {}
+    items: Iterable[tuple[str, Any]]
+    if isinstance(assignments, Mapping):
+        items = assignments.items()
+    else:
+        pairs = []
+        for text in assignments:
+            if "=" not in text:
+                raise ConfigError(f"override {text!r} must look like 'section.field=value'")
+            key, raw = text.split("=", 1)
+            pairs.append((key.strip(), _parse_scalar(raw.strip())))
+        items = pairs
+    for key, value in items:
+        node = patch
+        parts = key.split(".")
+        if not all(parts):
+            raise ConfigError(f"override key {key!r} is not a dotted field path")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    merged = _merge(to_dict(cfg), patch)
+    return from_dict(type(cfg), merged)
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping with the safe loader; ``extends: other.yaml`` merges a base file first.
+
+    Raises:
+        ConfigError: the file is missing, is not valid YAML, or is not a mapping.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from exc
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path} must hold a mapping at the top level")
+    base = data.pop("extends", None)
+    if base:
+        parent = load_yaml(path.parent / base)
+        data = _merge(parent, data)
+    return data

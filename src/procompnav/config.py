@@ -1,0 +1,77 @@
+"""The whole run configuration: one frozen object composed of each package's section.
+
+Load it with :func:`load_config` from a preset name (``paper``, ``tau_0.7``, ...) or a YAML file,
+then apply ``--set section.field=value`` overrides. It is saved with every evaluation run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from procompnav.agents.config import AgentConfig
+from procompnav.backends.config import ModelsConfig
+from procompnav.cfg import from_dict, load_yaml, override, to_dict
+from procompnav.core.config import RCJConfig
+from procompnav.errors import ConfigError
+from procompnav.eval.config import EvalConfig
+from procompnav.navigation.config import ExplorationConfig
+from procompnav.perception.config import PoolConfig
+from procompnav.sim.prochouse.config import ProcHouseConfig
+from procompnav.users.config import UserConfig
+
+__all__ = ["Config", "available_presets", "load_config"]
+
+
+@dataclass(frozen=True)
+class Config:
+    """Everything one run needs; each section is owned and validated by its package."""
+
+    seed: int = 0  # master seed; every stochastic component derives its own Generator from it
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    rcj: RCJConfig = field(default_factory=RCJConfig)
+    pool: PoolConfig = field(default_factory=PoolConfig)
+    exploration: ExplorationConfig = field(default_factory=ExplorationConfig)
+    sim: ProcHouseConfig = field(default_factory=ProcHouseConfig)
+    models: ModelsConfig = field(default_factory=ModelsConfig)
+    user: UserConfig = field(default_factory=UserConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data, e.g. for ``summary.json``."""
+        return to_dict(self)
+
+
+def _preset_dir() -> Path:
+    return Path(str(resources.files("procompnav") / "presets"))
+
+
+def available_presets() -> list[str]:
+    """Names of the shipped presets (the paper's defaults and each ablation)."""
+    return sorted(p.stem for p in _preset_dir().glob("*.yaml"))
+
+
+def load_config(preset: str | Path | None = None, overrides: list[str] | None = None) -> Config:
+    """Build a :class:`Config` from a preset name or YAML path, then apply dotted overrides.
+
+    Args:
+        preset: ``None`` (paper defaults), a shipped preset name, or a path to a YAML file.
+        overrides: ``["rcj.tau=0.7", "agent.n_min=6"]``.
+
+    Raises:
+        ConfigError: unknown preset, unknown field or invalid value.
+    """
+    data: dict[str, Any] = {}
+    if preset is not None:
+        path = Path(preset)
+        if not path.suffix:
+            path = _preset_dir() / f"{preset}.yaml"
+            if not path.exists():
+                raise ConfigError(f"unknown preset {preset!r}; available: {available_presets()}")
+        data = load_yaml(path)
+    cfg = from_dict(Config, data)
+    if overrides:
+        cfg = override(cfg, overrides)
+    return cfg

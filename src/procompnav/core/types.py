@@ -1,0 +1,98 @@
+"""Value types of the method: candidates, facts, questions, answers and RCJ rounds (paper Sec. 4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+__all__ = ["Answer", "Candidate", "Fact", "Question", "Round"]
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """One candidate instance c_i = (I_i, d_i) of the pool (paper Sec. 4.2).
+
+    Attributes:
+        id: stable candidate id within an episode (ascending ids decide ties, as the authors' code).
+        description: the multi-view description d_i.
+        text_embedding: embedding of ``description``, shape (D_t,); need not be normalised.
+        image_embedding: embedding of the candidate's image(s), shape (D_i,); need not be normalised.
+        position: world position of the candidate (x, y, z) in metres, or ``None``.
+        collage_path: where the multi-view collage I_i was written, if it was.
+    """
+
+    id: int
+    description: str
+    text_embedding: np.ndarray | None = None
+    image_embedding: np.ndarray | None = None
+    position: tuple[float, float, float] | None = None
+    collage_path: str | None = None
+
+
+@dataclass(frozen=True)
+class Fact:
+    """An attribute-value pair the user confirmed or denied for the target (a, yes/no)."""
+
+    attribute: str
+    answer: bool
+
+
+@dataclass(frozen=True)
+class Question:
+    """A question to the user about the target instance.
+
+    Attributes:
+        text: the question as the user reads it.
+        kind: ``"yes_no"`` for RCJ's binary questions, ``"open"`` for independent matching.
+        category: the target category c the question is about.
+        attribute: the discriminative attribute a* of a yes/no question.
+    """
+
+    text: str
+    kind: Literal["yes_no", "open"]
+    category: str
+    attribute: str | None = None
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The user's answer.
+
+    Attributes:
+        text: what the user said, verbatim.
+        value: ``True``/``False`` for a parsed yes/no answer, ``None`` for open answers.
+        tokens: response length in tokens (for RL), counted by the user's documented tokenizer.
+        error: set when the user back-end failed; such an answer carries no information and is
+            recorded, never turned into a default "yes".
+    """
+
+    text: str
+    value: bool | None = None
+    tokens: int = 0
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class Round:
+    """Everything one RCJ round decided, for the episode record (paper Sec. 4.3).
+
+    Candidate sets hold candidate ids, in ascending order.
+    """
+
+    pool: tuple[int, ...]
+    core: tuple[int, ...]
+    remainder: tuple[int, ...]
+    attributes: tuple[str, ...] = ()
+    contrast: tuple[float, ...] = ()
+    chosen_attribute: str | None = None
+    scores: dict[int, float] = field(default_factory=dict)
+    refined_core: tuple[int, ...] = ()
+    refined_remainder: tuple[int, ...] = ()
+    fallback_attribute: bool = False
+    question: str | None = None
+    answer: str | None = None
+    answer_value: bool | None = None
+    pruned_pool: tuple[int, ...] = ()
+    note: str = ""

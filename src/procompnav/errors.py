@@ -1,0 +1,96 @@
+"""The exceptions ProCompNav raises, in one tree.
+
+Anything a user can cause (a bad config value, a malformed episode file, a missing extra, a model
+server that keeps failing) raises one of these with a message that says what was wrong and how to
+fix it. ``assert`` is kept for internal invariants only.
+
+::
+
+    ProCompNavError
+    ├── ConfigError                 a config value or preset is invalid
+    ├── DependencyNotInstalled      an optional extra is missing (message holds the pip command)
+    ├── DatasetError                an episode or scene file is missing, malformed or truncated
+    ├── BackendError                a model back-end failed
+    │   ├── BackendTimeout          ... by timing out after all retries
+    │   └── MalformedResponse       ... by answering something that cannot be parsed
+    ├── SimulatorError              a simulator or renderer cannot start or was misused
+    └── EvaluationError             an evaluation run cannot proceed (e.g. a config mismatch on resume)
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BackendError",
+    "BackendTimeout",
+    "ConfigError",
+    "DatasetError",
+    "DependencyNotInstalled",
+    "EvaluationError",
+    "MalformedResponse",
+    "ProCompNavError",
+    "SimulatorError",
+    "require_package",
+]
+
+
+class ProCompNavError(Exception):
+    """Base class of every error ProCompNav raises on purpose."""
+
+
+class ConfigError(ProCompNavError, ValueError):
+    """A configuration value is invalid; the message names the field and the allowed values."""
+
+
+class DependencyNotInstalled(ProCompNavError, ImportError):
+    """An optional dependency is missing; the message gives the exact install command."""
+
+
+class DatasetError(ProCompNavError):
+    """An episode or scene file is missing, malformed or truncated; the message names file and field."""
+
+
+class BackendError(ProCompNavError):
+    """A model back-end (server or in-process model) failed."""
+
+
+class BackendTimeout(BackendError):
+    """A model back-end did not answer in time, after all retries."""
+
+
+class MalformedResponse(BackendError):
+    """A model back-end answered, but the answer cannot be parsed; ``raw`` holds what it said."""
+
+    def __init__(self, message: str, raw: str = "") -> None:
+        super().__init__(message)
+        self.raw = raw
+
+
+class SimulatorError(ProCompNavError):
+    """A simulator or renderer could not start, or was used out of order."""
+
+
+class EvaluationError(ProCompNavError):
+    """An evaluation run cannot proceed as asked."""
+
+
+def require_package(module: str, extra: str, purpose: str = "") -> object:
+    """Import ``module`` or raise :class:`DependencyNotInstalled` naming the extra to install.
+
+    Args:
+        module: the importable module name, e.g. ``"transformers"``.
+        extra: the ProCompNav extra that provides it, e.g. ``"models"``.
+        purpose: what needs it, for the message.
+
+    Returns:
+        The imported module.
+    """
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        need = f" (needed for {purpose})" if purpose else ""
+        raise DependencyNotInstalled(
+            f"The optional package '{module}' is not installed{need}. "
+            f'Install it with: pip install "procompnav[{extra}]"'
+        ) from exc

@@ -1,0 +1,1 @@
+"""prochouse package."""
