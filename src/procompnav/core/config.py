@@ -1,21 +1,111 @@
-"""Configuration of Recursive Comparative Judgment (paper Sec. 4.3, App. F-G, Table 3)."""
+"""Configuration of Recursive Comparative Judgment (paper Sec. 4.3, App. D, F-H, Table 3)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_range
+from procompnav.cfg import check_choice, check_range
+from procompnav.errors import ConfigError
 
-__all__ = ["RCJConfig"]
+__all__ = [
+    "DA_MODES",
+    "GROUPINGS",
+    "KMEANS_MODALITIES",
+    "PRE_PRUNE_EMPTY_POLICIES",
+    "QUESTION_STYLES",
+    "REFINEMENT_MODES",
+    "SIMILARITIES",
+    "RCJConfig",
+]
+
+REFINEMENT_MODES = ("paper", "reference")
+GROUPINGS = ("core_set", "kmeans")
+KMEANS_MODALITIES = ("text", "image")
+DA_MODES = ("nli", "llm")
+PRE_PRUNE_EMPTY_POLICIES = ("need_more_candidates", "unpruned")
+SIMILARITIES = ("text+image", "text", "image")
+QUESTION_STYLES = ("template", "human")
 
 
 @dataclass(frozen=True)
 class RCJConfig:
-    """Recursive Comparative Judgment settings. Owner: core. Extend with validated, cited fields."""
+    """Recursive Comparative Judgment settings (owner: ``procompnav.core``).
 
-    tau: float = 0.9  # refinement and pre-pruning threshold (paper Sec. 4.3.3, App. F: 0.9)
-    question_budget: int = 4  # questions per episode (paper Sec. 5.1, following CoIN-Bench)
+    Every default is the paper's setting; where the authors' code does something else, the
+    code's behaviour is an option and the reference-implementation section is cited.
+    """
+
+    # paper Sec. 4.3.3, App. F (Table 7: 0.9 best); also the pre-pruning threshold (reference §1.26)
+    tau: float = 0.9
+    # paper Table 3 "w/o refinement", App. F "No refinement": False disables Sec. 4.3.3
+    refinement: bool = True
+    # what happens when refinement absorbs the whole G_r: "paper" keeps a* and the degenerate split
+    # (paper Sec. 4.3.3-4.3.4: a No then means "target not in the pool"); "reference" tries the next
+    # attribute by contrast and keeps the first non-degenerate split (reference §1.13-1.14)
+    refinement_mode: str = "paper"
+    # yes/no questions per episode (paper Sec. 5.1: "question budget to 4 for CoIN following CoIN-Bench")
+    question_budget: int = 4
+    # paper Sec. 4.3.1 greedy-peeling core set; "kmeans" is the Table 3 "w/o similarity-based core set"
+    grouping: str = "core_set"
+    # KMeans ablation embeddings: paper Table 3 says description text; the authors' launcher uses image
+    # embeddings (reference §1.5)
+    kmeans_modality: str = "text"
+    kmeans_seed: int = 42  # reference §1.5: random_state 42
+    kmeans_n_init: int = 10  # reference §1.5: n_init 10
+    # paper Sec. 4.3.2 NLI-scored DA; "llm" is Table 3 "LLM-only DA (w/o NLI)" (see rcj.py for the rule)
+    da_mode: str = "nli"
+    # paper App. H shared-property prompt / reference §1.6: "at most 10" attributes per proposal
+    max_attributes: int = 10
+    # bound on RCJ rounds per call, asked or not (reference §1.24: max depth 10); never loops endlessly
+    max_rounds: int = 10
+    # how often one attribute may be asked per episode; the paper never repeats a question (asked
+    # attributes are excluded from proposals); the authors' code allows 5 (reference §1.24)
+    max_same_attribute: int = 1
+    # paper Sec. 4.3.4: pre-prune an enlarged pool with the facts collected so far
+    pre_prune: bool = True
+    # paper silent on a pre-pruning that removes every candidate: "need_more_candidates" asks the
+    # caller to keep exploring; "unpruned" continues with the unpruned pool (reference §1.27 after the
+    # trigger step)
+    pre_prune_empty_policy: str = "need_more_candidates"
+    # TextNav (paper App. D) refines one way (G_r -> G_c); the authors' code also moves G_c members
+    # with s < tau to G_r (reference §1.13)
+    textnav_two_way_refinement: bool = False
+    # TextNav: paper App. D verifies a sole remaining candidate; the authors' code selects it
+    # without verification (reference §1.32) when this is False
+    textnav_verify_single: bool = True
+    # paper Sec. 4.3.1: S = 1/2 (text cosine + image cosine); "text"/"image" use one modality only
+    similarity: str = "text+image"
+    # Question.text sent to the user: the authors' yes/no template (reference §1.18) that the MLLM
+    # user simulator reads, or a short sentence for a human (paper Fig. 5 style)
+    question_style: str = "template"
 
     def __post_init__(self) -> None:
         check_range("rcj.tau", self.tau, 0.0, 1.0)
-        check_range("rcj.question_budget", self.question_budget, 0, 100)
+        _check_bool("rcj.refinement", self.refinement)
+        check_choice("rcj.refinement_mode", self.refinement_mode, REFINEMENT_MODES)
+        _check_int("rcj.question_budget", self.question_budget, 0, 100)
+        check_choice("rcj.grouping", self.grouping, GROUPINGS)
+        check_choice("rcj.kmeans_modality", self.kmeans_modality, KMEANS_MODALITIES)
+        _check_int("rcj.kmeans_seed", self.kmeans_seed, 0, None)
+        _check_int("rcj.kmeans_n_init", self.kmeans_n_init, 1, 1000)
+        check_choice("rcj.da_mode", self.da_mode, DA_MODES)
+        _check_int("rcj.max_attributes", self.max_attributes, 1, 100)
+        _check_int("rcj.max_rounds", self.max_rounds, 1, 1000)
+        _check_int("rcj.max_same_attribute", self.max_same_attribute, 1, 100)
+        _check_bool("rcj.pre_prune", self.pre_prune)
+        check_choice("rcj.pre_prune_empty_policy", self.pre_prune_empty_policy, PRE_PRUNE_EMPTY_POLICIES)
+        _check_bool("rcj.textnav_two_way_refinement", self.textnav_two_way_refinement)
+        _check_bool("rcj.textnav_verify_single", self.textnav_verify_single)
+        check_choice("rcj.similarity", self.similarity, SIMILARITIES)
+        check_choice("rcj.question_style", self.question_style, QUESTION_STYLES)
+
+
+def _check_bool(name: str, value: object) -> None:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{name} must be true or false, got {value!r}")
+
+
+def _check_int(name: str, value: object, lo: int | None, hi: int | None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
+    check_range(name, value, lo, hi)

@@ -78,7 +78,8 @@ class Answer:
 class Round:
     """Everything one RCJ round decided, for the episode record (paper Sec. 4.3).
 
-    Candidate sets hold candidate ids, in ascending order.
+    Candidate sets hold candidate ids, in ascending order; ``scores`` maps candidate id to
+    s(d, a) under the attribute asked; ``contrast`` is aligned with ``attributes``.
     """
 
     pool: tuple[int, ...]
@@ -96,3 +97,8 @@ class Round:
     answer_value: bool | None = None
     pruned_pool: tuple[int, ...] = ()
     note: str = ""
+    # added by core (defaults keep the original signature):
+    refinement_outcome: str = ""  # one of core.refinement.OUTCOME_* ("" when no attribute was chosen)
+    attribute_source: str = ""  # whose descriptions the attributes came from: "core", "pool", "goal"
+    answer_error: str | None = None  # Answer.error of a failed user answer; such an answer is no fact
+    answer_tokens: int = 0  # Answer.tokens of a valid answer (counts towards RL)

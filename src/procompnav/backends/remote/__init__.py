@@ -1,1 +1,31 @@
-"""remote package."""
+"""Back-ends on an OpenAI-compatible chat-completions server (vLLM, llama.cpp, Ollama, hosted APIs)."""
+
+from procompnav.backends.remote.chat import ChatClient, ChatResult, ChatStats, Image, image_data_url
+from procompnav.backends.remote.config import ChatEndpointConfig
+from procompnav.backends.remote.llm import (
+    LLMAttributeProposer,
+    LLMMatchingReasoner,
+    LLMTextGoalVerifier,
+    ProposerOptions,
+    VLMCaptioner,
+)
+from procompnav.backends.remote.parsing import YesNo, parse_attribute_lines, parse_yes_no
+from procompnav.backends.remote.user import VLMUser
+
+__all__ = [
+    "ChatClient",
+    "ChatEndpointConfig",
+    "ChatResult",
+    "ChatStats",
+    "Image",
+    "LLMAttributeProposer",
+    "LLMMatchingReasoner",
+    "LLMTextGoalVerifier",
+    "ProposerOptions",
+    "VLMCaptioner",
+    "VLMUser",
+    "YesNo",
+    "image_data_url",
+    "parse_attribute_lines",
+    "parse_yes_no",
+]

@@ -2,18 +2,168 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+from procompnav.cfg import check_choice, check_positive, check_range
+from procompnav.errors import ConfigError
 
 __all__ = ["HouseConfig", "ProcHouseConfig"]
+
+#: Renderers ProcHouse can use: moderngl on headless EGL (main) or the numpy ray caster (fallback).
+RENDERERS: tuple[str, ...] = ("moderngl", "raycast")
 
 
 @dataclass(frozen=True)
 class HouseConfig:
-    """Procedural house generation. Owner: sim/prochouse."""
+    """Procedural house generation. Owner: sim/prochouse.
+
+    Attributes:
+        min_rooms: fewest rooms (DESIGN.md "The embedded world": 4–10 rooms).
+        max_rooms: most rooms.
+        min_area_m2: smallest house floor area in m² (DESIGN.md: 60–250 m²).
+        max_area_m2: largest house floor area in m².
+        min_room_side: shortest room side in metres (a room narrower than this holds no furniture).
+        wall_height: wall height in metres (DESIGN.md: 2.5 m).
+        wall_thickness: wall thickness in metres.
+        door_width: doorway width in metres (a common interior door leaf is 0.8–0.9 m).
+        door_height: doorway height in metres; a lintel closes the wall above.
+        extra_door_prob: probability of a doorway between adjacent rooms beyond a spanning tree
+            (more loops, fewer dead ends).
+        lookalike_strength: probability that a further instance of a category copies the first
+            one's attributes and then differs in one or two of them (DESIGN.md: look-alikes that
+            share most attributes); 0 draws every instance independently.
+        multi_instance_categories: how many furniture categories per house get several instances.
+        min_instances: fewest instances of such a category (CoIN condition: at least 2).
+        max_instances: most instances of such a category.
+        multi_instance_small_categories: how many small-object categories get several instances.
+        small_object_density: mean number of small objects per supporting furniture surface.
+        furniture_coverage: the largest fraction of a room's floor that furniture may cover
+            (keeps rooms walkable).
+    """
+
+    min_rooms: int = 4
+    max_rooms: int = 10
+    min_area_m2: float = 60.0
+    max_area_m2: float = 250.0
+    min_room_side: float = 2.2
+    wall_height: float = 2.5
+    wall_thickness: float = 0.1
+    door_width: float = 0.9
+    door_height: float = 2.05
+    extra_door_prob: float = 0.35
+    lookalike_strength: float = 0.8
+    multi_instance_categories: int = 4
+    min_instances: int = 2
+    max_instances: int = 6
+    multi_instance_small_categories: int = 2
+    small_object_density: float = 1.2
+    furniture_coverage: float = 0.4
+
+    def __post_init__(self) -> None:
+        check_range("house.min_rooms", self.min_rooms, 2, 20)
+        check_range("house.max_rooms", self.max_rooms, self.min_rooms, 20)
+        check_range("house.min_area_m2", self.min_area_m2, 10.0, 1000.0)
+        check_range("house.max_area_m2", self.max_area_m2, self.min_area_m2, 1000.0)
+        check_range("house.min_room_side", self.min_room_side, 1.5, 10.0)
+        check_range("house.wall_height", self.wall_height, 2.0, 5.0)
+        check_range("house.wall_thickness", self.wall_thickness, 0.02, 0.5)
+        check_range("house.door_width", self.door_width, 0.6, 2.0)
+        check_range("house.door_height", self.door_height, 1.5, self.wall_height)
+        check_range("house.extra_door_prob", self.extra_door_prob, 0.0, 1.0)
+        check_range("house.lookalike_strength", self.lookalike_strength, 0.0, 1.0)
+        check_range("house.multi_instance_categories", self.multi_instance_categories, 0, 12)
+        check_range("house.min_instances", self.min_instances, 1, 10)
+        check_range("house.max_instances", self.max_instances, self.min_instances, 12)
+        check_range("house.multi_instance_small_categories", self.multi_instance_small_categories, 0, 8)
+        check_range("house.small_object_density", self.small_object_density, 0.0, 5.0)
+        check_range("house.furniture_coverage", self.furniture_coverage, 0.05, 0.8)
+        if self.min_room_side * self.min_room_side * self.min_rooms > self.max_area_m2:
+            raise ConfigError(
+                f"house: {self.min_rooms} rooms of side >= {self.min_room_side} m do not fit in "
+                f"max_area_m2={self.max_area_m2}; lower min_rooms/min_room_side or raise max_area_m2"
+            )
 
 
 @dataclass(frozen=True)
 class ProcHouseConfig:
-    """The ProcHouse simulator: camera, agent, actions, success. Owner: sim/prochouse."""
+    """The ProcHouse simulator: camera, agent, actions, success. Owner: sim/prochouse.
 
-    house: HouseConfig = HouseConfig()
+    Attributes:
+        house: procedural house generation.
+        width: image width in pixels (256 keeps CPU runs fast; 640x480 is habitat's objectnav size).
+        height: image height in pixels.
+        hfov_deg: horizontal field of view (paper §3: a restricted 30° FOV).
+        camera_height: camera height above the floor in metres (reference §3.11: CoIN's sensor
+            height 1.31 m).
+        agent_height: agent body height in metres for collisions (reference §3.11: 1.41 m).
+        agent_radius: agent radius in metres (habitat objectnav / VLFM: 0.18 m; CoIN: 0.17 m).
+        forward_step: ``move_forward`` distance in metres (habitat default 0.25 m).
+        turn_angle: ``turn_left``/``turn_right`` angle in degrees (CoIN, reference §3.11: 30°).
+        allow_sliding: slide along obstacles instead of stopping (CoIN, reference §3.11: sliding on).
+        success_distance: STOP within this geodesic distance (m) of a goal view point succeeds
+            (paper §5.1: 1 m; CoIN's released evaluation uses 0.25 m).
+        distractor_margin: distractor success radius is ``success_distance`` plus this (m)
+            (CoIN distractor_success: +0.1 m because wall objects are unreachable).
+        view_point_radius: goal view points lie within this distance (m) of the object's
+            footprint and see it.
+        max_steps: step limit of CoIN episodes (reference §3.11: 500).
+        textnav_max_steps: step limit of TextNav episodes (paper §5.4: 1000).
+        depth_max: depth sensor range in metres; farther returns read 0 (CoIN depth sensor: 5 m).
+        renderer: ``"moderngl"`` (headless EGL) or ``"raycast"`` (numpy, no system packages).
+        nav_grid_resolution: cell size of the navigable grid in metres.
+        min_start_distance: episodes start at least this geodesic distance (m) from the goal.
+        episodes_per_house: episodes drawn from one generated house when building a split.
+        target_image_hfov_deg: field of view of the target image camera (CoIN target views).
+        lp_num_threads: llvmpipe render threads; 0 leaves Mesa's default (renderer-study: set 1 when
+            several simulator processes share the cores).
+    """
+
+    house: HouseConfig = field(default_factory=HouseConfig)
+    width: int = 256
+    height: int = 256
+    hfov_deg: float = 30.0
+    camera_height: float = 1.31
+    agent_height: float = 1.41
+    agent_radius: float = 0.18
+    forward_step: float = 0.25
+    turn_angle: float = 30.0
+    allow_sliding: bool = True
+    success_distance: float = 1.0
+    distractor_margin: float = 0.1
+    view_point_radius: float = 1.0
+    max_steps: int = 500
+    textnav_max_steps: int = 1000
+    depth_max: float = 5.0
+    renderer: str = "moderngl"
+    nav_grid_resolution: float = 0.05
+    min_start_distance: float = 2.0
+    episodes_per_house: int = 5
+    target_image_hfov_deg: float = 60.0
+    lp_num_threads: int = 0
+
+    def __post_init__(self) -> None:
+        check_range("sim.width", self.width, 8, 4096)
+        check_range("sim.height", self.height, 8, 4096)
+        check_range("sim.hfov_deg", self.hfov_deg, 5.0, 170.0)
+        check_range("sim.camera_height", self.camera_height, 0.1, self.house.wall_height - 0.05)
+        check_range("sim.agent_height", self.agent_height, 0.1, self.house.wall_height)
+        check_range("sim.agent_radius", self.agent_radius, 0.05, 0.5)
+        check_positive("sim.forward_step", self.forward_step)
+        check_range("sim.turn_angle", self.turn_angle, 1.0, 180.0)
+        check_positive("sim.success_distance", self.success_distance)
+        check_range("sim.distractor_margin", self.distractor_margin, 0.0, 5.0)
+        check_positive("sim.view_point_radius", self.view_point_radius)
+        check_range("sim.max_steps", self.max_steps, 1, 100_000)
+        check_range("sim.textnav_max_steps", self.textnav_max_steps, 1, 100_000)
+        check_positive("sim.depth_max", self.depth_max)
+        check_choice("sim.renderer", self.renderer, RENDERERS)
+        check_range("sim.nav_grid_resolution", self.nav_grid_resolution, 0.01, 0.25)
+        check_range("sim.min_start_distance", self.min_start_distance, 0.0, 100.0)
+        check_range("sim.episodes_per_house", self.episodes_per_house, 1, 1000)
+        check_range("sim.target_image_hfov_deg", self.target_image_hfov_deg, 5.0, 170.0)
+        check_range("sim.lp_num_threads", self.lp_num_threads, 0, 256)
+        if self.view_point_radius <= self.agent_radius:
+            raise ConfigError(
+                f"sim.view_point_radius={self.view_point_radius} must exceed "
+                f"sim.agent_radius={self.agent_radius}, or no view point is navigable"
+            )

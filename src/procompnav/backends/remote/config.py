@@ -1,0 +1,73 @@
+"""Settings of one OpenAI-compatible chat-completions endpoint (vLLM, llama.cpp server, Ollama, APIs)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from procompnav.cfg import check_positive, check_range
+from procompnav.errors import ConfigError
+
+__all__ = ["ChatEndpointConfig"]
+
+
+@dataclass(frozen=True)
+class ChatEndpointConfig:
+    """Where the LLM/VLM server is and how to sample from it.
+
+    The API key itself is never part of the config (configs are written into episode records):
+    only the *name* of the environment variable that holds it. A missing variable means "send no
+    Authorization header", which is right for local vLLM / llama.cpp servers.
+
+    Attributes:
+        base_url: server root including the API prefix, e.g. ``http://localhost:8000/v1``.
+        model: the model name the server expects in ``"model"``.
+        api_key_env: name of the environment variable holding the API key.
+        timeout_s: per-request timeout (connect, read and write), seconds.
+        max_retries: retries after the first attempt on 429, 5xx, connection errors and timeouts.
+        backoff_s: first retry delay; doubles each retry (exponential backoff).
+        backoff_max_s: cap on one retry delay (also caps a server's ``Retry-After``).
+        temperature: sampling temperature; 0 = greedy (paper: deterministic answers; the authors'
+            MLLM client uses 0, their text-LLM client leaves the server default, reference §0.5).
+        top_p: nucleus sampling mass (reference §0.5: 1).
+        seed: sampling seed sent to the server (reference §0.5: 42).
+        max_tokens: generation cap per call (reference §0.5: 2500).
+        frequency_penalty: reference §0.5 MLLM client uses 0.6; 0 keeps greedy decoding unbiased.
+        presence_penalty: reference §0.5 MLLM client uses 0.3; 0 by default for the same reason.
+        jpeg_quality: JPEG quality of camera frames sent as data URLs (reference §0.5: 90).
+    """
+
+    base_url: str = "http://localhost:8000/v1"
+    model: str = "Qwen/Qwen3-VL-8B-Instruct"  # paper Sec. 5.1: Qwen3-VL-8B as MLLM, LLM, user
+    api_key_env: str = "OPENAI_API_KEY"
+    timeout_s: float = 120.0
+    max_retries: int = 3
+    backoff_s: float = 1.0
+    backoff_max_s: float = 30.0
+    temperature: float = 0.0
+    top_p: float = 1.0  # reference §0.5
+    seed: int | None = 42  # reference §0.5
+    max_tokens: int = 2500  # reference §0.5
+    frequency_penalty: float = 0.0
+    presence_penalty: float = 0.0
+    jpeg_quality: int = 90  # reference §0.5: numpy frames as JPEG q90
+
+    def __post_init__(self) -> None:
+        if not self.base_url.startswith(("http://", "https://")):
+            raise ConfigError(
+                f"base_url={self.base_url!r} must start with http:// or https:// "
+                "(e.g. http://localhost:8000/v1)"
+            )
+        if not self.model:
+            raise ConfigError("model must name the served model, e.g. 'Qwen/Qwen3-VL-8B-Instruct'")
+        if not self.api_key_env.replace("_", "").isalnum():
+            raise ConfigError(f"api_key_env={self.api_key_env!r} must be an environment variable name")
+        check_positive("timeout_s", self.timeout_s)
+        check_range("max_retries", self.max_retries, 0, 20)
+        check_range("backoff_s", self.backoff_s, 0.0, None)
+        check_range("backoff_max_s", self.backoff_max_s, 0.0, None)
+        check_range("temperature", self.temperature, 0.0, 2.0)
+        check_range("top_p", self.top_p, 0.0, 1.0)
+        check_range("max_tokens", self.max_tokens, 1, None)
+        check_range("frequency_penalty", self.frequency_penalty, -2.0, 2.0)
+        check_range("presence_penalty", self.presence_penalty, -2.0, 2.0)
+        check_range("jpeg_quality", self.jpeg_quality, 1, 100)

@@ -1,0 +1,225 @@
+"""Text and vision back-ends on the chat client: attribute proposer, captioner, verifier, reasoner."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from procompnav.backends import prompts
+from procompnav.backends.protocols import View
+from procompnav.backends.remote.chat import ChatClient, Image
+from procompnav.backends.remote.parsing import (
+    parse_attribute_lines,
+    parse_labelled,
+    parse_score,
+    parse_yes_no,
+    strip_reasoning,
+)
+from procompnav.cfg import check_range
+from procompnav.errors import MalformedResponse
+
+__all__ = [
+    "LLMAttributeProposer",
+    "LLMMatchingReasoner",
+    "LLMTextGoalVerifier",
+    "ProposerOptions",
+    "VLMCaptioner",
+]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ProposerOptions:
+    """Prompt options of the attribute proposer.
+
+    Attributes:
+        do_not_use_line: append "DO NOT USE the following properties: [...]" with the attributes
+            already asked (reference §1.6; the paper's prompt has no such line).
+        at_most_line: append "... Extract at most 10 valid shared properties." (reference §1.6).
+        max_attributes: cap on returned attributes (paper App. H / reference §1.6: 10).
+    """
+
+    do_not_use_line: bool = False
+    at_most_line: bool = False
+    max_attributes: int = 10
+
+    def __post_init__(self) -> None:
+        check_range("max_attributes", self.max_attributes, 1, 100)
+
+
+class LLMAttributeProposer:
+    """Shared-property extraction with the paper's App. H prompt (paper Sec. 4.3.2, step i).
+
+    Args:
+        client: the chat client of the text LLM.
+        options: prompt additions from the authors' code, off by default (paper wording).
+    """
+
+    def __init__(self, client: ChatClient, options: ProposerOptions | None = None) -> None:
+        self.client = client
+        self.options = options or ProposerOptions()
+
+    def propose(self, descriptions: Sequence[str], category: str, exclude: Sequence[str]) -> list[str]:
+        """Return at most 10 attributes shared by all ``descriptions``, none of ``exclude``.
+
+        Raises:
+            BackendError: the LLM call failed after retries.
+        """
+        if not descriptions:
+            return []
+        prompt = prompts.shared_property_prompt(
+            descriptions,
+            category,
+            exclude,
+            do_not_use_line=self.options.do_not_use_line,
+            at_most_line=self.options.at_most_line,
+        )
+        result = self.client.complete(prompt)
+        attrs = parse_attribute_lines(result.text, exclude, self.options.max_attributes)
+        if not attrs:
+            logger.info("attribute proposer returned no usable line: %r", result.text[:200])
+        return attrs
+
+    def goal_attributes(self, goal: str, category: str) -> list[str]:
+        """TextNav: the goal's distinctive observable attributes (reference §1.29).
+
+        Returns:
+            At most 10 attributes; the raw goal text as the single attribute if none parse.
+        """
+        prompt = prompts.TEXT_GOAL_PROPERTY_EXTRACTION.format(category=category, goal=goal)
+        attrs = parse_attribute_lines(self.client.complete(prompt).text, (), self.options.max_attributes)
+        return attrs or [" ".join(goal.split())]
+
+
+class VLMCaptioner:
+    """Multi-view object description of a collage (paper Sec. 4.2, App. H prompt).
+
+    The collage is sent losslessly as PNG, as the authors send collage files (reference §0.5).
+    """
+
+    def __init__(self, client: ChatClient) -> None:
+        self.client = client
+
+    def describe(self, collage: np.ndarray, views: Sequence[View], category: str) -> str:
+        """Return the description d_i of the ``category`` in ``collage`` ((H, W, 3) uint8).
+
+        Raises:
+            MalformedResponse: the model answered with an empty description.
+            BackendError: the call failed after retries.
+        """
+        prompt = prompts.MULTI_VIEW_OBJECT_DESCRIPTION.format(category=category)
+        text = strip_reasoning(self.client.complete(prompt, [Image(collage, "png")]).text)
+        if not text:
+            raise MalformedResponse(f"the captioner returned an empty description of a {category}")
+        return text
+
+
+class LLMTextGoalVerifier:
+    """TextNav final check with the paper's Text-goal Matching prompt (paper App. D, App. H).
+
+    The decision uses first-token top logprobs when the server returns them (reference §1.19,
+    §1.31: one token, top-20), else the reply text. An undecidable reply is re-asked up to
+    ``parse_retries`` times, then raises :class:`MalformedResponse`: the verifier never guesses.
+
+    Args:
+        client: the chat client of the text LLM.
+        top_logprobs: alternatives requested for the first token (reference §0.5: 20).
+        max_tokens: generation cap; a few tokens let the text fallback see "Yes." etc.
+        parse_retries: re-asks after an undecidable reply.
+    """
+
+    def __init__(
+        self, client: ChatClient, top_logprobs: int = 20, max_tokens: int = 8, parse_retries: int = 2
+    ) -> None:
+        self.client = client
+        self.top_logprobs = top_logprobs
+        self.max_tokens = max_tokens
+        self.parse_retries = parse_retries
+        self.last_p_yes: float | None = None
+
+    def verify(self, goal: str, description: str, category: str) -> bool:
+        """Return ``True`` iff the LLM says ``description`` is the same ``category`` as ``goal``."""
+        prompt = prompts.TEXT_GOAL_MATCHING.format(
+            category=category, reference_description=goal, candidate_description=description
+        )
+        text = ""
+        for _ in range(self.parse_retries + 1):
+            result = self.client.complete(
+                prompt, max_tokens=self.max_tokens, top_logprobs=self.top_logprobs
+            )
+            parsed = parse_yes_no(result.text, result.top_logprobs)
+            text = result.text
+            if parsed.value is not None:
+                self.last_p_yes = parsed.p_yes
+                return parsed.value
+        raise MalformedResponse("the text-goal verifier gave no yes/no answer", raw=text)
+
+
+class LLMMatchingReasoner:
+    """The LLM reasoning of independent matching (AIUTA-style and pooled baselines, reference §5.2).
+
+    ``score`` and ``question`` share one LLM call (SCORE and QUESTION lines, benchmarks §2),
+    cached for the last (description, facts, category), so the AIUTA loop pays one call per step.
+    With no facts yet the score is -1 by definition, whatever the LLM wrote.
+
+    Args:
+        client: the chat client of the text LLM.
+        parse_retries: re-asks after a reply without a usable SCORE/QUESTION line.
+    """
+
+    def __init__(self, client: ChatClient, parse_retries: int = 2) -> None:
+        self.client = client
+        self.parse_retries = parse_retries
+        self._cache: tuple[tuple[str, str, str], float, str] | None = None
+
+    def _score_and_question(self, description: str, facts: str, category: str) -> tuple[float, str]:
+        key = (description, facts, category)
+        if self._cache is not None and self._cache[0] == key:
+            return self._cache[1], self._cache[2]
+        prompt = prompts.MATCHING_SCORE_AND_QUESTION.format(
+            category=category, facts=facts.strip() or prompts.NO_FACTS, description=description
+        )
+        text = ""
+        for _ in range(self.parse_retries + 1):
+            text = self.client.complete(prompt).text
+            score = -1.0 if not facts.strip() else parse_score(text)
+            question = parse_labelled(text, "question")
+            if score is not None and question:
+                self._cache = (key, score, question)
+                return score, question
+        raise MalformedResponse("the matching reasoner gave no SCORE/QUESTION lines", raw=text)
+
+    def score(self, description: str, facts: str, category: str) -> float:
+        """Consistency of ``description`` with ``facts``: 0-10, or -1 when there are no facts."""
+        return self._score_and_question(description, facts, category)[0]
+
+    def question(self, description: str, facts: str, category: str) -> str:
+        """One open question about the target that ``facts`` do not answer yet."""
+        return self._score_and_question(description, facts, category)[1]
+
+    def open_question(self, description: str, facts: str, category: str) -> str:
+        """A question without the score (pooled matching's pass 1, reference §5.3)."""
+        prompt = prompts.OPEN_QUESTION.format(
+            category=category, facts=facts.strip() or prompts.NO_FACTS, description=description
+        )
+        text = strip_reasoning(self.client.complete(prompt).text)
+        question = parse_labelled(text, "question")
+        if question is None:  # a bare question line is fine too
+            question = text.splitlines()[0].strip() if text else ""
+        if not question:
+            raise MalformedResponse("the matching reasoner wrote no question", raw=text)
+        return question
+
+    def update_facts(self, facts: str, question: str, answer: str, category: str) -> str:
+        """Return ``facts`` rewritten with the user's ``answer`` to ``question``."""
+        prompt = prompts.FACT_UPDATE.format(
+            category=category, facts=facts.strip() or prompts.NO_FACTS, question=question, answer=answer
+        )
+        text = strip_reasoning(self.client.complete(prompt).text)
+        if not text:
+            raise MalformedResponse("the fact updater returned an empty summary")
+        return text
