@@ -66,7 +66,8 @@ def load_config(preset: str | Path | None = None, overrides: list[str] | None = 
     data: dict[str, Any] = {}
     if preset is not None:
         path = Path(preset)
-        if not path.suffix:
+        if path.suffix not in (".yaml", ".yml"):
+            # A bare name ("paper", "tau_0.7") is a shipped preset; anything else is a file path.
             path = _preset_dir() / f"{preset}.yaml"
             if not path.exists():
                 raise ConfigError(f"unknown preset {preset!r}; available: {available_presets()}")

@@ -1,1 +1,121 @@
-"""core package."""
+"""The method's pure logic (RCJ, TextNav variant, matching, metrics): stdlib + numpy, no I/O."""
+
+from __future__ import annotations
+
+from procompnav.core.attributes import clean_attributes, contrast, discriminative_attribute, rank_attributes
+from procompnav.core.config import RCJConfig
+from procompnav.core.entailment import (
+    HYPOTHESIS_TEMPLATE,
+    PAPER_HYPOTHESIS_TEMPLATE,
+    entailment_score,
+    hypothesis,
+    score_matrix,
+)
+from procompnav.core.matching import (
+    AIUTA_MAX_QUESTIONS_PER_OBJECT,
+    AIUTA_NO_FACTS_SCORE,
+    AIUTA_SKIP_BELOW,
+    AIUTA_STOP_AT,
+    aiuta_decision,
+    best_scored,
+    consistency_scores,
+    fact_consistency,
+    most_consistent,
+    tied_best,
+)
+from procompnav.core.metrics import (
+    EpisodeResult,
+    distractor_success,
+    distractor_success_rate,
+    mean_nq,
+    mean_rl,
+    mean_spl,
+    spl,
+    success,
+    success_rate,
+)
+from procompnav.core.protocols import AttributeProposer, EntailmentModel, TextGoalVerifier, User
+from procompnav.core.pruning import PruneOutcome, pre_prune, prune
+from procompnav.core.rcj import (
+    HUMAN_QUESTION_TEMPLATE,
+    QUESTION_TEMPLATE,
+    RCJResult,
+    RCJStatus,
+    RecursiveComparativeJudgment,
+    candidate_similarity,
+    make_question,
+)
+from procompnav.core.refinement import RefinementResult, refine, refine_split
+from procompnav.core.similarity import (
+    core_set,
+    kmeans_core_set,
+    kmeans_two,
+    l2_normalise,
+    mean_pairwise_similarity,
+    peeling_sequence,
+    similarity_matrix,
+)
+from procompnav.core.textnav import TextNavRCJ
+from procompnav.core.types import Answer, Candidate, Fact, Question, Round
+
+__all__ = [
+    "AIUTA_MAX_QUESTIONS_PER_OBJECT",
+    "AIUTA_NO_FACTS_SCORE",
+    "AIUTA_SKIP_BELOW",
+    "AIUTA_STOP_AT",
+    "HUMAN_QUESTION_TEMPLATE",
+    "HYPOTHESIS_TEMPLATE",
+    "PAPER_HYPOTHESIS_TEMPLATE",
+    "QUESTION_TEMPLATE",
+    "Answer",
+    "AttributeProposer",
+    "Candidate",
+    "EntailmentModel",
+    "EpisodeResult",
+    "Fact",
+    "PruneOutcome",
+    "Question",
+    "RCJConfig",
+    "RCJResult",
+    "RCJStatus",
+    "RecursiveComparativeJudgment",
+    "RefinementResult",
+    "Round",
+    "TextGoalVerifier",
+    "TextNavRCJ",
+    "User",
+    "aiuta_decision",
+    "best_scored",
+    "candidate_similarity",
+    "clean_attributes",
+    "consistency_scores",
+    "contrast",
+    "core_set",
+    "discriminative_attribute",
+    "distractor_success",
+    "distractor_success_rate",
+    "entailment_score",
+    "fact_consistency",
+    "hypothesis",
+    "kmeans_core_set",
+    "kmeans_two",
+    "l2_normalise",
+    "make_question",
+    "mean_nq",
+    "mean_pairwise_similarity",
+    "mean_rl",
+    "mean_spl",
+    "most_consistent",
+    "peeling_sequence",
+    "pre_prune",
+    "prune",
+    "rank_attributes",
+    "refine",
+    "refine_split",
+    "score_matrix",
+    "similarity_matrix",
+    "spl",
+    "success",
+    "success_rate",
+    "tied_best",
+]

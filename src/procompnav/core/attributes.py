@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -12,11 +13,12 @@ __all__ = ["clean_attributes", "contrast", "discriminative_attribute", "rank_att
 def _group_mean(scores: np.ndarray, idx: Sequence[int]) -> np.ndarray:
     if len(idx) == 0:
         return np.zeros(scores.shape[0])
-    return scores[:, list(idx)].mean(axis=1)
+    # exactly rounded sums: the mean (and so a contrast tie) cannot depend on member order
+    return np.array([math.fsum(row) for row in scores[:, list(idx)].tolist()]) / len(idx)
 
 
 def contrast(scores: np.ndarray, core_idx: Sequence[int], rem_idx: Sequence[int]) -> np.ndarray:
-    """contrast(a) = E_{i∈G_c}[s(d_i, a)] − E_{j∈G_r}[s(d_j, a)] for every attribute (Sec. 4.3.2).
+    """Contrast E_{i∈G_c}[s(d_i, a)] − E_{j∈G_r}[s(d_j, a)] of every attribute a (Sec. 4.3.2).
 
     Args:
         scores: s, shape (A, N) (attributes × pool members, from ``score_matrix``).
@@ -70,7 +72,7 @@ def clean_attributes(
     Args:
         attributes: the proposer's output, in its order.
         exclude: attributes never to keep.
-        max_attributes: cap (paper App. H prompt: at most 10).
+        max_attributes: cap (``rcj.max_attributes``; reference §1.6: at most 10).
 
     Example:
         >>> clean_attributes([" Red box ", "red box", "", "TV on top"], exclude=["tv on top"])

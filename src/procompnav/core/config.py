@@ -5,11 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from procompnav.cfg import check_choice, check_range
+from procompnav.core.entailment import HYPOTHESIS_TEMPLATE, PAPER_HYPOTHESIS_TEMPLATE
 from procompnav.errors import ConfigError
 
 __all__ = [
     "DA_MODES",
     "GROUPINGS",
+    "HYPOTHESIS_STYLES",
     "KMEANS_MODALITIES",
     "PRE_PRUNE_EMPTY_POLICIES",
     "QUESTION_STYLES",
@@ -25,6 +27,7 @@ DA_MODES = ("nli", "llm")
 PRE_PRUNE_EMPTY_POLICIES = ("need_more_candidates", "unpruned")
 SIMILARITIES = ("text+image", "text", "image")
 QUESTION_STYLES = ("template", "human")
+HYPOTHESIS_STYLES = ("category", "instance")
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,8 @@ class RCJConfig:
     kmeans_n_init: int = 10  # reference §1.5: n_init 10
     # paper Sec. 4.3.2 NLI-scored DA; "llm" is Table 3 "LLM-only DA (w/o NLI)" (see rcj.py for the rule)
     da_mode: str = "nli"
-    # paper App. H shared-property prompt / reference §1.6: "at most 10" attributes per proposal
+    # attributes kept per proposal: the authors' prompt asks for "at most 10" (reference §1.6), as
+    # the AttributeProposer protocol does
     max_attributes: int = 10
     # bound on RCJ rounds per call, asked or not (reference §1.24: max depth 10); never loops endlessly
     max_rounds: int = 10
@@ -78,6 +82,14 @@ class RCJConfig:
     # Question.text sent to the user: the authors' yes/no template (reference §1.18) that the MLLM
     # user simulator reads, or a short sentence for a human (paper Fig. 5 style)
     question_style: str = "template"
+    # NLI hypothesis: "category" = "the {c} has the attribute {a}" (authors' code, reference §1.10);
+    # "instance" = the paper's "the instance has attribute {a}" (App. C)
+    hypothesis_style: str = "category"
+
+    @property
+    def hypothesis_template(self) -> str:
+        """The hypothesis template that ``hypothesis_style`` selects."""
+        return HYPOTHESIS_TEMPLATE if self.hypothesis_style == "category" else PAPER_HYPOTHESIS_TEMPLATE
 
     def __post_init__(self) -> None:
         check_range("rcj.tau", self.tau, 0.0, 1.0)
@@ -98,6 +110,7 @@ class RCJConfig:
         _check_bool("rcj.textnav_verify_single", self.textnav_verify_single)
         check_choice("rcj.similarity", self.similarity, SIMILARITIES)
         check_choice("rcj.question_style", self.question_style, QUESTION_STYLES)
+        check_choice("rcj.hypothesis_style", self.hypothesis_style, HYPOTHESIS_STYLES)
 
 
 def _check_bool(name: str, value: object) -> None:

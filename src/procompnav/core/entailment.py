@@ -14,6 +14,7 @@ __all__ = [
     "ENTAILMENT",
     "HYPOTHESIS_TEMPLATE",
     "NEUTRAL",
+    "PAPER_HYPOTHESIS_TEMPLATE",
     "entailment_score",
     "hypothesis",
     "score_matrix",
@@ -26,10 +27,12 @@ ENTAILMENT, NEUTRAL, CONTRADICTION = 0, 1, 2
 # category instead of "instance" (reference §1.10), which reads naturally to an NLI model, so it is
 # used here: e.g. "the dresser has the attribute red box nearby".
 HYPOTHESIS_TEMPLATE = "the {category} has the attribute {attribute}"
+# The paper's own wording (App. C), selectable with rcj.hypothesis_style = "instance".
+PAPER_HYPOTHESIS_TEMPLATE = "the instance has attribute {attribute}"
 
 
 def entailment_score(logits: np.ndarray) -> np.ndarray:
-    """s = σ(ℓ_E − max(ℓ_N, ℓ_C)) for NLI logits in (E, N, C) order (paper App. C).
+    """Entailment score s = σ(ℓ_E − max(ℓ_N, ℓ_C)) of NLI logits in (E, N, C) order (paper App. C).
 
     Computed without overflow for any finite logits (|margin| up to float max).
 
@@ -46,20 +49,23 @@ def entailment_score(logits: np.ndarray) -> np.ndarray:
     x = np.asarray(logits, dtype=np.float64)
     if x.shape[-1:] != (3,):
         raise ValueError(f"NLI logits must have a last axis of 3 (E, N, C), got shape {x.shape}")
-    margin = x[..., ENTAILMENT] - np.maximum(x[..., NEUTRAL], x[..., CONTRADICTION])
+    with np.errstate(over="ignore"):  # a margin beyond float max becomes ±inf, whose sigmoid is exact
+        margin = x[..., ENTAILMENT] - np.maximum(x[..., NEUTRAL], x[..., CONTRADICTION])
     # stable sigmoid: exp of a non-positive number only
     z = np.exp(-np.abs(margin))
     return np.where(margin >= 0, 1.0 / (1.0 + z), z / (1.0 + z))
 
 
-def hypothesis(category: str, attribute: str) -> str:
+def hypothesis(category: str, attribute: str, template: str = HYPOTHESIS_TEMPLATE) -> str:
     """The NLI hypothesis for ``attribute`` of a ``category`` instance (see HYPOTHESIS_TEMPLATE).
 
     Example:
         >>> hypothesis("dresser", "red box nearby")
         'the dresser has the attribute red box nearby'
+        >>> hypothesis("dresser", "red box nearby", PAPER_HYPOTHESIS_TEMPLATE)
+        'the instance has attribute red box nearby'
     """
-    return HYPOTHESIS_TEMPLATE.format(category=category, attribute=attribute)
+    return template.format(category=category, attribute=attribute)
 
 
 def score_matrix(
@@ -67,6 +73,7 @@ def score_matrix(
     descriptions: Sequence[str],
     attributes: Sequence[str],
     category: str,
+    template: str = HYPOTHESIS_TEMPLATE,
 ) -> np.ndarray:
     """Entailment scores of every attribute on every candidate, in ONE batched model call.
 
@@ -75,6 +82,7 @@ def score_matrix(
         descriptions: N candidate descriptions d_i (premises).
         attributes: A attributes a (each becomes a hypothesis).
         category: the target category c.
+        template: the hypothesis template (``HYPOTHESIS_TEMPLATE`` or ``PAPER_HYPOTHESIS_TEMPLATE``).
 
     Returns:
         float64 array (A, N): entry (k, i) = s(d_i, a_k). (0, N) or (A, 0) without a model call.
@@ -86,7 +94,7 @@ def score_matrix(
     if n_a == 0 or n_d == 0:
         return np.zeros((n_a, n_d))
     premises = [d for _ in attributes for d in descriptions]  # row-major (attribute, candidate)
-    hyps = [hypothesis(category, a) for a in attributes for _ in descriptions]
+    hyps = [hypothesis(category, a, template) for a in attributes for _ in descriptions]
     logits = np.asarray(model.logits(premises, hyps), dtype=np.float64)
     if logits.shape != (n_a * n_d, 3):
         raise BackendError(

@@ -11,7 +11,7 @@ from typing import Literal
 
 import numpy as np
 
-from procompnav.core.entailment import score_matrix
+from procompnav.core.entailment import HYPOTHESIS_TEMPLATE, score_matrix
 from procompnav.core.protocols import EntailmentModel
 from procompnav.core.types import Fact
 
@@ -120,10 +120,14 @@ def fact_consistency(scores_per_fact: np.ndarray, facts: Sequence[Fact]) -> np.n
 
 
 def consistency_scores(
-    model: EntailmentModel, descriptions: Sequence[str], facts: Sequence[Fact], category: str
+    model: EntailmentModel,
+    descriptions: Sequence[str],
+    facts: Sequence[Fact],
+    category: str,
+    template: str = HYPOTHESIS_TEMPLATE,
 ) -> np.ndarray:
     """:func:`fact_consistency` of each description, scoring all facts in one batched NLI call."""
-    s = score_matrix(model, descriptions, [f.attribute for f in facts], category)
+    s = score_matrix(model, descriptions, [f.attribute for f in facts], category, template)
     return fact_consistency(s.reshape(len(facts), len(descriptions)), facts)
 
 

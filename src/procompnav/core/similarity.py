@@ -69,7 +69,7 @@ def similarity_matrix(
     Example:
         >>> t = np.array([[1.0, 0.0], [1.0, 0.0]])
         >>> i = np.array([[1.0, 0.0], [0.0, 1.0]])
-        >>> similarity_matrix(t, i)[0, 1]
+        >>> float(similarity_matrix(t, i)[0, 1])
         0.5
     """
     if mode not in ("text+image", "text", "image"):
@@ -162,8 +162,8 @@ def core_set(similarity: np.ndarray) -> list[int]:
         similarity: S, shape (n, n), e.g. from :func:`similarity_matrix`.
 
     Example:
-        >>> S = np.array([[1, .9, .8, .1], [.9, 1, .85, .2], [.8, .85, 1, .1], [.1, .2, .1, 1]])
-        >>> core_set(S)
+        >>> S = np.array([[1, .9, .9, .1], [.9, 1, .9, .2], [.9, .9, 1, .1], [.1, .2, .1, 1]])
+        >>> core_set(S)  # rho({0,1,2}) = rho({0,1}) = 0.9: the tie keeps the larger set
         [0, 1, 2]
     """
     s = _check_square(similarity)
@@ -181,9 +181,7 @@ def core_set(similarity: np.ndarray) -> list[int]:
     return best
 
 
-def kmeans_two(
-    embeddings: np.ndarray, seed: int = 42, n_init: int = 10, max_iter: int = 100
-) -> np.ndarray:
+def kmeans_two(embeddings: np.ndarray, seed: int = 42, n_init: int = 10, max_iter: int = 100) -> np.ndarray:
     """2-means labels of the ℓ2-normalised rows of ``embeddings`` (numpy; k-means++ initialisation).
 
     The best of ``n_init`` seeded restarts by inertia is kept (ties → the earliest restart).
@@ -226,9 +224,7 @@ def kmeans_two(
     return best_labels
 
 
-def kmeans_core_set(
-    embeddings: np.ndarray, seed: int = 42, n_init: int = 10
-) -> list[int]:
+def kmeans_core_set(embeddings: np.ndarray, seed: int = 42, n_init: int = 10) -> list[int]:
     """Core set by 2-means grouping: the Table 3 ablation "w/o similarity-based core set".
 
     Which cluster is G_c (paper silent; authors' code extracts attributes for both, reference

@@ -3,3 +3,8 @@
 extends: paper.yaml
 rcj:
   refinement_mode: reference
+  max_same_attribute: 5             # reference §1.24
+  pre_prune_empty_policy: unpruned  # reference §1.27
+  textnav_two_way_refinement: true  # reference §1.13
+  textnav_verify_single: false      # reference §1.32
+  kmeans_modality: image            # reference §1.5

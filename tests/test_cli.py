@@ -1,0 +1,119 @@
+import pytest
+import yaml
+
+from procompnav import __version__
+from procompnav.cli import build_parser, main
+
+
+def test_help_lists_commands(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for cmd in ("demo", "eval", "report", "dataset", "doctor", "config"):
+        assert cmd in out
+
+
+def test_version(capsys):
+    assert main(["--version"]) == 0
+    assert __version__ in capsys.readouterr().out
+
+
+def test_no_command_is_usage_error(capsys):
+    assert main([]) == 2
+
+
+def test_config_show_resolves_preset_and_overrides(capsys):
+    assert main(["config", "show", "--preset", "paper", "--set", "rcj.tau=0.7"]) == 0
+    data = yaml.safe_load(capsys.readouterr().out)
+    assert data["rcj"]["tau"] == 0.7 and data["agent"]["name"] == "procompnav"
+
+
+def test_config_presets(capsys):
+    assert main(["config", "presets"]) == 0
+    assert "paper" in capsys.readouterr().out.split()
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["config", "show", "--set", "rcj.tau=2"], "rcj.tau"),
+        (["config", "show", "--set", "nonsense"], "section.field=value"),
+        (["config", "show", "--set", "rcj.nope=1"], "unknown field"),
+        (["config", "show", "--preset", "no_such_preset"], "unknown preset"),
+    ],
+)
+def test_bad_config_exits_2_with_message(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_bad_arguments_exit_2(capsys):
+    assert main(["eval", "--agent", "nobody", "--dataset", "x", "--out", "y"]) == 2
+    assert main(["eval", "--agent", "procompnav", "--dataset", "x", "--out", "y", "--shard", "9/2"]) == 2
+    assert "shard" in capsys.readouterr().err
+
+
+def test_eval_parser_has_the_documented_options():
+    args = build_parser().parse_args(
+        [
+            "eval",
+            "--agent",
+            "aiuta",
+            "--dataset",
+            "prochouse:val_seen",
+            "--episodes",
+            "3",
+            "--seed",
+            "1",
+            "--workers",
+            "2",
+            "--user",
+            "oracle",
+            "--preset",
+            "paper",
+            "--set",
+            "rcj.tau=0.9",
+            "--backend",
+            "ray",
+            "--ray-address",
+            "auto",
+            "--episodes-dir",
+            "e",
+            "--scenes-dir",
+            "s",
+            "--force",
+            "--shard",
+            "0/2",
+            "--out",
+            "run",
+        ]
+    )
+    assert args.agent == "aiuta" and args.workers == 2 and args.shard == "0/2" and args.force
+
+
+def test_report_command(tmp_path, capsys):
+    from procompnav.eval.records import RecordStore
+
+    with RecordStore(tmp_path / "run") as store:
+        store.append(
+            {
+                "episode_id": "e",
+                "agent": "procompnav",
+                "seed": 0,
+                "split": "val_seen",
+                "success": True,
+                "spl": 0.5,
+                "nq": 2,
+                "rl": 4,
+                "steps": 100,
+            }
+        )
+    assert main(["report", str(tmp_path / "run"), "--out", str(tmp_path / "rep"), "--maps", "1"]) == 0
+    assert "Table 1" in capsys.readouterr().out
+    assert (tmp_path / "rep" / "maps" / "run" / "e.png").exists()
+    assert main(["report", str(tmp_path / "missing"), "--out", str(tmp_path / "rep")]) == 2
+
+
+def test_config_show_preset_with_a_dot_in_its_name(capsys):
+    assert main(["config", "show", "--preset", "tau_0.7"]) == 0
+    assert yaml.safe_load(capsys.readouterr().out)["rcj"]["tau"] == 0.7
