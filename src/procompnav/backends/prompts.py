@@ -74,8 +74,7 @@ TEXT_GOAL_MATCHING = (
 # reference §1.6: the authors' code appends these two lines to the shared-property prompt.
 DO_NOT_USE_LINE = "DO NOT USE the following properties: [{used}]"
 AT_MOST_TEN_LINE = (
-    "Each property must apply to every object in the list. Extract at most 10 valid shared "
-    "properties."
+    "Each property must apply to every object in the list. Extract at most 10 valid shared properties."
 )
 
 # reference §1.6: variant for a single-candidate core set (|G_c| = 1); our wording.

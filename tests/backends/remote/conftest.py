@@ -21,7 +21,11 @@ def completion(
     prompt_tokens: int = 50,
 ) -> dict[str, Any]:
     """A chat-completions body; ``top`` = first-token (token, probability) alternatives."""
-    choice: dict[str, Any] = {"index": 0, "message": {"role": "assistant", "content": text}, "finish_reason": "stop"}
+    choice: dict[str, Any] = {
+        "index": 0,
+        "message": {"role": "assistant", "content": text},
+        "finish_reason": "stop",
+    }
     if top is not None:
         choice["logprobs"] = {
             "content": [
@@ -69,16 +73,22 @@ class Script:
         return httpx.Response(200, json=reply)
 
 
+@pytest.fixture(name="completion")
+def completion_fixture() -> Callable[..., dict[str, Any]]:
+    """The :func:`completion` body builder."""
+    return completion
+
+
 @pytest.fixture
 def make_client() -> Callable[..., tuple[ChatClient, Script, list[float]]]:
     """Build a ChatClient over a scripted transport; returns (client, script, recorded sleeps)."""
 
-    def build(*replies: Any, environ: dict[str, str] | None = None, **cfg: Any) -> tuple[ChatClient, Script, list[float]]:
+    def build(
+        *replies: Any, environ: dict[str, str] | None = None, **cfg: Any
+    ) -> tuple[ChatClient, Script, list[float]]:
         script = Script(*replies)
         sleeps: list[float] = []
-        config = ChatEndpointConfig(
-            base_url="http://llm.test/v1", model="qwen3-vl-8b", backoff_s=0.01, **cfg
-        )
+        config = ChatEndpointConfig(base_url="http://llm.test/v1", model="qwen3-vl-8b", backoff_s=0.01, **cfg)
         http = httpx.Client(transport=httpx.MockTransport(script))
         client = ChatClient(config, http_client=http, sleep=sleeps.append, environ=environ or {})
         return client, script, sleeps

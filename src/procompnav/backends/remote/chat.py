@@ -33,10 +33,19 @@ class Image:
     Attributes:
         pixels: (H, W, 3) uint8 RGB array.
         format: ``"jpeg"`` for camera frames, ``"png"`` for collages (reference §0.5).
+        data_url: a ready ``data:`` URL of ``pixels`` (see :meth:`encoded`); skips re-encoding
+            an image sent many times, such as the user simulator's target image.
     """
 
     pixels: np.ndarray
     format: Literal["jpeg", "png"] = "jpeg"
+    data_url: str | None = None
+
+    def encoded(self, quality: int = 90) -> Image:
+        """This image with its data URL computed once."""
+        if self.data_url is not None:
+            return self
+        return Image(self.pixels, self.format, image_data_url(self.pixels, self.format, quality))
 
 
 def image_data_url(pixels: np.ndarray, fmt: Literal["jpeg", "png"] = "jpeg", quality: int = 90) -> str:
@@ -146,7 +155,7 @@ class ChatClient:
         sleep: Callable[[float], None] = time.sleep,
         environ: Mapping[str, str] | None = None,
     ) -> None:
-        httpx = require_package("httpx", "models", "the OpenAI-compatible model client")
+        httpx: Any = require_package("httpx", "models", "the OpenAI-compatible model client")
         self.config = config
         self._httpx = httpx
         env = os.environ if environ is None else environ
@@ -188,7 +197,9 @@ class ChatClient:
         content: list[dict[str, Any]] = [
             {
                 "type": "image_url",
-                "image_url": {"url": image_data_url(img.pixels, img.format, cfg.jpeg_quality)},
+                "image_url": {
+                    "url": img.data_url or image_data_url(img.pixels, img.format, cfg.jpeg_quality)
+                },
             }
             for img in images
         ]
@@ -244,7 +255,7 @@ class ChatClient:
         body = self.build_payload(
             prompt, images, system=system, max_tokens=max_tokens, top_logprobs=top_logprobs
         )
-        httpx = self._httpx
+        httpx: Any = self._httpx
         attempts = self.config.max_retries + 1
         last_problem = ""
         last_was_timeout = False
@@ -287,7 +298,11 @@ class ChatClient:
                     delay = min(max(delay, retry_after), self.config.backoff_max_s)
                 logger.warning(
                     "chat call to %s failed (%s); retry %d/%d in %.2f s",
-                    self._url, last_problem, attempt + 1, attempts - 1, delay,
+                    self._url,
+                    last_problem,
+                    attempt + 1,
+                    attempts - 1,
+                    delay,
                 )
                 self._sleep(delay)
         self.stats.failures += 1

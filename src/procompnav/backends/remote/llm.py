@@ -5,11 +5,11 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from procompnav.backends import prompts
-from procompnav.backends.protocols import View
 from procompnav.backends.remote.chat import ChatClient, Image
 from procompnav.backends.remote.parsing import (
     parse_attribute_lines,
@@ -20,6 +20,9 @@ from procompnav.backends.remote.parsing import (
 )
 from procompnav.cfg import check_range
 from procompnav.errors import MalformedResponse
+
+if TYPE_CHECKING:
+    from procompnav.backends.protocols import View
 
 __all__ = [
     "LLMAttributeProposer",
@@ -148,9 +151,7 @@ class LLMTextGoalVerifier:
         )
         text = ""
         for _ in range(self.parse_retries + 1):
-            result = self.client.complete(
-                prompt, max_tokens=self.max_tokens, top_logprobs=self.top_logprobs
-            )
+            result = self.client.complete(prompt, max_tokens=self.max_tokens, top_logprobs=self.top_logprobs)
             parsed = parse_yes_no(result.text, result.top_logprobs)
             text = result.text
             if parsed.value is not None:

@@ -61,6 +61,7 @@ class VLMUser:
         self.client = client
         self._target = target_image
         self._image: np.ndarray | None = None
+        self._encoded: Image | None = None
         self.parse_retries = parse_retries
         self.top_logprobs = top_logprobs
         self.max_tokens = max_tokens
@@ -77,7 +78,9 @@ class VLMUser:
     ) -> VLMUser:
         """A user whose target image is ``renderer``'s ``size`` x ``size`` view of ``episode``."""
         return cls(
-            client, lambda: renderer.render_target_image(episode, size, size), **kwargs  # type: ignore[arg-type]
+            client,
+            lambda: renderer.render_target_image(episode, size, size),
+            **kwargs,  # type: ignore[arg-type]
         )
 
     @property
@@ -94,7 +97,10 @@ class VLMUser:
     def answer(self, question: Question) -> Answer:
         """Answer ``question``; see the class docstring for failure handling."""
         try:
-            image = Image(self.target_image, self.image_format)  # type: ignore[arg-type]
+            if self._encoded is None:  # encode the target once per episode, not per question
+                image = Image(self.target_image, self.image_format)  # type: ignore[arg-type]
+                self._encoded = image.encoded(self.client.config.jpeg_quality)
+            image = self._encoded
             if question.kind == "yes_no":
                 return self._yes_no(question, image)
             prompt = prompts.USER_OPEN_ANSWER.format(category=question.category, question=question.text)
@@ -103,7 +109,9 @@ class VLMUser:
             logger.warning("user simulator failed: %s", exc)
             return Answer(text="", value=None, tokens=0, error=f"{type(exc).__name__}: {exc}")
         text = strip_reasoning(result.text)
-        return Answer(text=text, value=None, tokens=self._tokens(result.completion_tokens, result.usage_reported, text))
+        return Answer(
+            text=text, value=None, tokens=self._tokens(result.completion_tokens, result.usage_reported, text)
+        )
 
     def _yes_no(self, question: Question, image: Image) -> Answer:
         if question.attribute:

@@ -1,0 +1,147 @@
+"""Settings of the in-process transformers / sentence-transformers models (frozen, validated)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from procompnav.cfg import check_choice, check_range
+from procompnav.errors import ConfigError
+
+__all__ = [
+    "DEVICES",
+    "DTYPES",
+    "DetectorConfig",
+    "ImageEmbedderConfig",
+    "NLIConfig",
+    "TextEmbedderConfig",
+    "ValueScorerConfig",
+    "check_device",
+]
+
+DEVICES = ("auto", "cpu", "cuda", "cuda:N", "mps")
+DTYPES = ("auto", "float32", "float16", "bfloat16")
+POOLINGS = ("cls", "mean", "patch_flatten")
+
+
+def check_device(name: str, value: str) -> None:
+    """Accept ``auto``, ``cpu``, ``cuda``, ``cuda:N`` and ``mps``."""
+    ok = value in ("auto", "cpu", "cuda", "mps") or (value.startswith("cuda:") and value[5:].isdigit())
+    if not ok:
+        raise ConfigError(f"{name}={value!r} is not a device; use auto, cpu, cuda, cuda:N or mps")
+
+
+@dataclass(frozen=True)
+class _Loading:
+    """Common loading settings.
+
+    Attributes:
+        model: a Hugging Face model id (looked up in the local HF cache) or a local directory.
+        device: ``auto`` = CUDA when available, else CPU.
+        dtype: ``auto`` = bfloat16 on CUDA (reference §0.3: bf16), float32 on CPU.
+        allow_download: let transformers download missing weights (off: runs stay offline).
+    """
+
+    model: str = ""
+    device: str = "auto"
+    dtype: str = "auto"
+    allow_download: bool = False
+
+    def __post_init__(self) -> None:
+        check_device("device", self.device)
+        check_choice("dtype", self.dtype, DTYPES)
+
+
+@dataclass(frozen=True)
+class NLIConfig(_Loading):
+    """NLI entailment model (paper App. C; reference §0.3, §1.10, §7).
+
+    Attributes:
+        batch_size: pairs per forward pass (reference §7: 16).
+        max_length: tokens per (premise, hypothesis) pair, truncated longest_first (ref §1.10).
+    """
+
+    model: str = "MoritzLaurer/DeBERTa-v3-large-mnli-fever-anli-ling-wanli"  # reference §0.3
+    batch_size: int = 16  # reference §7
+    max_length: int = 512
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range("batch_size", self.batch_size, 1, 4096)
+        check_range("max_length", self.max_length, 8, 8192)
+
+
+@dataclass(frozen=True)
+class TextEmbedderConfig(_Loading):
+    """Sentence embeddings of descriptions for S(i, j) (paper Sec. 4.3.1; reference §1.2)."""
+
+    model: str = "sentence-transformers/all-MiniLM-L6-v2"  # reference §0.3
+    batch_size: int = 64
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_range("batch_size", self.batch_size, 1, 4096)
+
+
+@dataclass(frozen=True)
+class ImageEmbedderConfig(_Loading):
+    """DINOv2 image embeddings (paper App. B; reference §1.2, §2.9).
+
+    Attributes:
+        pooling: ``cls`` (global, default: the paper's intent, reference §8.8), ``mean`` of patch
+            tokens, or ``patch_flatten`` (the authors' code: patch tokens flattened, ref §1.2).
+        batch_size: images per forward pass.
+    """
+
+    model: str = "facebook/dinov2-large"  # reference §0.3
+    pooling: str = "cls"
+    batch_size: int = 16
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_choice("pooling", self.pooling, POOLINGS)
+        check_range("batch_size", self.batch_size, 1, 4096)
+
+
+@dataclass(frozen=True)
+class DetectorConfig(_Loading):
+    """Zero-shot open-vocabulary detector (GroundingDINO or OWLv2; reference §2.1, §2.2).
+
+    Attributes:
+        box_threshold: box score threshold (reference §2.1: 0.35, GroundingDINO).
+        text_threshold: token score threshold of GroundingDINO (reference §2.1: 0.25).
+        confidence: final confidence a detection needs (reference §2.1, §7: 0.45). OWLv2
+            scores run lower than GroundingDINO's; lower all three (e.g. 0.1) for OWLv2.
+        sam_model: a SAM model id/path for masks (reference §2.2 uses MobileSAM); empty = masks
+            are the filled boxes.
+    """
+
+    model: str = "IDEA-Research/grounding-dino-tiny"  # reference §0.2: GroundingDINO SwinT-OGC
+    box_threshold: float = 0.35  # reference §2.1
+    text_threshold: float = 0.25  # reference §2.1
+    confidence: float = 0.45  # reference §2.1
+    sam_model: str = ""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("box_threshold", "text_threshold", "confidence"):
+            check_range(name, getattr(self, name), 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class ValueScorerConfig(_Loading):
+    """Image-text matching for the frontier value map (reference §3.2; paper App. E).
+
+    Attributes:
+        prompt: text matched against each frame (reference §3.2, §7).
+        kind: ``auto`` (from the model config), ``blip2`` or ``clip``.
+    """
+
+    model: str = "Salesforce/blip2-itm-vit-g"  # reference §0.2, §3.2
+    prompt: str = "Seems like there is a {category} ahead."  # reference §3.2
+    kind: str = "auto"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_choice("kind", self.kind, ("auto", "blip2", "clip"))
+        if "{category}" not in self.prompt:
+            raise ConfigError(f"prompt={self.prompt!r} must contain '{{category}}'")

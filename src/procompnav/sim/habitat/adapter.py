@@ -1,0 +1,350 @@
+"""A habitat-sim adapter implementing the ``Simulator`` and ``TargetImageRenderer`` protocols."""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from procompnav.core import metrics
+from procompnav.errors import DependencyNotInstalled, SimulatorError
+from procompnav.sim.habitat.config import HabitatConfig
+from procompnav.sim.habitat.frames import (
+    camera_to_world_from_habitat,
+    habitat_quat_from_yaw_pitch,
+    habitat_to_world,
+    world_to_habitat,
+    yaw_from_habitat_quat,
+)
+from procompnav.sim.types import (
+    Action,
+    AgentPose,
+    CameraIntrinsics,
+    CameraSpec,
+    Episode,
+    NavigationMeasures,
+    Observation,
+)
+
+__all__ = ["HABITAT_INSTALL_HINT", "HabitatSimulator", "import_habitat_sim", "target_camera"]
+
+logger = logging.getLogger(__name__)
+
+HABITAT_INSTALL_HINT = (
+    "habitat-sim is not installed and has no usable PyPI wheel. Install it with conda: "
+    "`conda install habitat-sim withbullet headless -c conda-forge -c aihabitat` "
+    "(Python 3.9 for habitat-sim <= 0.3.3, 3.10-3.12 from 0.3.4), or build v0.2.4 from source "
+    "(`pip install . --no-build-isolation` in a habitat-sim checkout). Headless rendering needs "
+    "an NVIDIA GPU with EGL."
+)
+
+_ACTION_NAMES = {
+    Action.MOVE_FORWARD: "move_forward",
+    Action.TURN_LEFT: "turn_left",
+    Action.TURN_RIGHT: "turn_right",
+}
+
+
+def target_camera(spec: CameraSpec, config: HabitatConfig) -> tuple[np.ndarray, float, float, float]:
+    """Camera (world position, yaw, pitch, hfov in degrees) of a target-image ``spec``.
+
+    ``spec.position`` is already the camera position: the CoIN reader lifts ``from_viewpoint``
+    agent poses to sensor height. A spec that still has ``hfov <= 0`` (CoIN's
+    ``qyAac8rV8Zk``/``table_350`` outlier has hfov = -1; the reader normally substitutes it)
+    gets ``outlier_hfov_deg`` (45) and ``outlier_pitch_deg`` (-6) here (reference §4.2).
+    """
+    position = np.asarray(spec.position, np.float64)
+    hfov, pitch = float(spec.hfov_deg), float(spec.pitch)
+    if hfov <= 0.0:
+        hfov = config.outlier_hfov_deg
+        pitch = math.radians(config.outlier_pitch_deg)
+    return position, float(spec.yaw), pitch, hfov
+
+
+def import_habitat_sim() -> Any:
+    """Import ``habitat_sim`` or raise :class:`DependencyNotInstalled` with the conda recipe."""
+    try:
+        import habitat_sim
+    except ImportError as exc:
+        raise DependencyNotInstalled(HABITAT_INSTALL_HINT) from exc
+    return habitat_sim
+
+
+class HabitatSimulator:
+    """habitat-sim behind ProCompNav's ``Simulator`` protocol, yielding z-up world observations.
+
+    One habitat ``Simulator`` is kept and reconfigured when the scene changes. 3-D habitat
+    positions come from ``episode.info["habitat"]`` when the episode reader keeps them
+    (keys ``start_position``, ``start_rotation`` ([x, y, z, w]), ``view_points``,
+    ``distractors``, all y-up); otherwise they are rebuilt from the z-up episode fields with the
+    start's floor height and snapped to the navmesh.
+
+    Metrics follow habitat-lab: distance to goal = geodesic to the nearest view point; success =
+    STOP within ``success_distance``; SPL = success * d0 / max(d0, path length) with the path
+    summed from Euclidean step displacements; distractor success = STOP within
+    ``success_distance + distractor_margin`` (geodesic) of a distractor centre (reference §6.4).
+
+    Args:
+        config: agent, camera and task settings.
+        scenes_dir: directory that episode ``scene_id`` paths are relative to
+            (habitat's ``data/scene_datasets``).
+    """
+
+    def __init__(self, config: HabitatConfig | None = None, scenes_dir: str | Path = ".") -> None:
+        self.hs = import_habitat_sim()
+        self.config = config or HabitatConfig()
+        self.scenes_dir = Path(scenes_dir)
+        self._sim: Any = None
+        self._scene: str | None = None
+        self._target_sensors: set[str] = set()
+        self._episode: Episode | None = None
+        self._intrinsics = CameraIntrinsics.from_hfov(
+            self.config.width, self.config.height, self.config.hfov_deg
+        )
+
+    # ----------------------------------------------------------------------------------- setup
+    def _scene_path(self, scene_id: str) -> str:
+        path = Path(scene_id)
+        if not path.is_absolute():
+            path = self.scenes_dir / path
+        if not path.exists():
+            raise SimulatorError(
+                f"scene {path} does not exist; check --scenes-dir (habitat's data/scene_datasets)"
+            )
+        return str(path)
+
+    def _configuration(self, scene_path: str) -> Any:
+        hs, cfg = self.hs, self.config
+        sim_cfg = hs.SimulatorConfiguration()
+        sim_cfg.scene_id = scene_path
+        sim_cfg.scene_dataset_config_file = cfg.scene_dataset_config
+        sim_cfg.gpu_device_id = cfg.gpu_device_id
+        sim_cfg.enable_physics = False
+        sim_cfg.allow_sliding = cfg.allow_sliding
+        sensors = []
+        for uuid, kind in (("rgb", hs.SensorType.COLOR), ("depth", hs.SensorType.DEPTH)):
+            spec = hs.CameraSensorSpec()
+            spec.uuid = uuid
+            spec.sensor_type = kind
+            spec.sensor_subtype = hs.SensorSubType.PINHOLE
+            spec.resolution = [cfg.height, cfg.width]
+            spec.hfov = float(cfg.hfov_deg)
+            spec.position = [0.0, cfg.camera_height, 0.0]
+            sensors.append(spec)
+        agent_cfg = hs.agent.AgentConfiguration()
+        agent_cfg.height = cfg.agent_height
+        agent_cfg.radius = cfg.agent_radius
+        agent_cfg.sensor_specifications = sensors
+        agent_cfg.action_space = {
+            "move_forward": hs.agent.ActionSpec(
+                "move_forward", hs.agent.ActuationSpec(amount=cfg.forward_step)
+            ),
+            "turn_left": hs.agent.ActionSpec("turn_left", hs.agent.ActuationSpec(amount=cfg.turn_angle_deg)),
+            "turn_right": hs.agent.ActionSpec(
+                "turn_right", hs.agent.ActuationSpec(amount=cfg.turn_angle_deg)
+            ),
+        }
+        return hs.Configuration(sim_cfg, [agent_cfg])
+
+    def _ensure_scene(self, scene_id: str) -> None:
+        if self._scene == scene_id and self._sim is not None:
+            return
+        configuration = self._configuration(self._scene_path(scene_id))
+        try:
+            if self._sim is None:
+                self._sim = self.hs.Simulator(configuration)
+            else:
+                self._sim.reconfigure(configuration)
+        except Exception as exc:  # habitat raises RuntimeError / plain Exception from C++
+            raise SimulatorError(f"habitat-sim could not load scene {scene_id!r}: {exc}") from exc
+        self._target_sensors.clear()
+        self._scene = scene_id
+        if self.config.recompute_navmesh or not self._sim.pathfinder.is_loaded:
+            self._recompute_navmesh()
+
+    def _recompute_navmesh(self) -> None:
+        ns = self.hs.NavMeshSettings()
+        ns.set_defaults()
+        ns.agent_radius = self.config.agent_radius
+        ns.agent_height = self.config.agent_height
+        if hasattr(ns, "include_static_objects"):  # habitat-sim >= 0.3
+            ns.include_static_objects = True
+            ok = self._sim.recompute_navmesh(self._sim.pathfinder, ns)
+        else:  # habitat-sim 0.2.x
+            ok = self._sim.recompute_navmesh(self._sim.pathfinder, ns, include_static_objects=True)
+        if not ok:
+            raise SimulatorError(f"habitat-sim could not build a navmesh for scene {self._scene!r}")
+
+    # ---------------------------------------------------------------------------- episode data
+    def _habitat_info(self, episode: Episode) -> dict[str, Any]:
+        raw = episode.info.get("habitat", {})
+        return raw if isinstance(raw, dict) else {}
+
+    def _episode_points(self, episode: Episode) -> None:
+        info = self._habitat_info(episode)
+        pf = self._sim.pathfinder
+        if "start_position" in info:
+            start = np.asarray(info["start_position"], np.float64)
+        else:
+            floor = float(episode.info.get("floor_height", 0.0))  # type: ignore[arg-type]
+            start = np.asarray(pf.snap_point(world_to_habitat([*episode.start_position, floor])), np.float64)
+        if "start_rotation" in info:
+            rotation = np.asarray(info["start_rotation"], np.float64)
+        else:
+            rotation = habitat_quat_from_yaw_pitch(episode.start_yaw)
+        if "view_points" in info:
+            ends = np.asarray(info["view_points"], np.float64).reshape(-1, 3)
+        else:
+            floor_z = float(habitat_to_world(start)[2])
+            ends = np.array([world_to_habitat([x, y, floor_z]) for x, y in episode.goal.view_points]).reshape(
+                -1, 3
+            )
+        if len(ends) == 0:
+            raise SimulatorError(
+                f"episode {episode.episode_id} has no goal view points; success is undefined"
+            )
+        if "distractors" in info:
+            distractors = np.asarray(info["distractors"], np.float64).reshape(-1, 3)
+        else:
+            distractors = world_to_habitat(np.asarray(episode.goal.distractors, np.float64).reshape(-1, 3))
+        self._start, self._start_rotation = start, rotation
+        self._view_points, self._distractors = ends, distractors
+
+    def _geodesic(self, start: np.ndarray, ends: np.ndarray) -> float:
+        if len(ends) == 0:
+            return math.inf
+        path = self.hs.MultiGoalShortestPath()
+        path.requested_start = np.asarray(start, np.float32)
+        path.requested_ends = np.asarray(ends, np.float32)
+        self._sim.pathfinder.find_path(path)
+        return float(path.geodesic_distance)
+
+    # -------------------------------------------------------------------------------- protocol
+    def reset(self, episode: Episode, seed: int | None = None) -> Observation:
+        """Load the episode's scene, place the agent at its start and return the first frame."""
+        self._ensure_scene(episode.scene_id)
+        if seed is not None:
+            self._sim.seed(int(seed))
+        self._episode_points(episode)
+        agent = self._sim.initialize_agent(0)
+        state = self.hs.AgentState()
+        state.position = self._start.astype(np.float32)
+        state.rotation = self.hs.utils.common.quat_from_coeffs(self._start_rotation)
+        agent.set_state(state)
+        self._episode = episode
+        self._steps = 0
+        self._stop_called = False
+        self._done = False
+        self._path_length = 0.0
+        self._position = np.asarray(agent.get_state().position, np.float64)
+        self._d0 = self._geodesic(self._position, self._view_points)
+        if not math.isfinite(self._d0):
+            logger.warning("episode %s: no navigable path from the start to a view point", episode.episode_id)
+        return self._observe(self._sim.get_sensor_observations(), collided=False)
+
+    def step(self, action: Action) -> Observation:
+        """Apply ``action``; STOP ends the episode (further calls raise ``SimulatorError``)."""
+        if self._episode is None or self._done:
+            raise SimulatorError("step() called before reset() or after the episode ended (STOP)")
+        self._steps += 1
+        if action == Action.STOP:
+            self._stop_called = True
+            self._done = True
+            return self._observe(self._sim.get_sensor_observations(), collided=False)
+        name = _ACTION_NAMES.get(Action(action))
+        if name is None:
+            raise SimulatorError(f"unsupported action {action!r}")
+        obs = self._sim.step(name)
+        new = np.asarray(self._sim.get_agent(0).get_state().position, np.float64)
+        self._path_length += float(np.linalg.norm(new - self._position))
+        self._position = new
+        return self._observe(obs, collided=bool(obs.get("collided", False)))
+
+    def measure(self) -> NavigationMeasures:
+        """habitat-lab metrics of the current episode so far."""
+        if self._episode is None:
+            raise SimulatorError("measure() called before reset()")
+        dist = self._geodesic(self._position, self._view_points)
+        success = metrics.success(dist, self._stop_called, self.config.success_distance)
+        d0 = self._d0 if math.isfinite(self._d0) else 0.0
+        spl = metrics.spl(success, d0, self._path_length)
+        radius = self.config.success_distance + self.config.distractor_margin
+        distractor = self._stop_called and self._geodesic(self._position, self._distractors) < radius
+        return NavigationMeasures(
+            distance_to_goal=dist,
+            success=bool(success),
+            spl=float(spl),
+            distractor_success=bool(distractor),
+            path_length=self._path_length,
+            shortest_path=self._d0,
+            steps=self._steps,
+            stop_called=self._stop_called,
+        )
+
+    def _observe(self, obs: dict[str, Any], collided: bool) -> Observation:
+        cfg = self.config
+        rgb = np.ascontiguousarray(np.asarray(obs["rgb"])[..., :3], dtype=np.uint8)
+        depth = np.asarray(obs["depth"], np.float32).reshape(cfg.height, cfg.width).copy()
+        depth[(depth > cfg.depth_max) | (depth < cfg.depth_min) | ~np.isfinite(depth)] = 0.0  # 0 = no return
+        state = self._sim.get_agent(0).get_state()
+        coeffs = self.hs.utils.common.quat_to_coeffs(state.rotation)
+        world = habitat_to_world(state.position)
+        sensor = state.sensor_states["rgb"]
+        c2w = camera_to_world_from_habitat(
+            sensor.position, self.hs.utils.common.quat_to_coeffs(sensor.rotation)
+        )
+        return Observation(
+            rgb=rgb,
+            depth=depth,
+            pose=AgentPose(float(world[0]), float(world[1]), yaw_from_habitat_quat(coeffs)),
+            camera_to_world=c2w,
+            intrinsics=self._intrinsics,
+            step=self._steps,
+            collided=collided,
+        )
+
+    # ----------------------------------------------------------------------------- target image
+    def render_target_image(self, episode: Episode, width: int = 512, height: int = 512) -> np.ndarray:
+        """Render the episode's ``camera_spec`` view, (height, width, 3) uint8 (reference §4.2).
+
+        A temporary colour sensor with zero offset is added to the agent, the agent body is put
+        at the camera pose, the frame is read, and the agent state is restored.
+        """
+        if episode.camera_spec is None:
+            raise SimulatorError(f"episode {episode.episode_id} has no camera_spec for a target image")
+        self._ensure_scene(episode.scene_id)
+        position, yaw, pitch, hfov = target_camera(episode.camera_spec, self.config)
+        uuid = f"target_{width}x{height}_{hfov:.3f}"
+        if uuid not in self._target_sensors:
+            spec = self.hs.CameraSensorSpec()
+            spec.uuid = uuid
+            spec.sensor_type = self.hs.SensorType.COLOR
+            spec.sensor_subtype = self.hs.SensorSubType.PINHOLE
+            spec.resolution = [height, width]
+            spec.hfov = hfov
+            spec.position = [0.0, 0.0, 0.0]
+            if not hasattr(self._sim, "add_sensor"):
+                raise SimulatorError("this habitat-sim has no Simulator.add_sensor; use habitat-sim >= 0.2.2")
+            self._sim.add_sensor(spec, 0)
+            self._target_sensors.add(uuid)
+        agent = self._sim.get_agent(0)
+        saved = agent.get_state()
+        state = self.hs.AgentState()
+        state.position = world_to_habitat(position).astype(np.float32)
+        state.rotation = self.hs.utils.common.quat_from_coeffs(habitat_quat_from_yaw_pitch(yaw, pitch))
+        try:
+            agent.set_state(state, reset_sensors=True)
+            image = np.asarray(self._sim.get_sensor_observations()[uuid])[..., :3]
+        finally:
+            agent.set_state(saved, reset_sensors=True)
+        return np.ascontiguousarray(image, dtype=np.uint8)
+
+    def close(self) -> None:
+        """Release the habitat simulator (GPU memory, GL context)."""
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+            self._scene = None

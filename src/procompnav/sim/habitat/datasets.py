@@ -1,0 +1,219 @@
+"""The ``coin:`` and ``textnav:`` dataset kinds: real CoIN-Bench / TextNav files on HM3D scenes.
+
+Episodes are read by :mod:`procompnav.sim.formats.coin` / :mod:`~procompnav.sim.formats.textnav`
+(world frame, z up). Those readers keep only the 2-D ground positions the z-up types hold, but
+habitat needs the 3-D (multi-floor) start, view points and distractors, so this loader re-reads
+the raw habitat positions and keeps them in ``episode.info["habitat"]`` (y-up), the form
+:class:`~procompnav.sim.habitat.adapter.HabitatSimulator` uses.
+
+Splits (paper Sec. 5.1; benchmarks doc §1, §3): ``coin:val_seen``, ``coin:val_seen_synonyms``,
+``coin:val_unseen``, ``textnav:val``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import os
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from procompnav.errors import DatasetError
+from procompnav.sim.formats.common import read_json_gz
+from procompnav.sim.types import Episode
+
+__all__ = [
+    "SCENES_DIR_ENV",
+    "SPLITS",
+    "kind_loader",
+    "load_habitat_dataset",
+    "parse_spec",
+    "raw_habitat_points",
+    "register",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Environment variable naming habitat's ``data/scene_datasets`` directory for registered loaders.
+SCENES_DIR_ENV = "PROCOMPNAV_SCENES_DIR"
+DEFAULT_SCENES_DIR = "data/scene_datasets"  # habitat-lab's default prefix (benchmarks doc §4)
+
+#: The paper's evaluation splits per benchmark (paper Sec. 5.1).
+SPLITS = {
+    "coin": ("val_seen", "val_seen_synonyms", "val_unseen"),
+    "textnav": ("val",),
+}
+
+
+def parse_spec(spec: str) -> tuple[str, str]:
+    """``"coin:val_seen"`` -> ``("coin", "val_seen")``.
+
+    Raises:
+        DatasetError: unknown benchmark or split (the message lists the valid specs).
+    """
+    kind, _, split = spec.partition(":")
+    valid = [f"{k}:{s}" for k, splits in SPLITS.items() for s in splits]
+    if kind not in SPLITS or split not in SPLITS[kind]:
+        raise DatasetError(f"unknown habitat dataset {spec!r}; choose one of {valid}")
+    return kind, split
+
+
+def _content_files(episodes_dir: Path, kind: str, split: str) -> list[Path]:
+    for base in (episodes_dir / split, episodes_dir):
+        top = base / (f"{split}_text.json.gz" if kind == "textnav" else f"{split}.json.gz")
+        if top.is_file():
+            return [top, *sorted((base / "content").glob("*.json.gz"))]
+    return []
+
+
+def _goal_for(doc: dict[str, Any], ep: dict[str, Any]) -> dict[str, Any] | None:
+    goals = doc.get("goals") or {}
+    scene = str(ep.get("scene_id", ""))
+    obj = ep.get("object_instance_id", ep.get("goal_object_id"))
+    name = os.path.basename(scene)
+    stem = name.removesuffix(".basis.glb").removesuffix(".glb")
+    for key in (f"{name}_{obj}", f"{stem}_{obj}"):
+        if key in goals:
+            g = goals[key]
+            return g[0] if isinstance(g, list) and g else g if isinstance(g, dict) else None
+    return None
+
+
+def raw_habitat_points(files: Iterable[Path]) -> dict[str, dict[str, Any]]:
+    """Episode id -> raw y-up habitat ``start_position``, ``start_rotation``, ``view_points``, ``distractors``."""
+    out: dict[str, dict[str, Any]] = {}
+    for path in files:
+        doc = read_json_gz(path)
+        if not isinstance(doc, dict):
+            continue
+        for ep in doc.get("episodes") or []:
+            goal = _goal_for(doc, ep) or {}
+            vps = [
+                vp["agent_state"]["position"] for vp in goal.get("view_points") or [] if "agent_state" in vp
+            ]
+            out[str(ep.get("episode_id"))] = {
+                "start_position": list(ep.get("start_position", [])),
+                "start_rotation": list(ep.get("start_rotation", [])),
+                "view_points": vps,
+                "distractors": [list(d) for d in goal.get("distractors") or []],
+            }
+    return out
+
+
+def load_habitat_dataset(
+    spec: str, episodes_dir: str | Path, scenes_dir: str | Path | None = None
+) -> list[Episode]:
+    """Read a real CoIN-Bench / TextNav split for the habitat adapter.
+
+    Args:
+        spec: ``coin:val_seen``, ``coin:val_seen_synonyms``, ``coin:val_unseen`` or ``textnav:val``.
+        episodes_dir: directory holding ``<split>/`` (e.g. ``data/datasets/CoIN-Bench``, or
+            ``data/datasets/instancenav`` for TextNav), or the split directory itself.
+        scenes_dir: habitat's ``data/scene_datasets``; when given, every episode's scene file must
+            exist under it (checked once per scene).
+
+    Returns:
+        Episodes with ``info["habitat"]`` holding the raw 3-D habitat positions.
+
+    Raises:
+        DatasetError: unknown spec, missing/malformed files, or a missing scene file.
+    """
+    kind, split = parse_spec(spec)
+    root = Path(episodes_dir)
+    if kind == "coin":
+        from procompnav.sim.formats.coin import read_coin
+
+        episodes = read_coin(root, split)
+    else:
+        from procompnav.sim.formats.textnav import read_textnav
+
+        episodes = read_textnav(root, split)
+    raw = raw_habitat_points(_content_files(root, kind, split))
+    out = []
+    for ep in episodes:
+        extra = raw.get(ep.episode_id)
+        if extra is None:
+            raise DatasetError(f"episode {ep.episode_id!r} of {spec} has no raw habitat entry under {root}")
+        out.append(dataclasses.replace(ep, info={**ep.info, "habitat": extra}))
+    if scenes_dir is not None:
+        base = Path(scenes_dir)
+        for scene in sorted({ep.scene_id for ep in out}):
+            path = Path(scene) if Path(scene).is_absolute() else base / scene
+            if not path.exists():
+                raise DatasetError(
+                    f"scene {path} (used by {spec}) does not exist; --scenes-dir must be habitat's "
+                    "data/scene_datasets holding hm3d/val/... (HM3D val scenes)"
+                )
+    logger.info("%s: %d episodes from %s", spec, len(out), root)
+    return out
+
+
+def _habitat_config(config: Any) -> Any:
+    """The :class:`HabitatConfig` inside ``config`` (itself, ``.habitat``, ``.sim.habitat``) or the default."""
+    from procompnav.sim.habitat.config import HabitatConfig
+
+    for candidate in (
+        config,
+        getattr(config, "habitat", None),
+        getattr(getattr(config, "sim", None), "habitat", None),
+    ):
+        if isinstance(candidate, HabitatConfig):
+            return candidate
+    return HabitatConfig()
+
+
+def kind_loader(kind: str) -> Callable[[str, Path | None, Path | None], Any]:
+    """A ``sim.datasets`` loader ``(rest, episodes_dir, cache_dir) -> Dataset`` for ``coin`` or ``textnav``.
+
+    ``cache_dir`` (the CLI's ``--scenes-dir``) or ``$PROCOMPNAV_SCENES_DIR`` is habitat's
+    ``data/scene_datasets``; the dataset's ``simulator_factory`` builds a :class:`HabitatSimulator`
+    from the ``HabitatConfig`` found in the config it is given (itself, ``.habitat``, ``.sim.habitat``).
+    """
+
+    def load(rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Any:
+        from procompnav.sim.datasets import Dataset
+
+        spec = f"{kind}:{rest}"
+        if episodes_dir is None:
+            raise DatasetError(
+                f"{spec} needs --episodes-dir: the downloaded "
+                f"{'CoIN-Bench (ftaioli/CoIN-Bench)' if kind == 'coin' else 'TextNav (val_text.json.gz + IIN content)'} files"
+            )
+        # the runner passes --scenes-dir as load_dataset's cache_dir: for habitat kinds it is HM3D's root
+        scenes = str(cache_dir) if cache_dir is not None else os.environ.get(SCENES_DIR_ENV)
+        episodes = load_habitat_dataset(spec, episodes_dir, scenes)
+        dataset = Dataset(
+            name=spec,
+            episodes=episodes,
+            scenes_dir=Path(scenes) if scenes else None,
+            info={"benchmark": kind, "split": rest, "simulator": "habitat"},
+        )
+
+        def make(config: Any) -> Any:
+            from procompnav.sim.habitat.adapter import HabitatSimulator
+
+            scenes_dir = dataset.scenes_dir or Path(DEFAULT_SCENES_DIR)
+            return HabitatSimulator(_habitat_config(config), scenes_dir=scenes_dir)
+
+        dataset.simulator_factory = make
+        return dataset
+
+    return load
+
+
+def register() -> bool:
+    """Register the ``coin`` and ``textnav`` kinds with :func:`procompnav.sim.datasets.register_dataset_kind`.
+
+    See :func:`kind_loader` for what the registered loaders do.
+
+    Returns:
+        Whether the registry was found.
+    """
+    try:
+        from procompnav.sim.datasets import register_dataset_kind
+    except ImportError:
+        return False
+    for prefix in SPLITS:
+        register_dataset_kind(prefix, kind_loader(prefix))
+    return True

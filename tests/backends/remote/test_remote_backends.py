@@ -1,0 +1,191 @@
+"""The LLM/VLM back-ends (proposer, captioner, verifier, reasoner, user) over a scripted server."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("httpx")
+
+from procompnav.backends import prompts  # noqa: E402
+from procompnav.backends.remote import (  # noqa: E402
+    LLMAttributeProposer,
+    LLMMatchingReasoner,
+    LLMTextGoalVerifier,
+    ProposerOptions,
+    VLMCaptioner,
+    VLMUser,
+)
+from procompnav.core.protocols import AttributeProposer, TextGoalVerifier, User  # noqa: E402
+from procompnav.core.types import Question  # noqa: E402
+from procompnav.errors import MalformedResponse  # noqa: E402
+
+TARGET = np.full((32, 32, 3), 200, np.uint8)
+
+
+def yes_no(attribute: str = "red handles") -> Question:
+    return Question(text=f"Does it have {attribute}?", kind="yes_no", category="cabinet", attribute=attribute)
+
+
+def user_text(body: dict) -> str:
+    return body["messages"][-1]["content"][-1]["text"]
+
+
+def test_paper_prompts_are_verbatim_fragments():
+    assert prompts.SHARED_PROPERTY_EXTRACTION.startswith("You are given a list of [{category}] descriptions.")
+    assert "Each property must be no more than 10 words." in prompts.SHARED_PROPERTY_EXTRACTION
+    assert "(use only: ['next to', 'on top of', 'under'])" in prompts.MULTI_VIEW_OBJECT_DESCRIPTION
+    assert prompts.TEXT_GOAL_MATCHING.endswith(
+        "Answer strictly with 'yes' or 'no'. Do not say anything else."
+    )
+
+
+def test_proposer_prompt_paper_default_and_reference_options(make_client, completion):
+    client, script, _ = make_client(
+        completion("1. brown wood\n2. Brown wood\nred"), completion("x"), completion("")
+    )
+    proposer = LLMAttributeProposer(client)
+    assert isinstance(proposer, AttributeProposer)
+    assert proposer.propose(["a brown cabinet", "a brown  tall cabinet"], "cabinet", ["red"]) == [
+        "brown wood"
+    ]
+    sent = script.bodies[0]["messages"][-1]["content"]
+    assert sent == prompts.SHARED_PROPERTY_EXTRACTION.format(
+        category="cabinet", descriptions="1. a brown cabinet\n2. a brown tall cabinet"
+    )
+    with_opts = LLMAttributeProposer(client, ProposerOptions(do_not_use_line=True, at_most_line=True))
+    with_opts.propose(["one cabinet"], "cabinet", ["red", "tall"])
+    sent = script.bodies[1]["messages"][-1]["content"]
+    assert "distinctive properties of this [cabinet]" in sent
+    assert sent.endswith("DO NOT USE the following properties: [red, tall]")
+    assert proposer.propose(["a", "b"], "cabinet", []) == []  # empty reply -> empty list, no default
+
+
+def test_textnav_goal_attributes_fall_back_to_the_goal_text(make_client, completion):
+    client, _, _ = make_client(completion("- white ceramic\n- next to a mirror"), completion("Format:"))
+    proposer = LLMAttributeProposer(client)
+    assert proposer.goal_attributes("A white sink. Next to a mirror.", "sink") == [
+        "white ceramic",
+        "next to a mirror",
+    ]
+    assert proposer.goal_attributes("A white  sink.", "sink") == ["A white sink."]
+
+
+def test_captioner_sends_collage_as_png_with_the_paper_prompt(make_client, completion):
+    client, script, _ = make_client(completion("A brown cabinet next to a lamp."), completion("  "))
+    cap = VLMCaptioner(client)
+    assert cap.describe(TARGET, [], "cabinet") == "A brown cabinet next to a lamp."
+    parts = script.bodies[0]["messages"][-1]["content"]
+    assert parts[0]["image_url"]["url"].startswith("data:image/png")
+    assert parts[1]["text"] == prompts.MULTI_VIEW_OBJECT_DESCRIPTION.format(category="cabinet")
+    with pytest.raises(MalformedResponse):
+        cap.describe(TARGET, [], "cabinet")
+
+
+def test_verifier_uses_logprobs_then_text_then_raises(make_client, completion):
+    client, script, _ = make_client(
+        completion("No", top=[("No", 0.3), ("Yes", 0.6)]),
+        completion("Yes, same object."),
+        completion("Maybe"),
+        completion("Unclear"),
+    )
+    verifier = LLMTextGoalVerifier(client, parse_retries=1)
+    assert isinstance(verifier, TextGoalVerifier)
+    assert verifier.verify("a white sink", "a white basin", "sink") is True
+    assert verifier.last_p_yes == pytest.approx(2 / 3)
+    assert script.bodies[0]["top_logprobs"] == 20
+    assert "Description A (reference): a white sink" in script.bodies[0]["messages"][-1]["content"]
+    assert verifier.verify("a", "b", "sink") is True
+    with pytest.raises(MalformedResponse):
+        verifier.verify("a", "b", "sink")
+
+
+def test_reasoner_shares_one_call_for_score_and_question(make_client, completion):
+    client, script, _ = make_client(
+        completion("SCORE: 6\nQUESTION: What colour is it?"),
+        completion("SCORE: 4\nQUESTION: Is it tall?"),
+        completion("The cabinet is brown and tall."),
+        completion("QUESTION: Where is it?"),
+    )
+    reasoner = LLMMatchingReasoner(client)
+    assert reasoner.score("d", "it is brown", "cabinet") == 6.0
+    assert reasoner.question("d", "it is brown", "cabinet") == "What colour is it?"
+    assert len(script.requests) == 1
+    assert reasoner.score("d", "", "cabinet") == -1.0  # no facts -> -1 by definition
+    assert "(nothing yet)" in script.bodies[1]["messages"][-1]["content"]
+    assert (
+        reasoner.update_facts("it is brown", "Is it tall?", "Yes", "cabinet")
+        == "The cabinet is brown and tall."
+    )
+    assert reasoner.open_question("d", "", "cabinet") == "Where is it?"
+
+
+def test_reasoner_unparseable_reply_raises(make_client, completion):
+    client, script, _ = make_client(completion("I think so"), completion("still nothing"))
+    with pytest.raises(MalformedResponse):
+        LLMMatchingReasoner(client, parse_retries=1).score("d", "facts", "cabinet")
+    assert len(script.requests) == 2
+
+
+@pytest.mark.parametrize(
+    ("reply", "value"),
+    [
+        ({"text": "Yes, it does.", "top": None}, True),
+        ({"text": "no.", "top": None}, False),
+        ({"text": "Yes", "top": [("Yes", 0.3), ("No", 0.6)]}, False),
+    ],
+)
+def test_user_answers_yes_no_with_rl_from_usage(make_client, completion, reply, value):
+    client, script, _ = make_client(completion(reply["text"], top=reply["top"], completion_tokens=3))
+    user = VLMUser(client, TARGET)
+    assert isinstance(user, User)
+    answer = user.answer(yes_no())
+    assert answer.value is value and answer.tokens == 3 and answer.error is None
+    body = script.bodies[0]
+    assert user_text(body) == prompts.USER_YES_NO_QUESTION.format(category="cabinet", attribute="red handles")
+    assert body["messages"][-1]["content"][0]["image_url"]["url"].startswith("data:image/jpeg")
+    assert body["top_logprobs"] == 3
+
+
+def test_user_retries_unparseable_then_reports_error_never_yes(make_client, completion):
+    client, script, _ = make_client(*[completion("I am not sure", completion_tokens=5)] * 4)
+    answer = VLMUser(client, TARGET).answer(yes_no())
+    assert answer.value is None and answer.error and answer.tokens == 0
+    assert len(script.requests) == 4  # 1 + 3 retries (reference §1.20)
+
+
+def test_user_recovers_after_one_unparseable_reply(make_client, completion):
+    client, _, _ = make_client(completion("Hmm", completion_tokens=9), completion("No", completion_tokens=1))
+    answer = VLMUser(client, TARGET).answer(yes_no())
+    assert answer.value is False and answer.tokens == 1  # failed attempt adds nothing to RL
+
+
+def test_user_server_failure_becomes_error_answer(make_client):
+    client, _, _ = make_client(500, 500, max_retries=1)
+    answer = VLMUser(client, TARGET).answer(yes_no())
+    assert answer.value is None and "BackendError" in answer.error
+
+
+def test_user_open_answer_and_word_count_without_usage(make_client, completion):
+    client, script, _ = make_client(completion("It is dark brown.", completion_tokens=None))
+    answer = VLMUser(client, TARGET).answer(
+        Question(text="What colour is it?", kind="open", category="cabinet")
+    )
+    assert answer.text == "It is dark brown." and answer.value is None and answer.tokens == 4
+    assert "Question: What colour is it?" in user_text(script.bodies[0])
+
+
+def test_user_renders_target_lazily_once(make_client, completion):
+    calls = []
+
+    class Renderer:
+        def render_target_image(self, episode, width=512, height=512):
+            calls.append((episode, width, height))
+            return np.zeros((height, width, 3), np.uint8)
+
+    client, _, _ = make_client(completion("yes"), completion("no"))
+    user = VLMUser.for_episode(client, Renderer(), "ep-1", size=64)
+    assert calls == []
+    user.answer(yes_no())
+    user.answer(yes_no("tall"))
+    assert calls == [("ep-1", 64, 64)]
