@@ -1,12 +1,251 @@
-"""Configuration: Which model back-end fills each seam, and their settings."""
+"""Configuration: which model back-end fills each seam, and their settings.
+
+Each seam is filled by a short name from :data:`IMPLEMENTATIONS` (``"offline"``, ``"llm"``,
+``"nli"``, ...) or by any ``"my.module:MyClass"`` string, which plugs in your own model (see
+:mod:`procompnav.backends.factory`). The default is the embedded world's offline stand-ins; the
+paper configuration (Sec. 5.1) is ``zero_shot`` / ``vlm`` / ``llm`` / ``nli`` / ``minilm`` /
+``dinov2`` / ``itm``, with the servers and model ids in :class:`RemoteSettings`.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, field
 
-__all__ = ["ModelsConfig"]
+from procompnav.backends.hf.config import (
+    DetectorConfig,
+    ImageEmbedderConfig,
+    NLIConfig,
+    TextEmbedderConfig,
+    ValueScorerConfig,
+)
+from procompnav.backends.remote.config import ChatEndpointConfig
+from procompnav.cfg import check_choice, check_positive, check_range
+from procompnav.errors import ConfigError
+
+__all__ = ["IMPLEMENTATIONS", "SEAMS", "ModelsConfig", "OfflineNoise", "OfflineSettings", "RemoteSettings"]
+
+#: seam → name → "module:Class". A plain table: the factory imports the class only when asked for.
+IMPLEMENTATIONS: dict[str, dict[str, str]] = {
+    "detector": {
+        "ground_truth": "procompnav.backends.offline.detector:GroundTruthDetector",
+        "zero_shot": "procompnav.backends.hf.detector:ZeroShotDetector",
+    },
+    "captioner": {
+        "scene_graph": "procompnav.backends.offline.captioner:SceneGraphCaptioner",
+        "vlm": "procompnav.backends.remote.llm:VLMCaptioner",
+    },
+    "proposer": {
+        "offline": "procompnav.backends.offline.proposer:OfflineAttributeProposer",
+        "llm": "procompnav.backends.remote.llm:LLMAttributeProposer",
+    },
+    "entailment": {
+        "offline": "procompnav.backends.offline.entailment:FactEntailmentModel",
+        "nli": "procompnav.backends.hf.nli:TransformersNLI",
+    },
+    "text_embedder": {
+        "hashing": "procompnav.backends.offline.embedders:HashingTextEmbedder",
+        "wordllama": "procompnav.backends.offline.embedders:WordLlamaEmbedder",
+        "minilm": "procompnav.backends.hf.embedders:SentenceTransformerEmbedder",
+    },
+    "image_embedder": {
+        "color_layout": "procompnav.backends.offline.embedders:ColorLayoutImageEmbedder",
+        "dinov2": "procompnav.backends.hf.embedders:DinoV2Embedder",
+    },
+    "value_scorer": {
+        "none": "",  # no image-text matching: the explorer ranks frontiers without a value map
+        "itm": "procompnav.backends.hf.value:ITMValueScorer",  # BLIP-2 ITM (reference §3.2)
+        "clip": "procompnav.backends.hf.value:ITMValueScorer",  # same class, CLIP model (kind="clip")
+    },
+    "reasoner": {
+        "offline": "procompnav.backends.offline.reasoner:OfflineMatchingReasoner",
+        "llm": "procompnav.backends.remote.llm:LLMMatchingReasoner",
+    },
+    "verifier": {
+        "offline": "procompnav.backends.offline.verifier:OfflineTextGoalVerifier",
+        "llm": "procompnav.backends.remote.llm:LLMTextGoalVerifier",
+    },
+}
+SEAMS: tuple[str, ...] = tuple(IMPLEMENTATIONS)
+
+_CLASS_PATH = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*$")
+_OWN_SLOTS = ("color", "shape", "material", "size", "room")
+
+
+def check_implementation(seam: str, value: str) -> None:
+    """Accept a name of :data:`IMPLEMENTATIONS` for ``seam`` or a ``"package.module:Class"`` path."""
+    if ":" in value:
+        if not _CLASS_PATH.match(value):
+            raise ConfigError(f"{seam}={value!r} is not a class path; write it as 'package.module:ClassName'")
+        return
+    check_choice(seam, value, list(IMPLEMENTATIONS[seam]) + ["<package.module:ClassName>"])
+
+
+@dataclass(frozen=True)
+class OfflineNoise:
+    """Seeded noise of the embedded world's offline models (all off by default), for robustness studies.
+
+    Attributes:
+        detector_miss_rate: probability a visible target-category instance is not detected.
+        detector_false_positive_rate: probability per frame of one false detection (another
+            object's mask labelled as the queried category).
+        detector_partial_rate: probability a detection's mask covers only half of the object.
+        caption_omit_rate: probability each fact is left out of a description.
+        caption_hallucination_rate: probability a description names one nearby object that is not there.
+        caption_color_confusion_rate: probability each colour is said as a confusable one (red → orange).
+        entailment_flip_rate: probability an entailment verdict is replaced by another.
+        entailment_logit_noise: std of Gaussian noise on each NLI logit.
+        reasoner_score_noise: std of Gaussian noise on each matching score (0-10 scale).
+    """
+
+    detector_miss_rate: float = 0.0
+    detector_false_positive_rate: float = 0.0
+    detector_partial_rate: float = 0.0
+    caption_omit_rate: float = 0.0
+    caption_hallucination_rate: float = 0.0
+    caption_color_confusion_rate: float = 0.0
+    entailment_flip_rate: float = 0.0
+    entailment_logit_noise: float = 0.0
+    reasoner_score_noise: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in (
+            "detector_miss_rate",
+            "detector_false_positive_rate",
+            "detector_partial_rate",
+            "caption_omit_rate",
+            "caption_hallucination_rate",
+            "caption_color_confusion_rate",
+            "entailment_flip_rate",
+        ):
+            check_range(name, getattr(self, name), 0.0, 1.0)
+        check_range("entailment_logit_noise", self.entailment_logit_noise, 0.0, 100.0)
+        check_range("reasoner_score_noise", self.reasoner_score_noise, 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class OfflineSettings:
+    """Settings of the offline models that are not noise.
+
+    Attributes:
+        detector_min_area_frac: smallest detected instance, as a fraction of the frame.
+        detector_max_range_m: farthest median depth of a detection (reference §3.11: depth 0-5 m).
+        detector_min_component_px: mask pieces smaller than this are dropped.
+        caption_attributes: own slots a description states: the App. H prompt's colour and shape
+            plus material (ProcHouse draws it visibly); ``[color, shape]`` is the prompt literally.
+        caption_min_visible_px: pixels a neighbour must cover in a view to be mentioned.
+        entailment_margin: logit margin; σ(3.5) ≈ 0.97 entailed, ≈ 0.03 otherwise.
+        proposer_max_attributes: attributes per proposal (paper App. H / reference §1.6: 10).
+        verifier_min_overlap: net share of goal facts a TextNav candidate must state (strictly more).
+        hashing_dim: size of the hashing text embedding.
+        wordllama_dim: WordLlama embedding size (64, 128 or 256).
+        image_grid: cells per side of the colour-layout image descriptor.
+    """
+
+    detector_min_area_frac: float = 0.002
+    detector_max_range_m: float = 5.0  # reference §3.11
+    detector_min_component_px: int = 4
+    # paper App. H prompt: "use only: color, shape"; + material, drawn visibly by ProcHouse (captioner docs)
+    caption_attributes: tuple[str, ...] = ("color", "shape", "material")
+    caption_min_visible_px: int = 20
+    entailment_margin: float = 3.5
+    proposer_max_attributes: int = 10  # paper App. H, reference §1.6
+    verifier_min_overlap: float = 0.5
+    hashing_dim: int = 512
+    wordllama_dim: int = 256
+    image_grid: int = 4
+
+    def __post_init__(self) -> None:
+        check_range("detector_min_area_frac", self.detector_min_area_frac, 0.0, 1.0)
+        check_positive("detector_max_range_m", self.detector_max_range_m)
+        check_range("detector_min_component_px", self.detector_min_component_px, 1, None)
+        for slot in self.caption_attributes:
+            check_choice("caption_attributes[]", slot, _OWN_SLOTS)
+        check_range("caption_min_visible_px", self.caption_min_visible_px, 1, None)
+        check_positive("entailment_margin", self.entailment_margin)
+        check_range("proposer_max_attributes", self.proposer_max_attributes, 1, 100)
+        check_range("verifier_min_overlap", self.verifier_min_overlap, -1.0, 1.0)
+        check_range("hashing_dim", self.hashing_dim, 8, 1 << 20)
+        check_choice("wordllama_dim", self.wordllama_dim, (64, 128, 256))
+        check_range("image_grid", self.image_grid, 1, 32)
+
+
+@dataclass(frozen=True)
+class RemoteSettings:
+    """The paper configuration's servers and model ids (paper Sec. 5.1; reference §0).
+
+    Attributes:
+        llm: the OpenAI-compatible server of the text LLM (proposer, reasoner, verifier).
+        vlm: the server of the captioning MLLM; ``None`` = the same as ``llm`` (reference §0.1:
+            one Qwen3-VL-8B server is LLM, MLLM and user simulator).
+        nli: the NLI model (reference §0.3: DeBERTa-v3-large mnli-fever-anli-ling-wanli, bf16, batch 16).
+        text_embedder: sentence-transformers model (reference §0.3: all-MiniLM-L6-v2).
+        image_embedder: DINOv2 model (reference §0.3: dinov2-large).
+        detector: zero-shot detector and thresholds (reference §2.1: box 0.35, text 0.25, conf 0.45).
+        value_scorer: image-text matching model (reference §3.2: BLIP-2 ITM).
+    """
+
+    llm: ChatEndpointConfig = field(default_factory=ChatEndpointConfig)
+    vlm: ChatEndpointConfig | None = None
+    nli: NLIConfig = field(default_factory=NLIConfig)
+    text_embedder: TextEmbedderConfig = field(default_factory=TextEmbedderConfig)
+    image_embedder: ImageEmbedderConfig = field(default_factory=ImageEmbedderConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    value_scorer: ValueScorerConfig = field(default_factory=ValueScorerConfig)
 
 
 @dataclass(frozen=True)
 class ModelsConfig:
-    """Which model back-end fills each seam, and their settings. Owner: the backends package. Add validated fields with comments citing the paper."""
+    """Which model back-end fills each seam, and their settings.
+
+    Attributes:
+        detector: ``ground_truth`` (embedded world) | ``zero_shot`` (GroundingDINO/OWLv2) | "module:Class".
+        captioner: ``scene_graph`` | ``vlm`` (App. H multi-view prompt) | "module:Class".
+        proposer: ``offline`` | ``llm`` (App. H shared-property prompt) | "module:Class".
+        entailment: ``offline`` | ``nli`` (App. C) | "module:Class".
+        text_embedder: ``hashing`` | ``wordllama`` | ``minilm`` (Sec. 4.3.1) | "module:Class".
+        image_embedder: ``color_layout`` | ``dinov2`` (App. B) | "module:Class".
+        value_scorer: ``none`` | ``itm`` (BLIP-2, App. E) | ``clip`` | "module:Class".
+        reasoner: ``offline`` | ``llm`` (AIUTA-style baselines) | "module:Class".
+        verifier: ``offline`` | ``llm`` (App. H text-goal matching) | "module:Class".
+        seed: seed of every offline model's wording and noise.
+        noise: the offline models' noise knobs.
+        offline: the offline models' other settings.
+        remote: the paper configuration's servers and models.
+    """
+
+    detector: str = "ground_truth"
+    captioner: str = "scene_graph"
+    proposer: str = "offline"
+    entailment: str = "offline"
+    text_embedder: str = "hashing"
+    image_embedder: str = "color_layout"
+    value_scorer: str = "none"
+    reasoner: str = "offline"
+    verifier: str = "offline"
+    seed: int = 0
+    noise: OfflineNoise = field(default_factory=OfflineNoise)
+    offline: OfflineSettings = field(default_factory=OfflineSettings)
+    remote: RemoteSettings = field(default_factory=RemoteSettings)
+
+    def __post_init__(self) -> None:
+        for seam in SEAMS:
+            check_implementation(seam, getattr(self, seam))
+        check_range("seed", self.seed, 0, 2**63 - 1)
+
+    @classmethod
+    def paper(cls, **overrides: object) -> ModelsConfig:
+        """The paper configuration's models (Sec. 5.1): served Qwen3-VL, DeBERTa NLI, MiniLM, DINOv2."""
+        names = dict(
+            detector="zero_shot",
+            captioner="vlm",
+            proposer="llm",
+            entailment="nli",
+            text_embedder="minilm",
+            image_embedder="dinov2",
+            value_scorer="itm",
+            reasoner="llm",
+            verifier="llm",
+        )
+        names.update(overrides)  # type: ignore[arg-type]
+        return cls(**names)  # type: ignore[arg-type]

@@ -1,0 +1,296 @@
+"""Build the model behind each seam from :class:`~procompnav.backends.config.ModelsConfig`, lazily.
+
+A seam's name resolves through the plain table :data:`~procompnav.backends.config.IMPLEMENTATIONS`
+to a ``"module:Class"`` string, or is such a string itself (your own model). The class is imported
+only then, so the base install never imports torch or httpx. Built-in classes get their settings
+from the config (the offline ones their seed, noise and settings; the remote ones a chat client
+on ``remote.llm``; the in-process ones their ``remote.<seam>`` block). A class of your own is built
+with ``Class.from_models_config(cfg, seed)`` if it defines that classmethod, else with ``Class()``.
+
+Example:
+    >>> from procompnav.backends import ModelsConfig, make_entailment
+    >>> model = make_entailment(ModelsConfig())
+    >>> type(model).__name__
+    'FactEntailmentModel'
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from procompnav.backends.config import IMPLEMENTATIONS, SEAMS, ModelsConfig, check_implementation
+from procompnav.backends.protocols import (
+    AttributeProposer,
+    Captioner,
+    Detector,
+    EntailmentModel,
+    ImageEmbedder,
+    MatchingReasoner,
+    SceneAware,
+    TextEmbedder,
+    TextGoalVerifier,
+    ValueScorer,
+)
+from procompnav.errors import ConfigError, DependencyNotInstalled
+from procompnav.sim.scenegraph import SceneGraph
+
+__all__ = [
+    "Models",
+    "load_class",
+    "make_captioner",
+    "make_detector",
+    "make_entailment",
+    "make_image_embedder",
+    "make_models",
+    "make_proposer",
+    "make_reasoner",
+    "make_text_embedder",
+    "make_value_scorer",
+    "make_verifier",
+    "resolve",
+    "set_scene_all",
+]
+
+logger = logging.getLogger(__name__)
+
+Seed = int | np.random.Generator | None
+
+# extras that provide the third-party modules of the built-in implementations (for the pip hint)
+_EXTRA_OF_MODULE = {
+    "torch": "models",
+    "transformers": "models",
+    "sentence_transformers": "models",
+    "httpx": "llm",
+    "openai": "llm",
+    "wordllama": "wordllama",
+    "tokenizers": "wordllama",
+    "safetensors": "wordllama",
+}
+
+
+def to_seed(seed: Seed, default: int = 0) -> int:
+    """An integer seed from an int, a generator (one draw) or ``None`` (``default``)."""
+    if seed is None:
+        return int(default)
+    if isinstance(seed, np.random.Generator):
+        return int(seed.integers(0, 2**31 - 1))
+    return int(seed)
+
+
+def resolve(seam: str, name: str) -> str:
+    """The ``"module:Class"`` path of ``name`` for ``seam`` (a path is returned as it is).
+
+    Raises:
+        ConfigError: an unknown seam, or a name that is neither listed nor a class path.
+    """
+    if seam not in IMPLEMENTATIONS:
+        raise ConfigError(f"unknown model seam {seam!r}; seams: {list(SEAMS)}")
+    check_implementation(seam, name)
+    return name if ":" in name else IMPLEMENTATIONS[seam][name]
+
+
+def load_class(path: str) -> type:
+    """Import ``"package.module:Class"`` and return the class.
+
+    Raises:
+        DependencyNotInstalled: the module (or a package it needs) is not installed; the message
+            says which extra to install.
+        ConfigError: the path is malformed or the module has no such attribute.
+    """
+    module_name, _, attr = path.partition(":")
+    if not module_name or not attr:
+        raise ConfigError(f"{path!r} is not a class path; write it as 'package.module:ClassName'")
+    try:
+        module = importlib.import_module(module_name)
+    except DependencyNotInstalled:
+        raise
+    except ImportError as exc:
+        missing = (exc.name or module_name).split(".")[0]
+        if module_name.startswith("procompnav.") and missing != "procompnav":
+            extra = _EXTRA_OF_MODULE.get(missing, "models")
+            raise DependencyNotInstalled(
+                f"{path} needs the optional package '{missing}', which is not installed. "
+                f'Install it with: pip install "procompnav[{extra}]"'
+            ) from exc
+        raise ConfigError(f"cannot import module {module_name!r} of {path!r}: {exc}") from exc
+    obj: Any = module
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise ConfigError(f"module {module_name!r} has no attribute {attr!r} (from {path!r})")
+        obj = getattr(obj, part)
+    if not isinstance(obj, type):
+        raise ConfigError(f"{path!r} is not a class")
+    return obj
+
+
+def _chat_client(endpoint: Any) -> Any:
+    from procompnav.backends.remote.chat import ChatClient
+
+    return ChatClient(endpoint)
+
+
+def _offline_kwargs(seam: str, cfg: ModelsConfig, seed: int) -> dict[str, Any]:
+    n, o = cfg.noise, cfg.offline
+    table: dict[str, dict[str, Any]] = {
+        "detector": dict(
+            seed=seed,
+            min_area_frac=o.detector_min_area_frac,
+            max_range_m=o.detector_max_range_m,
+            min_component_px=o.detector_min_component_px,
+            miss_rate=n.detector_miss_rate,
+            false_positive_rate=n.detector_false_positive_rate,
+            partial_rate=n.detector_partial_rate,
+        ),
+        "captioner": dict(
+            seed=seed,
+            attributes=o.caption_attributes,
+            min_visible_px=o.caption_min_visible_px,
+            omit_rate=n.caption_omit_rate,
+            hallucination_rate=n.caption_hallucination_rate,
+            color_confusion_rate=n.caption_color_confusion_rate,
+        ),
+        "proposer": dict(max_attributes=o.proposer_max_attributes),
+        "entailment": dict(
+            seed=seed,
+            margin=o.entailment_margin,
+            flip_rate=n.entailment_flip_rate,
+            logit_noise=n.entailment_logit_noise,
+        ),
+        "reasoner": dict(seed=seed, score_noise=n.reasoner_score_noise),
+        "verifier": dict(min_overlap=o.verifier_min_overlap),
+    }
+    return table.get(seam, {})
+
+
+def _build(seam: str, cfg: ModelsConfig, seed: Seed) -> Any:
+    name = getattr(cfg, seam)
+    path = resolve(seam, name)
+    if not path:
+        return None
+    cls = load_class(path)
+    s = to_seed(seed, cfg.seed)
+    if ":" in name:  # the user's own class
+        factory = getattr(cls, "from_models_config", None)
+        return factory(cfg, s) if callable(factory) else cls()
+    r = cfg.remote
+    builders: dict[str, Callable[[], Any]] = {
+        "ground_truth": lambda: cls(**_offline_kwargs(seam, cfg, s)),
+        "scene_graph": lambda: cls(**_offline_kwargs(seam, cfg, s)),
+        "offline": lambda: cls(**_offline_kwargs(seam, cfg, s)),
+        "hashing": lambda: cls(dim=cfg.offline.hashing_dim, seed=s),
+        "wordllama": lambda: cls(dim=cfg.offline.wordllama_dim),
+        "color_layout": lambda: cls(grid=cfg.offline.image_grid),
+        "zero_shot": lambda: cls(r.detector),
+        "vlm": lambda: cls(_chat_client(r.vlm or r.llm)),
+        "llm": lambda: cls(_chat_client(r.llm)),
+        "nli": lambda: cls(r.nli),
+        "minilm": lambda: cls(r.text_embedder),
+        "dinov2": lambda: cls(r.image_embedder),
+        "itm": lambda: cls(r.value_scorer),
+        "clip": lambda: cls(replace(r.value_scorer, kind="clip")),
+    }
+    model = builders[name]()
+    logger.debug("models.%s = %s (%s)", seam, name, path)
+    return model
+
+
+def make_detector(cfg: ModelsConfig, seed: Seed = None) -> Detector:
+    """The detector of ``cfg.detector`` (seed default: ``cfg.seed``; a Generator gives one draw)."""
+    return _build("detector", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_captioner(cfg: ModelsConfig, seed: Seed = None) -> Captioner:
+    """The multi-view captioner of ``cfg.captioner``."""
+    return _build("captioner", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_proposer(cfg: ModelsConfig, seed: Seed = None) -> AttributeProposer:
+    """The attribute proposer of ``cfg.proposer``."""
+    return _build("proposer", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_entailment(cfg: ModelsConfig, seed: Seed = None) -> EntailmentModel:
+    """The entailment (NLI) model of ``cfg.entailment``."""
+    return _build("entailment", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_text_embedder(cfg: ModelsConfig, seed: Seed = None) -> TextEmbedder:
+    """The text embedder of ``cfg.text_embedder``."""
+    return _build("text_embedder", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_image_embedder(cfg: ModelsConfig, seed: Seed = None) -> ImageEmbedder:
+    """The image embedder of ``cfg.image_embedder``."""
+    return _build("image_embedder", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_value_scorer(cfg: ModelsConfig, seed: Seed = None) -> ValueScorer | None:
+    """The value-map scorer of ``cfg.value_scorer``; ``None`` for ``"none"``."""
+    return _build("value_scorer", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_reasoner(cfg: ModelsConfig, seed: Seed = None) -> MatchingReasoner:
+    """The matching reasoner of ``cfg.reasoner`` (AIUTA-style and pooled baselines)."""
+    return _build("reasoner", cfg, seed)  # type: ignore[no-any-return]
+
+
+def make_verifier(cfg: ModelsConfig, seed: Seed = None) -> TextGoalVerifier:
+    """The TextNav text-goal verifier of ``cfg.verifier``."""
+    return _build("verifier", cfg, seed)  # type: ignore[no-any-return]
+
+
+@dataclass(frozen=True, eq=False)
+class Models:
+    """One model per seam, as built by :func:`make_models` (``None`` where a seam was not built)."""
+
+    detector: Detector | None = None
+    captioner: Captioner | None = None
+    proposer: AttributeProposer | None = None
+    entailment: EntailmentModel | None = None
+    text_embedder: TextEmbedder | None = None
+    image_embedder: ImageEmbedder | None = None
+    value_scorer: ValueScorer | None = None
+    reasoner: MatchingReasoner | None = None
+    verifier: TextGoalVerifier | None = None
+
+    def all(self) -> list[object]:
+        """Every model that was built."""
+        return [m for m in (getattr(self, s) for s in SEAMS) if m is not None]
+
+    def set_scene(self, scene: SceneGraph) -> int:
+        """Forward ``scene`` to the scene-aware models; returns how many took it."""
+        return set_scene_all(self.all(), scene)
+
+
+def make_models(cfg: ModelsConfig, seed: Seed = None, seams: Iterable[str] | None = None) -> Models:
+    """Build every seam's model (or only ``seams``; the others are ``None``)."""
+    wanted = set(SEAMS if seams is None else seams)
+    unknown = wanted - set(SEAMS)
+    if unknown:
+        raise ConfigError(f"unknown model seams {sorted(unknown)}; seams: {list(SEAMS)}")
+    s = to_seed(seed, cfg.seed)
+    return Models(**{seam: (_build(seam, cfg, s) if seam in wanted else None) for seam in SEAMS})
+
+
+def set_scene_all(objects: Iterable[object], scene: SceneGraph) -> int:
+    """Call ``set_scene(scene)`` on every object that is :class:`SceneAware`; returns how many.
+
+    The runner calls this at every episode start in a world with a scene graph, so the offline
+    stand-ins read the right ground truth; real models do not implement ``set_scene`` and are skipped.
+    """
+    count = 0
+    seen: set[int] = set()
+    for obj in objects:
+        if obj is None or id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, SceneAware):
+            obj.set_scene(scene)
+            count += 1
+    return count

@@ -1,0 +1,79 @@
+import pytest
+
+from procompnav.backends.offline.language import parse_description
+from procompnav.backends.offline.oracle import OracleKnowledge
+from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
+
+
+@pytest.mark.parametrize(
+    "attribute,truth",
+    [
+        ("red color", True),
+        ("red", True),
+        ("wooden", True),
+        ("large", True),
+        ("rectangular shape", True),
+        ("in the kitchen", True),
+        ("blue box nearby", True),
+        ("a box on top", True),
+        ("a blue square box on top", True),
+        ("a lamp next to it", True),
+        ("a rug under it", True),
+        ("red and wooden", True),
+        ("blue", False),
+        ("metal", False),
+        ("small", False),
+        ("a tv on top", False),
+        ("red box nearby", False),
+        ("a lamp on top", False),
+        ("in the bedroom", False),
+        ("red and metal", False),
+        ("looks nice", False),
+        ("no tv on top", True),
+        ("nothing on top", False),
+        ("not blue", True),
+    ],
+)
+def test_holds_is_the_closed_world_truth(scene, attribute, truth):
+    assert OracleKnowledge(scene, 1).holds(attribute) is truth
+
+
+def test_the_other_cabinet(scene):
+    o = OracleKnowledge(scene, 6)
+    assert o.holds("a yellow vase on top") and not o.holds("a box on top") and not o.holds("lamp nearby")
+
+
+def test_answer_open_is_truthful_and_parseable(scene):
+    o = OracleKnowledge(scene, 1)
+    assert o.answer_open("What colour is the cabinet?") == "It is red."
+    assert o.answer_open("What is it made of?") == "It is made of wood."
+    assert o.answer_open("What is on top of the cabinet?") == "There is a blue square box on top of it."
+    assert o.answer_open("What is under it?") == "There is a gray long rug under it."
+    six = OracleKnowledge(scene, 6)
+    assert six.answer_open("What is next to it?") == "There is nothing next to it."
+    assert six.answer_open("Which room is it in?") == "It is in the kitchen."
+    both = o.answer_open("What color and shape is it, and what is next to it?")
+    assert both == "It is red and rectangular, with a white tall lamp next to it."
+    for q in ("What is around it?", "Tell me about it.", "How big is it?"):
+        answer = o.answer_open(q)
+        assert answer.endswith(".") and answer.count(".") == 1
+        facts = parse_description(answer, "cabinet")
+        assert not facts.empty
+        for claim_fact in facts.nearby:
+            assert claim_fact in o.facts.nearby
+
+
+def test_description_holds_every_fact(scene):
+    o = OracleKnowledge(scene, 1)
+    assert parse_description(o.description(), "cabinet") == o.facts
+
+
+def test_reasoner_reads_the_oracle_answers(scene):
+    o, r = OracleKnowledge(scene, 1), OfflineMatchingReasoner()
+    facts = ""
+    for _ in range(4):
+        q = r.question(o.description(), facts, "cabinet")
+        facts = r.update_facts(facts, q, o.answer_open(q), "cabinet")
+    known = parse_description(facts, "cabinet")
+    assert known.get("color") == "red" and len(known.nearby) == 3
+    assert r.score(o.description(), facts, "cabinet") == 10.0
