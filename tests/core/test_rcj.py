@@ -175,8 +175,9 @@ def test_no_attributes_tries_whole_pool_then_forces():
     res = RecursiveComparativeJudgment(RCJConfig(), proposer, nli).run(
         fig5_candidates(), "dresser", TruthfulUser(FIG5_TRUTH[1])
     )
-    assert res.status == "forced_choice" and res.forced and res.reason == "no attribute proposed"
-    assert [len(c) for c in proposer.calls] == [2, 5]  # G_c first, then the whole pool
+    assert res.status == "forced_choice" and res.forced and res.reason == "no discriminative attribute"
+    # G_c first, then the whole pool, then each single candidate (distinctive attributes)
+    assert [len(c) for c in proposer.calls] == [2, 5, 1, 1, 1, 1, 1]
     pool_proposer = ScriptedProposer({frozenset(DESCS): ["red box nearby"]})
     res2 = RecursiveComparativeJudgment(RCJConfig(question_budget=1), pool_proposer, nli).run(
         fig5_candidates(), "dresser", TruthfulUser(FIG5_TRUTH[1])
@@ -209,9 +210,8 @@ def test_rounds_are_bounded():
             return [f"attribute {self.n}"]
 
     user = TruthfulUser(frozenset({f"attribute {k}" for k in range(100)}))  # always Yes
-    res = RecursiveComparativeJudgment(RCJConfig(question_budget=100, max_rounds=3), Fresh(), nli).run(
-        fig5_candidates(), "dresser", user
-    )
+    cfg = RCJConfig(question_budget=100, max_rounds=3, min_contrast=-1.0)  # ask degenerate splits too
+    res = RecursiveComparativeJudgment(cfg, Fresh(), nli).run(fig5_candidates(), "dresser", user)
     assert len(res.rounds) == 3 and res.forced and res.reason == "max_rounds reached"
 
 
@@ -226,7 +226,8 @@ def shared_models(order):
 
 def test_paper_mode_degenerate_no_means_target_not_in_pool_then_pre_prunes():
     proposer, nli = shared_models(["dresser"])
-    rcj = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
+    # min_contrast=-1: ask the argmax whatever its contrast, as the paper's formula alone does
+    rcj = RecursiveComparativeJudgment(RCJConfig(min_contrast=-1.0), proposer, nli)
     res = rcj.run(fig5_candidates()[:4], "dresser", TruthfulUser(frozenset()))  # a user who says No
     r = res.rounds[0]
     assert r.refinement_outcome == OUTCOME_DEGENERATE_KEPT and r.refined_remainder == ()
@@ -247,7 +248,7 @@ def test_paper_mode_degenerate_no_means_target_not_in_pool_then_pre_prunes():
 
 def test_paper_mode_degenerate_yes_makes_no_progress():
     proposer, nli = shared_models(["dresser"])
-    res = RecursiveComparativeJudgment(RCJConfig(), proposer, nli).run(
+    res = RecursiveComparativeJudgment(RCJConfig(min_contrast=-1.0), proposer, nli).run(
         fig5_candidates(), "dresser", TruthfulUser(frozenset({"dresser"}))
     )
     assert res.rounds[0].pruned_pool == (1, 2, 3, 4, 5) and res.rounds[0].note == "no progress"
@@ -381,3 +382,51 @@ def test_paper_hypothesis_wording_reaches_the_nli_model():
         fig5_candidates(), "dresser", TruthfulUser(frozenset())
     )
     assert seen and all(h.startswith("the instance has attribute ") for h in seen)
+
+
+def test_attribute_without_contrast_is_not_asked_distinctive_one_is():
+    # G_c = {0, 1} (identical embeddings) shares only "white", which candidate 2 has too: asking it
+    # would prune nothing. The driver asks a distinctive attribute of a single candidate instead.
+    from rcj_stubs import FactEntailment, SharedProposer, make_candidates, truth_of
+
+    sets = [
+        frozenset({"white", "lamp on top"}),
+        frozenset({"white", "plant"}),
+        frozenset({"white", "red box"}),
+    ]
+    vocab = ["white", "tall"]
+    cands = make_candidates([frozenset({"white", "tall"})] * 2 + [frozenset({"white"})], vocab)
+    cands = [
+        Candidate(
+            id=c.id,
+            description=f"d{c.id}: " + ", ".join(sorted(s)),
+            text_embedding=c.text_embedding,
+            image_embedding=c.image_embedding,
+        )
+        for c, s in zip(cands, sets)
+    ]
+    truth = truth_of(cands, sets)
+    user = TruthfulUser(sets[2])
+    rcj = RecursiveComparativeJudgment(RCJConfig(), SharedProposer(truth), FactEntailment(truth))
+    result = rcj.run(cands, "cabinet", user)
+    assert result.status == "target_found" and result.selected == 2
+    asked = [q.attribute for q in user.questions]
+    assert "white" not in asked
+    assert result.rounds[0].attribute_source == "distinctive"
+    assert max(result.rounds[0].contrast) > 0
+
+
+def test_min_contrast_minus_one_asks_the_argmax_as_the_formula_alone():
+    from rcj_stubs import FactEntailment, SharedProposer, truth_of
+
+    sets = [frozenset({"white"}), frozenset({"white"}), frozenset({"white", "red box"})]
+    emb = [np.array([1.0, 0.0]), np.array([1.0, 0.0]), np.array([0.0, 1.0])]
+    cands = [
+        Candidate(id=k, description=f"d{k}", text_embedding=e, image_embedding=e) for k, e in enumerate(emb)
+    ]
+    truth = truth_of(cands, sets)
+    user = TruthfulUser(sets[0])
+    cfg = RCJConfig(min_contrast=-1.0, question_budget=1)
+    rcj = RecursiveComparativeJudgment(cfg, SharedProposer(truth), FactEntailment(truth))
+    rcj.run(cands, "cabinet", user)
+    assert [q.attribute for q in user.questions] == ["white"]

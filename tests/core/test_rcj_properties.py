@@ -84,8 +84,10 @@ def test_relabelling_ids_chooses_the_same_candidates(ep, rnd):
     a, ca = run(sets, target, seed, cfg)
     b, cb = run(sets, target, seed, cfg, ids=ids)
     for ra, rb in zip(a.rounds, b.rounds, strict=False):
-        if len(ra.pool) < 3:
-            break  # the n = 2 rule (G_c = smallest id) legitimately depends on the labels
+        if len(ra.pool) < 3 or "distinctive" in (ra.attribute_source, rb.attribute_source):
+            # the n = 2 rule (G_c = smallest id) and the distinctive-attribute fallback (single
+            # candidates tried in ascending id) legitimately depend on the labels
+            break
         for field in ("pool", "core", "remainder", "refined_core", "refined_remainder", "pruned_pool"):
             assert _by_description(ca, getattr(ra, field)) == _by_description(cb, getattr(rb, field))
         assert ra.chosen_attribute == rb.chosen_attribute

@@ -65,6 +65,11 @@ class RCJConfig:
     # how often one attribute may be asked per episode; the paper never repeats a question (asked
     # attributes are excluded from proposals); the authors' code allows 5 (reference §1.24)
     max_same_attribute: int = 1
+    # paper Sec. 4.3.2 takes the argmax contrast; when even that is <= min_contrast the attribute
+    # splits nothing (G_r shares it), so the driver looks for one that does: distinctive attributes
+    # of single candidates (the authors' |G_c| = 1 prompt, reference §1.6), else the forced choice.
+    # Set to -1 to ask the argmax whatever its contrast, as the paper's formula alone does.
+    min_contrast: float = 1e-6
     # paper Sec. 4.3.4: pre-prune an enlarged pool with the facts collected so far
     pre_prune: bool = True
     # paper silent on a pre-pruning that removes every candidate: "need_more_candidates" asks the
@@ -104,6 +109,7 @@ class RCJConfig:
         _check_int("rcj.max_attributes", self.max_attributes, 1, 100)
         _check_int("rcj.max_rounds", self.max_rounds, 1, 1000)
         _check_int("rcj.max_same_attribute", self.max_same_attribute, 1, 100)
+        check_range("rcj.min_contrast", self.min_contrast, -1.0, 1.0)
         _check_bool("rcj.pre_prune", self.pre_prune)
         check_choice("rcj.pre_prune_empty_policy", self.pre_prune_empty_policy, PRE_PRUNE_EMPTY_POLICIES)
         _check_bool("rcj.textnav_two_way_refinement", self.textnav_two_way_refinement)

@@ -9,6 +9,10 @@ open are made here and documented once:
   The authors' "previous answer on an unasked split" rule (reference §1.21, §8.2) is not used.
 * No attribute from G_c: the proposer is asked once more on the whole pool U (for |G_c| = 1 the
   proposer itself returns distinctive properties); if that is empty too, the forced choice.
+* The best attribute of G_c does not contrast (max contrast <= ``rcj.min_contrast``: G_r shares
+  it, so the answer would prune nothing): each single candidate, in ascending id, is tried as the
+  group (its distinctive attributes, as the authors' |G_c| = 1 prompt), the first usable split is
+  asked (``attribute_source="distinctive"``); if none, the forced choice.
 * A user answer with ``error`` set (or without a yes/no value) is recorded in its Round, is no
   fact, is not counted in NQ/RL (reference §4.3) and is never turned into Yes (unlike reference
   §1.20): the run stops with status ``"user_error"``; the user back-end did its retries already.
@@ -200,18 +204,18 @@ class RecursiveComparativeJudgment:
                 for a, n in Counter(f.attribute.strip().lower() for f in state.facts).items()
                 if n >= cfg.max_same_attribute
             ]
-            attrs, source = self._propose(cands, core, pool, category, exclude)
-            if not attrs:
+            planned = self._discriminate(cands, pool, core, category, exclude)
+            if planned is None:
                 state.rounds.append(
                     Round(
                         pool=_t(ids, pool),
                         core=_t(ids, core),
                         remainder=_t(ids, rem),
-                        note="no attribute proposed",
+                        note="no discriminative attribute proposed",
                     )
                 )
-                return self._forced(state, cands, pool, category, "no attribute proposed")
-            rnd, core_r, rem_r, attribute = self._plan(cands, pool, core, rem, attrs, source, category)
+                return self._forced(state, cands, pool, category, "no discriminative attribute")
+            rnd, core_r, rem_r, attribute = planned
             question = make_question(category, attribute, cfg.question_style)
             answer = user.answer(question)
             rnd = _with_answer(_replace(rnd, question=question.text), answer)
@@ -266,12 +270,42 @@ class RecursiveComparativeJudgment:
             local = core_set(np.eye(len(pool)))  # n <= 2: the rule needs no similarity
         return [pool[k] for k in local]
 
+    def _discriminate(
+        self, cands: Sequence[Candidate], pool: list[int], core: list[int], category: str, exclude: list[str]
+    ) -> tuple[Round, list[int], list[int], str] | None:
+        """Propose and plan one round, trying single-candidate groups if G_c's attributes do not contrast.
+
+        Returns ``None`` when no group yields an attribute with contrast above ``rcj.min_contrast``.
+        """
+        cfg = self.config
+        groups: list[tuple[list[int], str]] = [(core, "")]
+        if cfg.da_mode == "nli" and cfg.min_contrast > -1.0:
+            groups += [([i], "distinctive") for i in pool if [i] != core]
+        for group, label in groups:
+            attrs, source = self._propose(cands, group, pool, category, exclude, fallback_to_pool=not label)
+            if not attrs:
+                continue
+            rest = [i for i in pool if i not in group]
+            planned = self._plan(cands, pool, group, rest, attrs, label or source, category)
+            rnd = planned[0]
+            best = max(rnd.contrast) if rnd.contrast else float("inf")  # da_mode=llm has no contrast
+            if best > cfg.min_contrast:
+                return planned
+            logger.debug("attributes of group %s do not contrast (max %.3f); trying another", group, best)
+        return None
+
     def _propose(
-        self, cands: Sequence[Candidate], core: list[int], pool: list[int], category: str, exclude: list[str]
+        self,
+        cands: Sequence[Candidate],
+        core: list[int],
+        pool: list[int],
+        category: str,
+        exclude: list[str],
+        fallback_to_pool: bool = True,
     ) -> tuple[list[str], str]:
         cfg = self.config
         for source, group in (("core", core), ("pool", pool)):
-            if source == "pool" and len(core) == len(pool):
+            if source == "pool" and (len(core) == len(pool) or not fallback_to_pool):
                 break
             raw = self.proposer.propose([cands[i].description for i in group], category, exclude)
             attrs = clean_attributes(raw, exclude, cfg.max_attributes)

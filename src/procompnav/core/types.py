@@ -99,6 +99,8 @@ class Round:
     note: str = ""
     # added by core (defaults keep the original signature):
     refinement_outcome: str = ""  # one of core.refinement.OUTCOME_* ("" when no attribute was chosen)
-    attribute_source: str = ""  # whose descriptions the attributes came from: "core", "pool", "goal"
+    attribute_source: str = (
+        ""  # whose descriptions the attributes came from: "core", "pool", "goal", "distinctive"
+    )
     answer_error: str | None = None  # Answer.error of a failed user answer; such an answer is no fact
     answer_tokens: int = 0  # Answer.tokens of a valid answer (counts towards RL)
