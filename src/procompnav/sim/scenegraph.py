@@ -140,8 +140,8 @@ class SceneGraph:
                     category=str(need(o, "category", f"objects[{i}].")),
                     attributes=dict(need(o, "attributes", f"objects[{i}].")),
                     room=int(o.get("room", -1)),
-                    bbox_min=tuple(float(v) for v in need(o, "bbox_min", f"objects[{i}]."))),  # type: ignore[arg-type]
-                    bbox_max=tuple(float(v) for v in need(o, "bbox_max", f"objects[{i}]."))),  # type: ignore[arg-type]
+                    bbox_min=tuple(float(v) for v in need(o, "bbox_min", f"objects[{i}].")),  # type: ignore[arg-type]
+                    bbox_max=tuple(float(v) for v in need(o, "bbox_max", f"objects[{i}].")),  # type: ignore[arg-type]
                     small=bool(o.get("small", False)),
                 )
                 for i, o in enumerate(need(data, "objects", ""))

@@ -106,8 +106,8 @@ class ProcHouseConfig:
             (CoIN distractor_success: +0.1 m because wall objects are unreachable).
         view_point_radius: goal view points lie within this distance (m) of the object's
             footprint and see it.
-        max_steps: step limit of CoIN episodes (reference §3.11: 500).
-        textnav_max_steps: step limit of TextNav episodes (paper §5.4: 1000).
+        max_steps: step limit of CoIN episodes (paper §5.1: 500, following CoIN-Bench).
+        textnav_max_steps: step limit of TextNav episodes (paper §5.1: 1000).
         depth_max: depth sensor range in metres; farther returns read 0 (CoIN depth sensor: 5 m).
         renderer: ``"moderngl"`` (headless EGL) or ``"raycast"`` (numpy, no system packages).
         nav_grid_resolution: cell size of the navigable grid in metres.

@@ -1,0 +1,298 @@
+"""Episode datasets by name: ProcHouse splits generated on the fly (cached) or from a directory.
+
+Specs:
+
+* ``"prochouse:val_seen"``, ``"prochouse:val_seen_synonyms"``, ``"prochouse:val_unseen"`` (CoIN
+  schema) and ``"prochouse:textnav"`` (TextNav schema), optionally ``"...?n=50&seed=3"``. Generated
+  deterministically and cached on disk (``PROCOMPNAV_CACHE`` or ``~/.cache/procompnav``).
+* a directory written by :func:`generate_dataset`.
+* ``"coin:<split>"`` / ``"textnav:<split>"`` (habitat): the habitat adapter registers a loader with
+  :func:`register_dataset_kind`; until then they raise a :class:`DatasetError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import logging
+import os
+import statistics
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from urllib.parse import parse_qs
+
+from procompnav.cfg import to_dict
+from procompnav.errors import DatasetError
+from procompnav.sim.types import Episode, Simulator
+
+__all__ = [
+    "Dataset",
+    "dataset_stats",
+    "default_cache_dir",
+    "generate_dataset",
+    "load_dataset",
+    "register_dataset_kind",
+]
+
+logger = logging.getLogger(__name__)
+
+MANIFEST = "dataset.json"
+_FORMAT = "procompnav-dataset-v1"
+_SPLIT_OF = {
+    "val_seen": ("coin", "val_seen"),
+    "val_seen_synonyms": ("coin", "val_seen_synonyms"),
+    "val_unseen": ("coin", "val_unseen"),
+    "textnav": ("textnav", "val"),
+}
+# config fields episode generation depends on (the rest only changes rendering or scoring)
+_GEN_FIELDS = (
+    "house",
+    "camera_height",
+    "agent_height",
+    "agent_radius",
+    "view_point_radius",
+    "max_steps",
+    "textnav_max_steps",
+    "nav_grid_resolution",
+    "min_start_distance",
+    "episodes_per_house",
+    "target_image_hfov_deg",
+)
+
+
+@dataclass
+class Dataset:
+    """A list of episodes plus how to build a simulator that plays them.
+
+    Attributes:
+        name: the spec or directory it came from.
+        episodes: the episodes, in file order.
+        scenes_dir: where the scene files live (ProcHouse), if anywhere.
+        simulator_factory: builds the simulator from a config; ``None`` = ProcHouse.
+        info: manifest data (benchmark, split, seed, ...).
+    """
+
+    name: str
+    episodes: list[Episode]
+    scenes_dir: Path | None = None
+    simulator_factory: Callable[[Any], Simulator] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def make_simulator(self, config: Any = None) -> Simulator:
+        """A simulator for these episodes (``config``: a ``ProcHouseConfig`` for ProcHouse)."""
+        if self.simulator_factory is not None:
+            return self.simulator_factory(config)
+        from procompnav.sim.prochouse.simulator import ProcHouseSimulator
+
+        return ProcHouseSimulator(config, scenes_dir=self.scenes_dir)
+
+
+Loader = Callable[[str, "Path | None", "Path | None"], Dataset]
+
+
+def _needs_habitat(kind: str) -> Loader:
+    def load(rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Dataset:
+        raise DatasetError(
+            f"'{kind}:{rest}' is a habitat dataset: it needs --episodes-dir (the downloaded "
+            f"{'CoIN-Bench' if kind == 'coin' else 'TextNav'} files) and --scenes-dir (HM3D val) and the habitat "
+            'extra (pip install "procompnav[habitat]"); use prochouse:<split> for the embedded world'
+        )
+
+    return load
+
+
+_LOADERS: dict[str, Loader] = {"coin": _needs_habitat("coin"), "textnav": _needs_habitat("textnav")}
+
+
+def register_dataset_kind(prefix: str, loader: Loader) -> None:
+    """Make ``load_dataset("<prefix>:<rest>", episodes_dir, cache_dir)`` call ``loader(rest, episodes_dir, cache_dir)``."""
+    _LOADERS[prefix] = loader
+
+
+def default_cache_dir() -> Path:
+    """``$PROCOMPNAV_CACHE`` or ``~/.cache/procompnav``."""
+    return Path(os.environ.get("PROCOMPNAV_CACHE") or Path.home() / ".cache" / "procompnav")
+
+
+def _config(config: Any):
+    from procompnav.sim.prochouse.config import ProcHouseConfig
+
+    if config is None:
+        return ProcHouseConfig()
+    return getattr(config, "sim", config)  # accept the top-level Config too
+
+
+def generate_dataset(
+    benchmark: str, split: str | None, n_episodes: int, seed: int, out_dir: str | Path, config: Any = None
+) -> Dataset:
+    """Generate a ProcHouse split and write scenes, episodes (CoIN or TextNav schema) and a manifest.
+
+    Args:
+        benchmark: ``"coin"`` or ``"textnav"``.
+        split: ``val_seen`` / ``val_seen_synonyms`` / ``val_unseen`` (coin) or ``val`` (textnav; ``None`` = default).
+        n_episodes: number of episodes.
+        seed: dataset seed; houses are ``prochouse-s<seed*1000+k>``.
+        out_dir: output directory (``scenes/``, ``<split>/``, ``dataset.json``).
+        config: ``ProcHouseConfig`` (or the top-level ``Config``).
+
+    Returns:
+        The dataset as read back from ``out_dir``.
+    """
+    from procompnav.sim.formats.coin import write_coin
+    from procompnav.sim.formats.textnav import write_textnav
+    from procompnav.sim.prochouse.episodes import SPLITS, generate_episodes
+    from procompnav.sim.prochouse.scene_io import save_scene
+
+    cfg = _config(config)
+    if benchmark not in SPLITS:
+        raise DatasetError(f"unknown benchmark {benchmark!r}; choose one of {sorted(SPLITS)}")
+    split = split or SPLITS[benchmark][0]
+    out = Path(out_dir)
+    episodes, houses = generate_episodes(benchmark, split, n_episodes, seed, cfg)
+    for house in houses.values():
+        save_scene(house, out / "scenes")
+    if benchmark == "coin":
+        write_coin(episodes, out, split, cfg.camera_height)
+    else:
+        write_textnav(episodes, out, split, cfg.camera_height)
+    from procompnav.sim.prochouse.generator import GENERATOR_VERSION
+
+    manifest = {
+        "format": _FORMAT,
+        "generator_version": GENERATOR_VERSION,
+        "benchmark": benchmark,
+        "split": split,
+        "n_episodes": n_episodes,
+        "seed": seed,
+        "scenes_dir": "scenes",
+        "config": to_dict(cfg),
+    }
+    (out / MANIFEST).write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    return _load_dir(out)
+
+
+def _load_dir(path: Path) -> Dataset:
+    from procompnav.sim.formats.coin import read_coin
+    from procompnav.sim.formats.textnav import read_textnav
+    from procompnav.sim.prochouse.simulator import scene_basename
+
+    mpath = path / MANIFEST
+    try:
+        manifest = json.loads(mpath.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise DatasetError(
+            f"{path} is not a dataset directory: {MANIFEST} missing ({exc.strerror}); write one with generate_dataset()"
+        ) from exc
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{mpath}: not valid JSON: {exc}") from exc
+    for key in ("benchmark", "split"):
+        if key not in manifest:
+            raise DatasetError(f"{mpath}: missing field '{key}'")
+    cam_h = float(manifest.get("config", {}).get("camera_height", 1.31))
+    if manifest["benchmark"] == "coin":
+        episodes = read_coin(path, manifest["split"], cam_h)
+    elif manifest["benchmark"] == "textnav":
+        episodes = read_textnav(path, manifest["split"], cam_h)
+    else:
+        raise DatasetError(
+            f"{mpath}: field 'benchmark' is {manifest['benchmark']!r}, expected 'coin' or 'textnav'"
+        )
+    episodes = [dataclasses.replace(e, scene_id=scene_basename(e.scene_id)) for e in episodes]
+    scenes = path / str(manifest.get("scenes_dir", "scenes"))
+    return Dataset(str(path), episodes, scenes if scenes.is_dir() else None, None, manifest)
+
+
+def load_dataset(
+    spec: str, episodes_dir: str | Path | None = None, cache_dir: str | Path | None = None, config: Any = None
+) -> Dataset:
+    """Load a dataset by spec (see the module docstring).
+
+    Args:
+        spec: ``"prochouse:<split>[?n=N&seed=S]"``, a dataset directory, or a registered ``"<kind>:<rest>"``.
+        episodes_dir: a directory written by :func:`generate_dataset` to use for ``prochouse:`` specs,
+            or the episode files for registered kinds.
+        cache_dir: cache root for generated splits (default :func:`default_cache_dir`).
+        config: ``ProcHouseConfig`` used to generate a missing split (default ``ProcHouseConfig()``).
+
+    Raises:
+        DatasetError: unknown spec, missing files, malformed files.
+    """
+    if Path(spec).is_dir():
+        return _load_dir(Path(spec))
+    kind, sep, rest = spec.partition(":")
+    if not sep:
+        raise DatasetError(
+            f"dataset spec {spec!r} is neither a directory nor '<kind>:<split>' (e.g. prochouse:val_seen)"
+        )
+    if kind != "prochouse":
+        loader = _LOADERS.get(kind)
+        if loader is None:
+            raise DatasetError(
+                f"unknown dataset kind {kind!r} in {spec!r}; known: {sorted(['prochouse', *_LOADERS])}"
+            )
+        return loader(
+            rest, Path(episodes_dir) if episodes_dir else None, Path(cache_dir) if cache_dir else None
+        )
+    name, _, query = rest.partition("?")
+    if name not in _SPLIT_OF:
+        raise DatasetError(f"unknown ProcHouse split {name!r} in {spec!r}; choose one of {sorted(_SPLIT_OF)}")
+    if episodes_dir is not None:
+        return _load_dir(Path(episodes_dir))
+    params = {k: v[-1] for k, v in parse_qs(query).items()}
+    try:
+        n, seed = int(params.pop("n", 100)), int(params.pop("seed", 0))
+    except ValueError as exc:
+        raise DatasetError(f"{spec!r}: n and seed must be integers ({exc})") from exc
+    if params:
+        raise DatasetError(f"{spec!r}: unknown parameter(s) {sorted(params)}; allowed: n, seed")
+    benchmark, split = _SPLIT_OF[name]
+    cfg = _config(config)
+    full = to_dict(cfg)
+    from procompnav.sim.prochouse.generator import GENERATOR_VERSION
+
+    keyed = {"generator_version": GENERATOR_VERSION, **{k: full[k] for k in _GEN_FIELDS}}
+    key = hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:12]
+    root = Path(cache_dir) if cache_dir else default_cache_dir()
+    out = root / f"prochouse-{name}-n{n}-s{seed}-{key}"
+    if (out / MANIFEST).is_file():
+        ds = _load_dir(out)
+    else:
+        logger.info("generating %s into %s", spec, out)
+        ds = generate_dataset(benchmark, split, n, seed, out, cfg)
+    ds.name = spec
+    return ds
+
+
+def dataset_stats(dataset: Dataset) -> dict[str, Any]:
+    """Counts and distributions of a dataset.
+
+    Returns:
+        ``episodes``, ``scenes``, ``categories`` (episodes per query category), ``instances_per_category``
+        (mean instances of the target category in its house), ``geodesic_distance`` (mean/median/min/max,
+        m), ``distractor_histogram`` (distractor count -> episodes).
+    """
+    eps = dataset.episodes
+    inst: dict[str, list[int]] = {}
+    for e in eps:
+        inst.setdefault(e.canonical_category or e.object_category, []).append(1 + len(e.goal.distractors))
+    geo = [e.geodesic_distance for e in eps if e.geodesic_distance is not None]
+    hist = Counter(len(e.goal.distractors) for e in eps)
+    return {
+        "episodes": len(eps),
+        "scenes": len({e.scene_id for e in eps}),
+        "categories": dict(sorted(Counter(e.object_category for e in eps).items())),
+        "instances_per_category": {c: round(sum(v) / len(v), 3) for c, v in sorted(inst.items())},
+        "geodesic_distance": {
+            "mean": round(statistics.fmean(geo), 3),
+            "median": round(statistics.median(geo), 3),
+            "min": round(min(geo), 3),
+            "max": round(max(geo), 3),
+        }
+        if geo
+        else {},
+        "distractor_histogram": {int(k): v for k, v in sorted(hist.items())},
+    }

@@ -1,0 +1,319 @@
+"""CoIN-Bench episode files (habitat ``PointNavDatasetV1`` layout, y-up): writer and reader.
+
+Layout: ``<root>/<split>/<split>.json.gz`` plus ``<root>/<split>/content/<scene>.json.gz`` holding
+``{"episodes": [...], "goals": {"<scene basename>_<object_instance_id>": [goal]}}`` (benchmarks doc
+§1). Episodes carry ``episode_id, scene_id, start_position, start_rotation [x, y, z, w], info,
+object_category, object_instance_id, instruction, instruction_input, camera_spec {position,
+rotation, hfov, from_viewpoint}, goals: []``; goals carry ``position, radius, object_id,
+object_name, object_name_id, object_category, room_id, room_name, view_points [{agent_state:
+{position, rotation}, iou}], distractors [[x, y, z], ...]``. ProcHouse extras (canonical category,
+distractor ids, step limit) go into the free-form episode ``info``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from procompnav.errors import DatasetError
+from procompnav.sim.formats.common import need, need_vec, read_json_gz, write_json_gz
+from procompnav.sim.frames import (
+    habitat_quat_to_yaw_pitch,
+    habitat_to_world,
+    world_to_habitat,
+    yaw_pitch_to_habitat_quat,
+    yaw_to_habitat_quat,
+)
+from procompnav.sim.types import CameraSpec, Episode, Goal
+
+__all__ = ["HFOV_OUTLIER", "goal_key", "read_coin", "write_coin"]
+
+#: hfov = -1 target cameras (scene qyAac8rV8Zk, table_350): rendered with 45° hfov and -6° pitch
+#: (reference §4.2).
+HFOV_OUTLIER = {"hfov_deg": 45.0, "pitch_deg": -6.0}
+#: CoIN's sensor height (reference §3.11), used to lift ``from_viewpoint`` agent poses to cameras.
+DEFAULT_CAMERA_HEIGHT = 1.31
+
+
+def goal_key(scene_id: str, instance_id: int | str) -> str:
+    """The goals-dict key of an episode: ``"<basename(scene_id)>_<instance_id>"``."""
+    return f"{os.path.basename(scene_id)}_{instance_id}"
+
+
+def _r(v: float) -> float:
+    return round(float(v), 9)
+
+
+def _vec(v) -> list[float]:
+    return [_r(c) for c in v]
+
+
+def scene_path(scene_id: str) -> str:
+    """The CoIN ``scene_id`` written for a ProcHouse scene: ``"prochouse/<scene>.glb"``."""
+    return scene_id if scene_id.endswith(".glb") else f"prochouse/{scene_id}.glb"
+
+
+def _goal_dict(ep: Episode) -> dict[str, Any]:
+    g = ep.goal
+    px, py, _ = g.position
+    return {
+        "position": _vec(world_to_habitat(g.position)),
+        "radius": None,
+        "object_id": g.object_id,
+        "object_name": f"{ep.canonical_category or ep.object_category}_{g.object_id}",
+        "object_name_id": g.object_id,
+        "object_category": ep.canonical_category or ep.object_category,
+        "room_id": str(ep.info.get("room_id", "")),
+        "room_name": g.room,
+        "view_points": [
+            {
+                "agent_state": {
+                    "position": _vec(world_to_habitat((x, y, 0.0))),
+                    "rotation": _vec(yaw_to_habitat_quat(math.atan2(py - y, px - x))),
+                },
+                "iou": _r(iou),
+            }
+            for (x, y), iou in zip(
+                g.view_points,
+                list(ep.info.get("view_point_iou", []) or []) + [1.0] * len(g.view_points),  # type: ignore[call-overload]
+                strict=False,
+            )
+        ],
+        "distractors": [_vec(world_to_habitat(d)) for d in g.distractors],
+    }
+
+
+def _episode_dict(ep: Episode, camera_height: float) -> dict[str, Any]:
+    cam = None
+    if ep.camera_spec is not None:
+        c = ep.camera_spec
+        pos = (
+            c.position
+            if not c.from_viewpoint
+            else (c.position[0], c.position[1], c.position[2] - camera_height)
+        )
+        cam = {
+            "position": _vec(world_to_habitat(pos)),
+            "rotation": _vec(yaw_pitch_to_habitat_quat(c.yaw, c.pitch)),
+            "hfov": _r(c.hfov_deg),
+            "from_viewpoint": bool(c.from_viewpoint),
+        }
+    info = {k: v for k, v in ep.info.items() if k != "view_point_iou"}
+    info.update(
+        {
+            "canonical_category": ep.canonical_category or ep.object_category,
+            "distractor_ids": list(ep.goal.distractor_ids),
+            "max_steps": ep.max_steps,
+            "split": ep.split,
+            "benchmark": ep.benchmark,
+        }
+    )
+    if ep.geodesic_distance is not None:
+        info["geodesic_distance"] = _r(ep.geodesic_distance)
+    return {
+        "episode_id": ep.episode_id,
+        "scene_id": scene_path(ep.scene_id),
+        "start_position": _vec(world_to_habitat((*ep.start_position, 0.0))),
+        "start_rotation": _vec(yaw_to_habitat_quat(ep.start_yaw)),
+        "info": info,
+        "object_category": ep.object_category,
+        "object_instance_id": ep.goal.object_id,
+        "instruction": ep.instruction,
+        "instruction_input": ep.instruction_input,
+        "camera_spec": cam,
+        "goals": [],
+    }
+
+
+def write_coin(
+    episodes: list[Episode], root: str | Path, split: str, camera_height: float = DEFAULT_CAMERA_HEIGHT
+) -> Path:
+    """Write episodes in the CoIN-Bench layout under ``root/split``; returns the split file path.
+
+    Files are byte-identical for equal episodes (sorted keys, gzip mtime 0).
+    """
+    root = Path(root) / split
+    by_scene: dict[str, list[Episode]] = {}
+    for ep in episodes:
+        by_scene.setdefault(ep.scene_id, []).append(ep)
+    categories = sorted({ep.canonical_category or ep.object_category for ep in episodes})
+    cat_ids = {c: i for i, c in enumerate(categories)}
+    for scene, eps in sorted(by_scene.items()):
+        goals = {goal_key(scene_path(scene), ep.goal.object_id): [_goal_dict(ep)] for ep in eps}
+        content = {
+            "episodes": [_episode_dict(ep, camera_height) for ep in eps],
+            "goals": goals,
+            "category_to_task_category_id": cat_ids,
+            "category_to_scene_annotation_category_id": cat_ids,
+        }
+        write_json_gz(root / "content" / f"{Path(scene_path(scene)).name[:-4]}.json.gz", content)
+    top = root / f"{split}.json.gz"
+    write_json_gz(
+        top,
+        {
+            "episodes": [],
+            "category_to_task_category_id": cat_ids,
+            "category_to_scene_annotation_category_id": cat_ids,
+        },
+    )
+    return top
+
+
+def split_files(root: str | Path, split: str) -> tuple[Path, list[Path]]:
+    """The split file and content files of ``split`` under ``root`` (``root`` may be the split dir).
+
+    Raises:
+        DatasetError: the split file is not there.
+    """
+    root = Path(root)
+    for base in (root / split, root):
+        top = base / f"{split}.json.gz"
+        if top.is_file():
+            return top, sorted((base / "content").glob("*.json.gz"))
+    raise DatasetError(
+        f"no {split}/{split}.json.gz under {root}: pass the directory that holds the '{split}' folder"
+    )
+
+
+def parse_camera_spec(cam: Any, source: str, where: str, camera_height: float) -> CameraSpec | None:
+    """A CoIN ``camera_spec`` dict -> :class:`CameraSpec` (world frame), handling hfov = -1."""
+    if cam is None:
+        return None
+    pos = habitat_to_world(need_vec(cam, "position", 3, source, where))
+    yaw, pitch = habitat_quat_to_yaw_pitch(need_vec(cam, "rotation", 4, source, where))
+    hfov = float(need(cam, "hfov", source, where))
+    from_vp = bool(cam.get("from_viewpoint", False))
+    if from_vp:
+        pos = (pos[0], pos[1], pos[2] + camera_height)  # an agent pose: the camera sits at sensor height
+    if hfov <= 0:
+        hfov, pitch = HFOV_OUTLIER["hfov_deg"], math.radians(HFOV_OUTLIER["pitch_deg"])
+    return CameraSpec(pos, yaw, pitch, hfov, from_vp)
+
+
+def parse_goal(goal: Any, source: str, where: str, distractor_ids: tuple[int, ...] = ()) -> Goal:
+    """A habitat ``ObjectGoal`` dict (with CoIN distractors) -> :class:`Goal` (world frame)."""
+    vps = []
+    for i, vp in enumerate(need(goal, "view_points", source, where)):
+        state = need(vp, "agent_state", source, f"{where}view_points[{i}].")
+        x, y, _ = habitat_to_world(
+            need_vec(state, "position", 3, source, f"{where}view_points[{i}].agent_state.")
+        )
+        vps.append((x, y))
+    distractors = tuple(
+        habitat_to_world(need_vec({"d": d}, "d", 3, source, f"{where}distractors[{i}]"))
+        for i, d in enumerate(goal.get("distractors", []) or [])
+    )
+    try:
+        object_id = int(goal.get("object_id", -1))
+    except (TypeError, ValueError):
+        object_id = -1  # habitat semantic ids may be strings; the episode's instance id is used then
+    return Goal(
+        object_id=object_id,
+        position=habitat_to_world(need_vec(goal, "position", 3, source, where)),
+        view_points=tuple(vps),
+        distractors=distractors,
+        distractor_ids=tuple(distractor_ids) if len(distractor_ids) == len(distractors) else (),
+        room=str(goal.get("room_name") or ""),
+    )
+
+
+_WRITER_KEYS = (
+    "canonical_category",
+    "distractor_ids",
+    "max_steps",
+    "split",
+    "benchmark",
+    "geodesic_distance",
+)
+
+
+def _reader_info(info: dict[str, Any], goal: dict[str, Any]) -> dict[str, Any]:
+    """Episode ``info`` minus what became Episode fields, plus the view points' ``iou`` list."""
+    out = {k: v for k, v in info.items() if k not in _WRITER_KEYS}
+    ious = [vp.get("iou") for vp in goal.get("view_points", [])]
+    if ious and all(isinstance(v, (int, float)) for v in ious):
+        out["view_point_iou"] = [float(v) for v in ious]
+    return out
+
+
+def read_coin(
+    root: str | Path, split: str, camera_height: float = DEFAULT_CAMERA_HEIGHT, max_steps: int = 500
+) -> list[Episode]:
+    """Read CoIN-Bench episodes (ProcHouse-written or the real release) into world-frame episodes.
+
+    Args:
+        root: directory holding ``<split>/<split>.json.gz`` (or the split directory itself).
+        split: e.g. ``"val_seen"``.
+        camera_height: sensor height added to ``from_viewpoint`` camera poses (CoIN: 1.31 m).
+        max_steps: step limit when an episode's ``info`` has none (CoIN: 500).
+
+    Raises:
+        DatasetError: a file is missing, truncated, not JSON, or lacks a field (names file and field).
+    """
+    top, contents = split_files(root, split)
+    data = read_json_gz(top)
+    sources = [(top, data)] + [(p, read_json_gz(p)) for p in contents]
+    episodes: list[Episode] = []
+    for path, doc in sources:
+        src = str(path)
+        if not isinstance(doc, dict):
+            raise DatasetError(f"{src}: top level must be a JSON object with 'episodes'")
+        eps = need(doc, "episodes", src, "")
+        goals = doc.get("goals", {}) or {}
+        for i, ep in enumerate(eps):
+            w = f"episodes[{i}]."
+            scene_id = str(need(ep, "scene_id", src, w))
+            inst = need(ep, "object_instance_id", src, w)
+            key = goal_key(scene_id, inst)
+            if key not in goals:
+                raise DatasetError(
+                    f"{src}: missing field 'goals[\"{key}\"]' for {w}episode_id={ep.get('episode_id')!r}"
+                )
+            glist = goals[key]
+            if isinstance(glist, dict):
+                glist = [glist]
+            if len(glist) != 1:
+                raise DatasetError(
+                    f"{src}: field 'goals[\"{key}\"]' must hold exactly one goal, has {len(glist)}"
+                )
+            info = ep.get("info") or {}
+            category = str(need(ep, "object_category", src, w))
+            x, y, _ = habitat_to_world(need_vec(ep, "start_position", 3, src, w))
+            yaw, _ = habitat_quat_to_yaw_pitch(need_vec(ep, "start_rotation", 4, src, w))
+            goal = parse_goal(
+                glist[0], src, f'goals["{key}"][0].', tuple(int(v) for v in info.get("distractor_ids", []))
+            )
+            if goal.object_id < 0:
+                goal = Goal(
+                    int(inst) if str(inst).isdigit() else -1,
+                    goal.position,
+                    goal.view_points,
+                    goal.distractors,
+                    goal.distractor_ids,
+                    goal.room,
+                )
+            geo = info.get("geodesic_distance")
+            episodes.append(
+                Episode(
+                    episode_id=str(need(ep, "episode_id", src, w)),
+                    scene_id=scene_id,
+                    object_category=category,
+                    goal=goal,
+                    start_position=(x, y),
+                    start_yaw=yaw,
+                    instruction=str(ep.get("instruction") or ""),
+                    instruction_input=str(ep.get("instruction_input") or f"Find the {category}"),
+                    camera_spec=parse_camera_spec(
+                        ep.get("camera_spec"), src, f"{w}camera_spec.", camera_height
+                    ),
+                    benchmark="coin",
+                    split=split,
+                    canonical_category=str(info.get("canonical_category") or category),
+                    geodesic_distance=float(geo) if isinstance(geo, (int, float)) else None,
+                    max_steps=int(info.get("max_steps", max_steps)),
+                    info=_reader_info(info, glist[0]),
+                )
+            )
+    return episodes

@@ -1,0 +1,57 @@
+"""Saving and loading ProcHouse scenes: ``<scene>.glb``, ``<scene>.scene.json``, ``<scene>.house.json``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from procompnav.errors import DatasetError
+from procompnav.sim.prochouse.gltf import write_glb
+from procompnav.sim.prochouse.house import House
+from procompnav.sim.scenegraph import SceneGraph
+
+__all__ = ["load_scene", "save_scene", "scene_files"]
+
+
+def scene_files(directory: str | Path, scene_id: str) -> dict[str, Path]:
+    """The three file paths of ``scene_id`` in ``directory``."""
+    d = Path(directory)
+    return {
+        "glb": d / f"{scene_id}.glb",
+        "scene": d / f"{scene_id}.scene.json",
+        "house": d / f"{scene_id}.house.json",
+    }
+
+
+def save_scene(house: House, directory: str | Path) -> dict[str, Path]:
+    """Write the house as GLB (one mesh per object, y-up), scene graph JSON and house JSON.
+
+    The files are a pure function of the house: the same seed gives byte-identical files.
+
+    Returns:
+        The written paths by kind (``glb``, ``scene``, ``house``).
+    """
+    paths = scene_files(directory, house.scene_id)
+    paths["glb"].parent.mkdir(parents=True, exist_ok=True)
+    meshes = [("structure", house.boxes[house.box_ids == 0], house.box_colors[house.box_ids == 0])]
+    for obj in house.scene_graph.objects:
+        sel = house.box_ids == obj.id
+        meshes.append(
+            (f"obj_{obj.id}_{obj.category.replace(' ', '_')}", house.boxes[sel], house.box_colors[sel])
+        )
+    write_glb(paths["glb"], meshes, generator="procompnav ProcHouse")
+    house.scene_graph.save(paths["scene"])
+    house.save_json(paths["house"])
+    return paths
+
+
+def load_scene(directory: str | Path, scene_id: str) -> House:
+    """Load a house written by :func:`save_scene` (from its house and scene-graph JSON).
+
+    Raises:
+        DatasetError: a file is missing, truncated or malformed.
+    """
+    paths = scene_files(directory, scene_id)
+    for kind in ("scene", "house"):
+        if not paths[kind].is_file():
+            raise DatasetError(f"scene file {paths[kind]} is missing; regenerate the scene with save_scene()")
+    return House.load_json(paths["house"], SceneGraph.load(paths["scene"]))
