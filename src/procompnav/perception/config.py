@@ -1,12 +1,134 @@
-"""Configuration: Pool construction (paper Sec. 4.2, App. B)."""
+"""Configuration of pool construction: back-projection, cross-view assignment, views (paper Sec. 4.2, App. B)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from procompnav.cfg import check_positive, check_range
+from procompnav.errors import ConfigError
 
 __all__ = ["PoolConfig"]
 
 
 @dataclass(frozen=True)
 class PoolConfig:
-    """Pool construction (paper Sec. 4.2, App. B). Owner: the perception package. Add validated fields with comments citing the paper."""
+    """Pool construction settings (owner: ``procompnav.perception``).
+
+    Defaults follow the paper; behaviour of the authors' code that the paper does not describe is
+    available as an option, off by default, citing the reference-implementation section.
+    """
+
+    # ---- cross-view instance assignment (paper App. B) --------------------------------------
+    # paper App. B: neighbour radius eps = 0.03 m of the symmetric overlap ratio
+    epsilon: float = 0.03
+    # paper App. B: assign to the best candidate when its overlap is >= 0.3, else start a new one
+    overlap_threshold: float = 0.3
+    # snap points to their voxel centre before the overlap test (off = the paper's rule on the
+    # voxel-averaged clouds; on = a shared-voxel count, robust when views see different pixels of
+    # the same surface; see perception/association.py)
+    snap_to_voxel: bool = False
+    # (not in the paper) a detection whose mask touches the image border - an object cut by the
+    # frame - may also join the candidate whose cloud comes within this many metres of its own
+    # when no candidate passes the overlap rule. With the paper's 30 deg FOV and 30 deg turns,
+    # consecutive frames do not overlap, so an object across the frame edge is seen as disjoint
+    # pieces. Measured (benchmarks/bench_perception.py, 50 ProcHouse episodes): candidates per
+    # detected instance 1.61 -> 1.13 at 0.1 m, no instance mixed; None = off (paper).
+    truncation_gap_m: float | None = None
+    # reference §2.4 fallback (not in the paper): with no overlap >= threshold, assign to the
+    # nearest candidate whose 2-D centroid is within this many metres; None = off (paper)
+    centroid_fallback_m: float | None = None
+    # after a candidate's cloud grows, merge it with any other candidate it now overlaps by >=
+    # overlap_threshold (not in the paper, whose rule never revisits candidates; the reference
+    # de-duplicates by captions instead, §2.14). Off = the paper. Measured: 1.61 -> 1.34
+    # candidates per detected instance (1.11 with truncation_gap_m=0.1), no instance mixed.
+    merge_overlapping: bool = False
+    # reference §2.7 (not in the paper): a candidate counts towards N_min only `maturity_steps`
+    # steps after it was first seen; 0 = every candidate counts at once (paper). Reference: 20.
+    maturity_steps: int = 0
+
+    # ---- back-projection of a detection (reference §2.3, §2.5) ------------------------------
+    # reference §2.3: the mask is eroded 5 iterations before back-projection (edge pixels bleed)
+    erosion_iterations: int = 5
+    # erosion stops early rather than leave fewer than this many mask pixels: at 256x256 five
+    # iterations erase small objects (measured on ProcHouse: every book detection of an episode);
+    # 0 = always erode fully (the reference)
+    erosion_keep_pixels: int = 30
+    # back-project at most about this many mask pixels (a regular pixel-grid subsample; a 5 cm
+    # voxel holds hundreds of pixels at 1 m, so the voxelised cloud barely changes); reference
+    # §2.3 randomly subsamples to 5000 points; 0 = every pixel
+    max_pixels: int = 5000
+    # valid depth range (m); 0 depth is "no return" and always dropped. reference §2.3: [0, 5] m
+    min_depth: float = 0.0
+    max_depth: float = 5.0
+    # reference §2.3, §2.5: 0.05 m voxel down-sampling of detection clouds and merged clouds
+    voxel_size: float = 0.05
+    # reference §2.3 (not in the paper): keep only the largest spatial cluster of a detection cloud
+    # (the code uses DBSCAN; here 26-connected cells of `cluster_gap` metres, see backproject.py)
+    largest_cluster: bool = False
+    cluster_gap: float = 0.2  # reference §2.3: DBSCAN eps 0.2 m
+    # reference §2.3 (not in the paper): drop detections whose closest point is nearer than this
+    # to the camera (m); 0 = off (paper). Reference: 0.5.
+    min_distance: float = 0.0
+    # bound on the accumulated cloud P_i (points); reference §2.3 subsamples detections to 5000
+    max_points: int = 5000
+
+    # ---- views V_i (paper Sec. 4.2; reference §2.6) ------------------------------------------
+    # stored views per candidate; beyond it the most redundant view (by pose) is replaced
+    max_views: int = 16
+    # stored frames are downscaled (integer factor, nearest for masks/ids) until the longer side
+    # is <= this many pixels; reference §2.6 keeps full 512x512 frames
+    view_max_side: int = 256
+    # crop around the mask box, as a fraction of the box size on each side, for embeddings and
+    # collage panels (reference §8.7: whole frames show other instances)
+    crop_margin: float = 0.25
+    # True: embed/caption crops around the candidate; False: whole frames (reference §2.6, §2.9)
+    crop_views: bool = True
+
+    # ---- diverse view selection and collage (paper App. B; reference §2.9-2.10) ---------------
+    # paper App. B: K = 6 K-means clusters, the view nearest each centroid is kept
+    n_views: int = 6
+    kmeans_seed: int = 42  # reference §2.9: random_state 42
+    kmeans_n_init: int = 4  # restarts of the seeded k-means++ (reference §2.9: sklearn n_init "auto")
+    panel_size: int = 224  # collage panel side in pixels (reference §2.10 draws 3-inch panels)
+    # paper Table 3 "w/o multi-view aggregation" / reference §2.18: False keeps one view per
+    # candidate (its detection nearest the candidate centroid) and captions that view alone
+    multi_view: bool = True
+    seed: int = 0  # seed of the point-cap subsampling
+
+    def __post_init__(self) -> None:
+        check_positive("pool.epsilon", self.epsilon)
+        check_range("pool.overlap_threshold", self.overlap_threshold, 0.0, 1.0)
+        if self.truncation_gap_m is not None:
+            check_positive("pool.truncation_gap_m", self.truncation_gap_m)
+        if self.centroid_fallback_m is not None:
+            check_positive("pool.centroid_fallback_m", self.centroid_fallback_m)
+        _check_int("pool.maturity_steps", self.maturity_steps, 0)
+        _check_int("pool.erosion_iterations", self.erosion_iterations, 0)
+        _check_int("pool.erosion_keep_pixels", self.erosion_keep_pixels, 0)
+        _check_int("pool.max_pixels", self.max_pixels, 0)
+        check_range("pool.min_depth", self.min_depth, 0.0)
+        check_positive("pool.max_depth", self.max_depth)
+        if self.max_depth <= self.min_depth:
+            raise ConfigError(
+                f"pool.max_depth={self.max_depth!r} must be greater than pool.min_depth={self.min_depth!r}"
+            )
+        check_positive("pool.voxel_size", self.voxel_size)
+        check_positive("pool.cluster_gap", self.cluster_gap)
+        check_range("pool.min_distance", self.min_distance, 0.0)
+        _check_int("pool.max_points", self.max_points, 1)
+        _check_int("pool.max_views", self.max_views, 1)
+        _check_int("pool.view_max_side", self.view_max_side, 16)
+        check_range("pool.crop_margin", self.crop_margin, 0.0, 4.0)
+        _check_int("pool.n_views", self.n_views, 1)
+        if self.n_views > self.max_views:
+            raise ConfigError(
+                f"pool.n_views={self.n_views} exceeds pool.max_views={self.max_views}; "
+                "raise max_views or lower n_views"
+            )
+        _check_int("pool.kmeans_n_init", self.kmeans_n_init, 1)
+        _check_int("pool.panel_size", self.panel_size, 32)
+
+
+def _check_int(name: str, value: object, lo: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
+        raise ConfigError(f"{name}={value!r} must be an integer >= {lo}")
