@@ -1,0 +1,349 @@
+r"""The ``procompnav`` command line: demo, eval, report, dataset, doctor and config.
+
+Usage examples::
+
+    procompnav demo                                  # one episode on ProcHouse, oracle user
+    procompnav demo --user human --seed 3 --out demo_out
+    procompnav eval --agent procompnav --dataset prochouse:val_seen --episodes 20 --workers 2 \
+        --out runs/pcn_seen                          # re-running the same command resumes
+    procompnav eval --agent aiuta --dataset prochouse:val_seen --out runs/aiuta_seen
+    procompnav eval --agent procompnav --dataset prochouse:val_seen --preset tau_0.7 --out runs/tau07
+    procompnav eval --agent procompnav --dataset coin:val_unseen --episodes-dir data/coin \
+        --backend ray --ray-address auto --workers 8 --shard 0/4 --out runs/unseen_0
+    procompnav report runs/pcn_seen runs/aiuta_seen --out report/ --maps 5
+    procompnav dataset generate --benchmark coin --split val_seen --episodes 50 --seed 0 --out data/ph
+    procompnav dataset stats prochouse:val_seen
+    procompnav dataset render prochouse:val_seen/0 --out renders/
+    procompnav doctor
+    procompnav config show --preset paper --set rcj.tau=0.7
+    procompnav config presets
+
+Exit codes: 0 success; 1 some episodes errored (``eval``) or the demo episode errored;
+2 a usage, configuration, dataset or dependency error (the message says what to fix).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import procompnav
+from procompnav.errors import ProCompNavError
+
+__all__ = ["build_parser", "main"]
+
+AGENTS = ("procompnav", "aiuta", "pooled", "first-detection")
+
+
+def _add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--preset", default=None, help="preset name (see `procompnav config presets`) or YAML path"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config field, e.g. rcj.tau=0.7 (repeatable)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every command (tests and docs use it)."""
+    parser = argparse.ArgumentParser(
+        prog="procompnav",
+        description="ProCompNav: proactive instance navigation with comparative judgment.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Run `procompnav COMMAND --help` for a command's options.",
+    )
+    parser.add_argument("--version", action="version", version=f"procompnav {procompnav.__version__}")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0, help="more logging (-v info, -vv debug)"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("demo", help="one ProCompNav episode on ProcHouse, end to end, with pictures")
+    p.add_argument(
+        "--user", default="oracle", choices=("oracle", "human", "vlm"), help="who answers the questions"
+    )
+    p.add_argument("--seed", type=int, default=0, help="picks and seeds the episode")
+    p.add_argument("--episode", default=None, help="episode id to play instead of the seed's")
+    p.add_argument("--dataset", default="prochouse:val_seen", help="dataset spec")
+    p.add_argument("--out", default="procompnav_demo", help="output directory")
+    p.add_argument("--no-gif", action="store_true", help="skip the animation")
+    _add_config_args(p)
+
+    p = sub.add_parser("eval", help="evaluate an agent on a dataset into a resumable run directory")
+    p.add_argument("--agent", required=True, choices=AGENTS)
+    p.add_argument("--dataset", required=True, help="prochouse:SPLIT | coin:SPLIT | textnav:val | DIR")
+    p.add_argument("--episodes", type=int, default=0, help="first N episodes (0: all)")
+    p.add_argument("--seed", type=int, default=0, help="run seed; episode seeds derive from it")
+    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: eval.workers, 1)")
+    p.add_argument("--user", default=None, choices=("oracle", "vlm"), help="user simulator kind")
+    p.add_argument("--backend", default=None, choices=("local", "ray"), help="default: eval.backend (local)")
+    p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local Ray instance)")
+    p.add_argument("--gpus-per-worker", type=float, default=None, help="GPUs per Ray worker")
+    p.add_argument(
+        "--shard", default=None, metavar="I/N", help="run only every N-th episode from I (0-based)"
+    )
+    p.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")
+    p.add_argument("--scenes-dir", default=None, help="scene cache directory")
+    p.add_argument("--label", default=None, help="name of this run in reports")
+    p.add_argument("--force", action="store_true", help="continue a run dir whose config differs")
+    p.add_argument("--retry-errors", action="store_true", help="run errored episodes again")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--out", required=True, help="run directory")
+    _add_config_args(p)
+
+    p = sub.add_parser("report", help="tables, plots and maps from run directories (never re-runs)")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    p.add_argument("--out", required=True, help="report directory")
+    p.add_argument("--labels", nargs="+", default=None, help="one label per RUN_DIR")
+    p.add_argument("--maps", type=int, default=20, help="per-episode maps per run (0: none)")
+    p.add_argument("--step-bin", type=int, default=100, help="termination histogram bin width")
+
+    p = sub.add_parser("dataset", help="generate, inspect and render episode datasets")
+    dsub = p.add_subparsers(dest="dataset_command", metavar="ACTION")
+    g = dsub.add_parser("generate", help="generate a ProcHouse benchmark split")
+    g.add_argument("--benchmark", required=True, choices=("coin", "textnav"))
+    g.add_argument("--split", required=True)
+    g.add_argument("--episodes", type=int, required=True)
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--out", required=True)
+    _add_config_args(g)
+    s = dsub.add_parser("stats", help="statistics of a dataset")
+    s.add_argument("dataset", help="DIR or prochouse:SPLIT")
+    _add_config_args(s)
+    r = dsub.add_parser(
+        "render",
+        help="a rendered frame and a top-down map of a scene (prochouse-s3) or episode (prochouse:val_seen/0)",
+    )
+    r.add_argument("target", metavar="SCENE_OR_EPISODE")
+    r.add_argument("--out", required=True)
+    _add_config_args(r)
+
+    sub.add_parser("doctor", help="check the installation: extras, renderer, model servers")
+
+    p = sub.add_parser("config", help="show the resolved configuration or list presets")
+    csub = p.add_subparsers(dest="config_command", metavar="ACTION")
+    c = csub.add_parser("show", help="print the resolved config as YAML")
+    _add_config_args(c)
+    csub.add_parser("presets", help="list the shipped presets")
+    return parser
+
+
+def _config(args: argparse.Namespace) -> Any:
+    from importlib import resources
+
+    from procompnav.config import available_presets, load_config
+
+    preset = args.preset
+    if preset in available_presets():
+        # a shipped name like "tau_0.7" would otherwise be read as a file with suffix ".7"
+        preset = str(resources.files("procompnav") / "presets" / f"{preset}.yaml")
+    return load_config(preset, list(args.overrides or []))
+
+
+def _label(args: argparse.Namespace) -> str:
+    if args.label:
+        return str(args.label)
+    parts = [p for p in [args.preset, *args.overrides] if p]
+    return f"{args.agent} ({'; '.join(parts)})" if parts else str(args.agent)
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from procompnav.cfg import override
+    from procompnav.eval.runner import evaluate
+
+    cfg = _config(args)
+    if args.gpus_per_worker is not None:
+        cfg = override(cfg, {"eval.gpus_per_worker": args.gpus_per_worker})
+    summary = evaluate(
+        cfg,
+        args.dataset,
+        args.agent,
+        args.out,
+        episodes=args.episodes or None,
+        workers=args.workers if args.workers is not None else cfg.eval.workers,
+        seed=args.seed,
+        user=args.user,
+        backend=args.backend or cfg.eval.backend,
+        episodes_dir=args.episodes_dir,
+        scenes_dir=args.scenes_dir,
+        ray_address=args.ray_address,
+        force=args.force,
+        shard=args.shard,
+        retry_errors=args.retry_errors,
+        label=_label(args),
+        progress=False if args.no_progress else None,
+    )
+    print(
+        f"{summary.episodes} episodes: SR {100 * summary.sr:.1f}  SPL {100 * summary.spl:.1f}  "
+        f"NQ {summary.nq:.2f}  RL {summary.rl:.1f}  distractor SR {100 * summary.distractor_sr:.1f}  "
+        f"errors {summary.errors}"
+    )
+    print(f"records: {Path(args.out) / 'episodes.jsonl'}\nsummary: {Path(args.out) / 'summary.json'}")
+    if summary.errors:
+        print(
+            f"{summary.errors} episode(s) errored; see 'error' in the records (or --retry-errors)",
+            file=sys.stderr,
+        )
+    return 0 if summary.ok else 1
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from procompnav.eval.report import write_report
+
+    files = write_report(args.run_dirs, args.out, labels=args.labels, maps=args.maps, step_bin=args.step_bin)
+    print((Path(args.out) / "tables.md").read_text(encoding="utf-8"))
+    print(f"wrote {len(files)} files to {args.out}")
+    return 0
+
+
+def _print_event(event: str, payload: dict[str, Any]) -> None:
+    if event == "episode_start":
+        print(f"Episode {payload.get('episode_id')}: find the {payload.get('category')}")
+    elif event == "question":
+        question = " ".join(str(payload.get("question", "")).split())  # prompts span lines
+        print(f"[step {payload.get('step')}] Robot: {question}", flush=True)
+    elif event == "answer":
+        err = f"  (error: {payload['error']})" if payload.get("error") else ""
+        print(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}", flush=True)
+    elif event == "rcj_start":
+        print(
+            f"[step {payload.get('step')}] comparing {len(payload.get('pool') or [])} candidates", flush=True
+        )
+    elif event == "decision":
+        print(
+            f"[step {payload.get('step')}] decision: candidate {payload.get('candidate')} ({payload.get('termination')})"
+        )
+
+
+def _print_progress_only(event: str, payload: dict[str, Any]) -> None:
+    if event not in ("question", "answer"):
+        _print_event(event, payload)
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from procompnav.eval.demo import run_demo
+
+    cfg = _config(args)
+    result = run_demo(
+        cfg,
+        args.out,
+        user=args.user,
+        seed=args.seed,
+        dataset=args.dataset,
+        episode_id=args.episode,
+        # a human user prints the questions and reads the answers itself
+        on_event=_print_event if args.user != "human" else _print_progress_only,
+        gif=not args.no_gif,
+    )
+    r = result.record
+    print(
+        f"success {bool(r.get('success'))}  SPL {float(r.get('spl') or 0):.2f}  steps {r.get('steps')}  "
+        f"NQ {r.get('nq')}  RL {r.get('rl')}  end: {r.get('termination')}"
+    )
+    for name, path in result.files.items():
+        print(f"{name}: {path}")
+    if result.collages:
+        print(f"collages: {len(result.collages)} in {Path(args.out) / 'collages'}")
+    if r.get("error"):
+        print(f"the episode failed:\n{r['error']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_dataset(args: argparse.Namespace) -> int:
+    from procompnav.sim import datasets
+
+    if args.dataset_command == "generate":
+        cfg = _config(args)
+        ds = datasets.generate_dataset(
+            args.benchmark, args.split, args.episodes, args.seed, args.out, cfg.sim
+        )
+        print(f"wrote {len(ds.episodes)} {args.benchmark} episodes ({args.split}) to {args.out}")
+    elif args.dataset_command == "stats":
+        import yaml
+
+        cfg = _config(args)
+        stats = datasets.dataset_stats(datasets.load_dataset(args.dataset, config=cfg.sim))
+        print(yaml.safe_dump(stats, sort_keys=False).rstrip())
+    elif args.dataset_command == "render":
+        from procompnav.eval.render import render_target
+
+        for path in render_target(args.target, args.out, _config(args)):
+            print(path)
+    else:
+        print("usage: procompnav dataset {generate,stats,render} ...", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    from procompnav.config import available_presets
+
+    if args.config_command == "show":
+        import yaml
+
+        print(yaml.safe_dump(_config(args).to_dict(), sort_keys=False).rstrip())
+    elif args.config_command == "presets":
+        for name in available_presets():
+            print(name)
+    else:
+        print("usage: procompnav config {show,presets} ...", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _cmd_doctor(args: argparse.Namespace) -> int:
+    from procompnav.doctor import doctor_report, format_doctor
+
+    print(format_doctor(doctor_report()))
+    return 0
+
+
+COMMANDS = {
+    "demo": _cmd_demo,
+    "eval": _cmd_eval,
+    "report": _cmd_report,
+    "dataset": _cmd_dataset,
+    "doctor": _cmd_doctor,
+    "config": _cmd_config,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 1 episodes errored, 2 usage/config error)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(argv) if argv is not None else None)
+    except SystemExit as exc:  # argparse exits 2 on usage errors and 0 for --help/--version
+        return int(exc.code or 0)
+    level = (logging.WARNING, logging.INFO, logging.DEBUG)[min(args.verbose, 2)]
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if not args.command:
+        parser.print_help()
+        return 2
+    try:
+        return COMMANDS[args.command](args)
+    except ProCompNavError as exc:  # anything a user can fix: message, no traceback
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # `procompnav ... | head`: the reader left; not an error
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("interrupted; finished episodes are saved, re-run the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,141 @@
+"""The demo: one ProCompNav episode on ProcHouse end to end, with its picture, animation and collages."""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from procompnav.cfg import override
+from procompnav.errors import ConfigError
+from procompnav.eval.records import jsonable_strict
+from procompnav.eval.worker import (
+    dataset_episodes,
+    episode_info,
+    episode_seed,
+    load_dataset_from_spec,
+    make_simulator,
+)
+
+__all__ = ["DemoResult", "run_demo"]
+
+logger = logging.getLogger(__name__)
+
+DEMO_DATASET = "prochouse:val_seen"
+
+
+@dataclass
+class DemoResult:
+    """What the demo produced: the episode record and the files written."""
+
+    record: dict[str, Any]
+    files: dict[str, Path] = field(default_factory=dict)
+    collages: list[Path] = field(default_factory=list)
+
+
+def _maybe(cfg: Any, assignments: dict[str, Any]) -> Any:
+    """Apply the assignments whose fields exist in this config (sections evolve independently)."""
+    keep = {}
+    for key, value in assignments.items():
+        section, name = key.split(".", 1)
+        if hasattr(getattr(cfg, section, None), name):
+            keep[key] = value
+    return override(cfg, keep) if keep else cfg
+
+
+def run_demo(
+    cfg: Any,
+    out_dir: str | Path,
+    *,
+    user: Any = "oracle",
+    seed: int = 0,
+    dataset: Any = DEMO_DATASET,
+    episode_id: str | None = None,
+    on_event: Callable[[str, dict[str, Any]], None] | None = None,
+    gif: bool = True,
+) -> DemoResult:
+    """Run one episode and write ``record.json``, ``map.png``, ``episode.gif`` and the collages.
+
+    Args:
+        cfg: the run config (its agent runs; ``procompnav`` by default).
+        out_dir: output directory (created).
+        user: ``"oracle"``, ``"human"`` (answers at the terminal), ``"vlm"``, or a User object.
+        seed: picks the episode (``seed % len(episodes)``) and seeds it.
+        dataset: the dataset spec or object (default ``prochouse:val_seen``).
+        episode_id: play this episode instead of the seed's.
+        on_event: ``callback(event, payload)`` for live printing (question, answer, decision ...).
+        gif: also write the animation.
+
+    Raises:
+        ConfigError: an unknown episode id or user kind. DatasetError: the dataset cannot load.
+    """
+    from procompnav.agents.episode import run_episode
+    from procompnav.agents.models import build_models
+    from procompnav.eval.episode_viz import RecordingSimulator, write_episode_gif
+    from procompnav.eval.viz import draw_episode_map, episode_background
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    collage_dir = out / "collages"
+    cfg = _maybe(cfg, {"agent.write_collages": True, "agent.collage_dir": str(collage_dir)})
+    user_obj = None
+    if isinstance(user, str):
+        cfg = _maybe(cfg, {"user.kind": user})
+    else:
+        user_obj = user
+    ds = load_dataset_from_spec(dataset, None, None, cfg)
+    episodes = dataset_episodes(ds)
+    if not episodes:
+        raise ConfigError(f"dataset {dataset!r} has no episodes")
+    if episode_id is not None:
+        chosen = [e for e in episodes if str(e.episode_id) == str(episode_id)]
+        if not chosen:
+            raise ConfigError(f"episode {episode_id!r} is not in {dataset!r}")
+        episode = chosen[0]
+    else:
+        episode = episodes[seed % len(episodes)]
+    models = build_models(cfg)
+    sim = RecordingSimulator(make_simulator(ds, cfg))
+    ep_seed = episode_seed(seed, str(episode.episode_id))
+    kwargs: dict[str, Any] = {"seed": ep_seed, "progress": on_event}
+    if user_obj is not None:
+        kwargs["user"] = user_obj
+    try:
+        rec = run_episode(cfg, episode, sim, models, **kwargs)
+        record: dict[str, Any] = rec.to_dict()
+        record["episode_info"] = episode_info(episode)
+        background = _simulator_background(sim.simulator)
+        if background is None:
+            background = episode_background(record, getattr(cfg.sim, "house", None))
+    finally:
+        close = getattr(sim.simulator, "close", None)
+        if callable(close):
+            close()
+    files: dict[str, Path] = {}
+    files["record"] = out / "record.json"
+    files["record"].write_text(
+        json.dumps(jsonable_strict(record), indent=2, sort_keys=True), encoding="utf-8"
+    )
+    files["map"] = draw_episode_map(record, out / "map.png", background)
+    if gif:
+        files["gif"] = write_episode_gif(record, out / "episode.gif", sim.frames, background)
+    collages = sorted(collage_dir.glob("**/*.png")) if collage_dir.exists() else []
+    return DemoResult(record=record, files=files, collages=collages)
+
+
+def _simulator_background(sim: Any) -> Any:
+    """The labelled top-down map of the simulator's current house (ProcHouse), if it has one."""
+    from procompnav.eval.viz import house_background
+
+    try:
+        house = sim.house
+    except Exception:  # not ProcHouse, or no scene loaded
+        return None
+    try:
+        return house_background(house)
+    except Exception as exc:  # pictures are optional
+        logger.info("simulator top-down image failed: %s", exc)
+        return None

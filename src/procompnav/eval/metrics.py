@@ -1,0 +1,87 @@
+"""Aggregate metrics over episode records (pure functions over the JSONL dicts).
+
+Definitions follow the paper (Sec. 5.1) and the authors' averaging script (reference
+implementation §6.5):
+
+* SR  = mean of ``success`` over all episodes (an errored episode counts as a failure).
+* SPL = mean of ``spl`` (Anderson et al. 2018; per-episode values come from the simulator).
+* NQ  = total questions / number of episodes *with interaction* (NQ > 0) — the paper's "average
+  number of questions per episode with interaction" (ref. §6.5 "NQ_new").
+* RL  = total user-response tokens / number of *all* episodes (ref. §6.5 "RL_total").
+* distractor SR = mean of ``distractor_success``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from procompnav.core import metrics as cm
+
+__all__ = ["Metrics", "aggregate", "termination_histogram"]
+
+Metrics = dict[str, float]
+
+
+def _num(value: Any, default: float = 0.0) -> float:
+    if value is None or isinstance(value, str):
+        return default
+    return float(value)
+
+
+def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:
+    """SR, SPL, NQ, RL, distractor SR and counts of a set of records (via :mod:`procompnav.core.metrics`).
+
+    Returns:
+        ``{"sr", "spl", "nq", "nq_all", "rl", "distractor_sr", "steps", "episodes", "errors"}``;
+        rates are fractions in [0, 1]; a mean over nothing is NaN (e.g. NQ when no episode asked
+        a question), never a silent 0.
+
+    Example:
+        >>> m = aggregate([{"success": True, "spl": 0.5, "nq": 2, "rl": 4},
+        ...                {"success": False, "spl": 0.0, "nq": 0, "rl": 0}])
+        >>> m["sr"], m["spl"], m["nq"], m["rl"]
+        (0.5, 0.25, 2.0, 2.0)
+    """
+    recs = list(records)
+    n = len(recs)
+    nq = [int(_num(r.get("nq"))) for r in recs]
+    return {
+        "sr": cm.success_rate(bool(r.get("success")) for r in recs),
+        "spl": cm.mean_spl(_num(r.get("spl")) for r in recs),
+        "nq": cm.mean_nq(nq),
+        "nq_all": (sum(nq) / n) if n else math.nan,
+        "rl": cm.mean_rl([int(_num(r.get("rl"))) for r in recs]),
+        "distractor_sr": cm.distractor_success_rate(bool(r.get("distractor_success")) for r in recs),
+        "steps": (sum(_num(r.get("steps")) for r in recs) / n) if n else math.nan,
+        "episodes": n,
+        "errors": sum(1 for r in recs if r.get("error")),
+    }
+
+
+def termination_histogram(
+    records: Sequence[dict[str, Any]], max_steps: int, bin_width: int = 100
+) -> tuple[list[str], list[int], list[int]]:
+    """Terminated episodes and successes per termination-step bin (paper Fig. 4).
+
+    Bins are ``[0, w), [w, 2w), ...`` up to ``max_steps``, plus a separate bin for episodes that
+    hit the step limit (``steps >= max_steps``), as in the paper's "500 (max)" bar.
+
+    Returns:
+        (bin labels, terminated episodes per bin, successful episodes per bin).
+
+    Example:
+        >>> termination_histogram([{"steps": 50, "success": True}, {"steps": 500}], 500)[1]
+        [1, 0, 0, 0, 0, 1]
+    """
+    edges = list(range(0, max_steps, bin_width))
+    labels = [f"{lo}-{min(lo + bin_width, max_steps) - 1}" for lo in edges] + [f"{max_steps} (max)"]
+    counts = [0] * len(labels)
+    succ = [0] * len(labels)
+    for r in records:
+        steps = int(_num(r.get("steps")))
+        idx = len(labels) - 1 if steps >= max_steps else min(steps // bin_width, len(edges) - 1)
+        counts[idx] += 1
+        succ[idx] += int(bool(r.get("success")))
+    return labels, counts, succ

@@ -1,0 +1,115 @@
+"""Report plots from records: the termination-step histogram (paper Fig. 4) and SR vs RL."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from procompnav.eval.metrics import aggregate, termination_histogram
+from procompnav.eval.tables import Run, split_title
+
+__all__ = ["max_steps_of", "plot_sr_vs_rl", "plot_termination_histogram"]
+
+DEFAULT_MAX_STEPS = 500  # paper Sec. 5.1: CoIN episodes end at 500 steps
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only; never open a window (headless servers, CI)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def max_steps_of(records: Sequence[dict[str, Any]]) -> int:
+    """The step limit of the episodes (from ``episode_info``), the paper's 500 if unknown."""
+    limits = [int((r.get("episode_info") or {}).get("max_steps") or 0) for r in records]
+    limits = [x for x in limits if x > 0]
+    return max(limits) if limits else DEFAULT_MAX_STEPS
+
+
+def plot_termination_histogram(runs: Sequence[Run], path: str | Path, bin_width: int = 100) -> Path:
+    """Paper Fig. 4: terminated episodes per step bin and cumulative successes, one colour per run.
+
+    Bars (left axis) count terminated episodes, lines (right axis) the cumulative successful
+    episodes; the max-step bin is separate.
+
+    Args:
+        runs: labelled runs (each run's records of all splits).
+        path: PNG file to write.
+        bin_width: bin width in steps (paper: 100).
+    """
+    plt = _pyplot()
+    max_steps = max([max_steps_of(r.records) for r in runs] or [DEFAULT_MAX_STEPS])
+    fig, ax = plt.subplots(figsize=(7.0, 4.0), dpi=120)
+    ax2 = ax.twinx()
+    n = max(len(runs), 1)
+    width = 0.8 / n
+    labels: list[str] = []
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, run in enumerate(runs):
+        labels, counts, succ = termination_histogram(run.records, max_steps, bin_width)
+        x = np.arange(len(labels))
+        color = colors[k % len(colors)]
+        ax.bar(
+            x - 0.4 + width * (k + 0.5),
+            counts,
+            width=width,
+            color=color,
+            alpha=0.55,
+            label=f"{run.label} (terminated)",
+        )
+        ax2.plot(x, np.cumsum(succ), marker="o", color=color, label=f"{run.label} (cum. successes)")
+    ax.set_xticks(np.arange(len(labels)))
+    ax.set_xticklabels(labels, rotation=30, ha="right")
+    ax.set_xlabel("termination step")
+    ax.set_ylabel("terminated episodes")
+    ax2.set_ylabel("cumulative successful episodes")
+    ax2.set_ylim(bottom=0)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper left")
+    ax.set_title("Episode termination steps")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def plot_sr_vs_rl(runs: Sequence[Run], path: str | Path) -> Path:
+    """SR (%) against RL (tokens per episode), one marker per run and split."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4.0), dpi=120)
+    markers = "osD^vP*X"
+    rls: list[float] = []
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, run in enumerate(runs):
+        for j, split in enumerate(run.splits()):
+            m = aggregate(run.subset(split))
+            rls.append(m["rl"])
+            ax.scatter(
+                [m["rl"]],
+                [100.0 * m["sr"]],
+                color=colors[k % len(colors)],
+                marker=markers[j % len(markers)],
+                label=f"{run.label} / {split_title(split)}",
+            )
+    positive = [v for v in rls if v > 0]
+    if positive and max(positive) / min(positive) > 20:
+        ax.set_xscale("log")  # open-ended answers cost ~100x the tokens of yes/no ones (paper Table 1)
+    ax.set_ylim(bottom=0)
+    ax.set_xlabel("RL (user-response tokens per episode, lower is better)")
+    ax.set_ylabel("SR (%)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Success rate vs user burden")
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out)
+    plt.close(fig)
+    return out

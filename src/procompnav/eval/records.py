@@ -1,0 +1,273 @@
+"""The per-episode JSONL record store of a run: durable appends, crash-tolerant reads, resume keys.
+
+One JSON object per line, one line per finished episode, appended by a single writer (the parent
+process; workers send their records to it) and flushed and fsynced as each episode ends. A run
+killed mid-write leaves at most one truncated last line; :meth:`RecordStore.open` drops it with a
+warning and truncates the file back to the last complete record, so the episode is simply re-run.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+from procompnav.errors import EvaluationError
+
+__all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "jsonable_strict", "read_records", "record_key"]
+
+logger = logging.getLogger(__name__)
+
+RECORDS_FILE = "episodes.jsonl"
+LOCK_FILE = ".episodes.lock"
+
+RecordKey = tuple[str, str, int]
+
+
+def record_key(record: dict[str, Any]) -> RecordKey:
+    """The identity of a record for resume: (episode_id, agent, per-episode seed)."""
+    return (str(record["episode_id"]), str(record.get("agent", "")), int(record.get("seed", 0)))
+
+
+def _json_default(obj: Any) -> Any:
+    # numpy scalars/arrays and tuples from the agents' records; imported lazily to keep this light.
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (set, frozenset)):
+        return sorted(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"record field of type {type(obj).__name__} is not JSON-serialisable")
+
+
+def jsonable_strict(obj: Any) -> Any:
+    """Plain strict-JSON data: NaN/inf -> ``None``, numpy -> Python, tuples -> lists."""
+    if type(obj).__module__ == "numpy" and hasattr(obj, "tolist"):
+        obj = obj.tolist()
+    # JSON has no NaN/inf; store them as null so every line is strict JSON other tools can read.
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {str(k): jsonable_strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable_strict(v) for v in obj]
+    return obj
+
+
+def dumps_record(record: dict[str, Any]) -> str:
+    """One record as a single strict-JSON line (no trailing newline)."""
+    text = json.dumps(jsonable_strict(record), default=_json_default, sort_keys=True, allow_nan=False)
+    return text
+
+
+def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
+    """Parse ``path``; return (records, byte length of the good prefix, tail state).
+
+    The tail state is ``"ok"``, ``"truncated"`` (an unparseable last line, dropped) or
+    ``"no_newline"`` (a complete last record whose newline is missing).
+
+    Raises:
+        EvaluationError: a line other than the last is not valid JSON (the file was edited or
+            written by something else; refusing is safer than silently dropping episodes).
+    """
+    data = path.read_bytes()
+    records: list[dict[str, Any]] = []
+    good_end = 0
+    pos = 0
+    lines = data.split(b"\n")
+    for i, raw in enumerate(lines):
+        is_last = i == len(lines) - 1
+        end = pos + len(raw) + (0 if is_last else 1)
+        if raw.strip():
+            try:
+                obj = json.loads(raw)
+                if not isinstance(obj, dict) or "episode_id" not in obj:
+                    raise ValueError("not an episode record")
+            except ValueError as exc:
+                if is_last:
+                    return records, good_end, "truncated"
+                raise EvaluationError(
+                    f"{path}: line {i + 1} is not a valid episode record ({exc}); only the last line may "
+                    "be truncated by a crash. Fix or remove that line, then re-run."
+                ) from None
+            if is_last:
+                # A complete object without its newline: keep it, the writer adds the newline.
+                records.append(obj)
+                return records, len(data), "no_newline"
+            records.append(obj)
+        good_end = end
+        pos = end
+    return records, good_end, "ok"
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """Read the records of a JSONL file (or of ``RUN_DIR/episodes.jsonl``), never modifying it.
+
+    A truncated last line is skipped with a warning.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / RECORDS_FILE
+    if not path.exists():
+        raise EvaluationError(f"no records at {path}; run `procompnav eval ... --out {path.parent}` first")
+    records, _, tail = _scan(path)
+    if tail == "truncated":
+        logger.warning("%s: ignoring a truncated last line (the run was interrupted)", path)
+    return records
+
+
+class RecordStore:
+    """Append-only JSONL store for one run directory, with a single-writer lock.
+
+    Use as a context manager; the lock (``fcntl.flock`` where available) makes a second
+    ``evaluate`` on the same run dir fail fast instead of interleaving lines.
+
+    Example:
+        >>> import tempfile
+        >>> with RecordStore(tempfile.mkdtemp()) as store:
+        ...     _ = store.append({"episode_id": "e1", "agent": "procompnav", "seed": 3})
+        ...     sorted(store.keys())
+        [('e1', 'procompnav', 3)]
+    """
+
+    def __init__(self, run_dir: str | Path, fsync: bool = True) -> None:
+        self.run_dir = Path(run_dir)
+        self.path = self.run_dir / RECORDS_FILE
+        self.fsync = fsync
+        self._records: list[dict[str, Any]] = []
+        self._keys: set[RecordKey] = set()
+        self._fh: Any = None
+        self._lock_fh: Any = None
+
+    # -- lifecycle -----------------------------------------------------------------------------
+    def __enter__(self) -> RecordStore:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def open(self) -> None:
+        """Take the lock, load existing records, repair a truncated tail, open for appending."""
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        self._acquire_lock()
+        if self.path.exists():
+            records, good_end, tail = _scan(self.path)
+            size = self.path.stat().st_size
+            if tail == "truncated":
+                logger.warning(
+                    "%s: dropping a truncated last line (%d bytes) left by an interrupted run; "
+                    "that episode will be run again",
+                    self.path,
+                    size - good_end,
+                )
+                with open(self.path, "r+b") as fh:
+                    fh.truncate(good_end)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            elif tail == "no_newline":
+                # Complete last object without a newline: add it so the next append starts cleanly.
+                with open(self.path, "ab") as fh:
+                    fh.write(b"\n")
+            for rec in records:
+                self._add(rec)
+        self._fh = open(self.path, "a", encoding="utf-8")
+
+    def close(self) -> None:
+        """Close the file and release the lock."""
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+        if self._lock_fh is not None:
+            self._lock_fh.close()
+            self._lock_fh = None
+
+    def _acquire_lock(self) -> None:
+        self._lock_fh = open(self.run_dir / LOCK_FILE, "a")
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - Windows: rely on the single-writer design alone
+            return
+        try:
+            fcntl.flock(self._lock_fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._lock_fh.close()
+            self._lock_fh = None
+            raise EvaluationError(
+                f"another evaluation is writing to {self.run_dir}; wait for it or use another --out"
+            ) from None
+
+    # -- content -------------------------------------------------------------------------------
+    def _add(self, record: dict[str, Any]) -> None:
+        key = record_key(record)
+        if key in self._keys:
+            # A duplicate can only come from an outside edit; keep the first, as resume would.
+            logger.warning("%s: duplicate record for %s ignored", self.path, key)
+            return
+        self._keys.add(key)
+        self._records.append(record)
+
+    def keys(self) -> set[RecordKey]:
+        """Keys of the records already stored."""
+        return set(self._keys)
+
+    def __contains__(self, key: RecordKey) -> bool:
+        return key in self._keys
+
+    def __len__(self) -> int:
+        return len(self._records)
+
+    def __iter__(self) -> Iterator[dict[str, Any]]:
+        return iter(list(self._records))
+
+    def records(self) -> list[dict[str, Any]]:
+        """All stored records, in file order."""
+        return list(self._records)
+
+    def append(self, record: dict[str, Any]) -> bool:
+        """Write one record as a line, flush and (if enabled) fsync; skip a key already stored.
+
+        Returns:
+            ``True`` if written, ``False`` if the key was already recorded.
+        """
+        if self._fh is None:
+            raise EvaluationError("RecordStore.append called on a closed store")
+        key = record_key(record)
+        if key in self._keys:
+            return False
+        line = dumps_record(record) + "\n"
+        self._fh.write(line)
+        self._fh.flush()
+        if self.fsync:
+            os.fsync(self._fh.fileno())
+        self._keys.add(key)
+        self._records.append(json.loads(line))
+        return True
+
+    def remove(self, keys: Iterable[RecordKey]) -> int:
+        """Rewrite the file without the given keys (atomically); returns how many were removed."""
+        drop = set(keys) & self._keys
+        if not drop:
+            return 0
+        kept = [r for r in self._records if record_key(r) not in drop]
+        tmp = self.path.with_suffix(".jsonl.tmp")
+        with open(tmp, "w", encoding="utf-8") as fh:
+            for rec in kept:
+                fh.write(dumps_record(rec) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        if self._fh is not None:
+            self._fh.close()
+        os.replace(tmp, self.path)
+        self._fh = open(self.path, "a", encoding="utf-8")
+        self._records = kept
+        self._keys = {record_key(r) for r in kept}
+        return len(drop)

@@ -1,0 +1,179 @@
+"""Build a report (tables, plots, per-episode maps) from run directories' records, never re-running.
+
+Output directory layout::
+
+    tables.md                       all tables, Markdown
+    table1_user_burden.{csv,tex}    paper Table 1 layout (SR, RL, NQ per split and strategy)
+    table2_main.{csv,tex}           paper Table 2 layout (SR, SPL per split and method)
+    table3_ablation.{csv,tex}       paper Table 3 / App. F-G layout (SR, SPL, NQ, RL, steps)
+    table4_textnav.{csv,tex}        paper Table 4 layout (SR, SPL per method), when TextNav records exist
+    table_cost.{csv,tex}            paper App. I layout: per-episode seconds by component
+    termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
+    sr_vs_rl.png                    SR against RL per method and split
+    maps/<label>/<episode>.png      top-down map with trajectory, candidates, goal and dialogue
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from procompnav.errors import EvaluationError, ProCompNavError
+from procompnav.eval.metrics import aggregate
+from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
+from procompnav.eval.records import RECORDS_FILE, read_records
+from procompnav.eval.tables import (
+    Run,
+    Table,
+    coin_runs,
+    is_textnav,
+    table_ablation,
+    table_cost,
+    table_main,
+    table_textnav,
+    table_user_burden,
+)
+
+__all__ = ["load_runs", "render_tables", "write_report"]
+
+logger = logging.getLogger(__name__)
+
+
+def _meta(run_dir: Path) -> dict[str, Any]:
+    path = run_dir / "run.json"
+    if path.exists():
+        return json.loads(path.read_text(encoding="utf-8"))
+    return {}
+
+
+def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = None) -> list[Run]:
+    """Read run directories into labelled runs; dirs sharing a label (shards) are merged.
+
+    A label is taken from ``labels`` (one per dir), else from the run's ``run.json`` (set by
+    ``procompnav eval`` from the agent, preset and overrides), else the directory name.
+
+    Raises:
+        EvaluationError: a directory has no ``episodes.jsonl``, or ``labels`` has the wrong length.
+    """
+    if labels is not None and len(labels) != len(run_dirs):
+        raise EvaluationError(f"--labels needs one label per run dir ({len(run_dirs)}), got {len(labels)}")
+    runs: dict[str, Run] = {}
+    for i, d in enumerate(run_dirs):
+        path = Path(d)
+        if not (path / RECORDS_FILE).exists():
+            raise EvaluationError(f"{path} is not a run directory (no {RECORDS_FILE})")
+        meta = _meta(path)
+        identity = meta.get("identity", {})
+        records = read_records(path)
+        agent = str(identity.get("agent") or (records[0].get("agent") if records else "") or "")
+        label = labels[i] if labels is not None else str(meta.get("label") or path.name)
+        if label in runs:
+            run = runs[label]
+            keys = {(r["episode_id"], r.get("agent"), r.get("seed")) for r in run.records}
+            run.records += [
+                r for r in records if (r["episode_id"], r.get("agent"), r.get("seed")) not in keys
+            ]
+            run.dirs.append(str(path))
+        else:
+            runs[label] = Run(label=label, agent=agent, records=list(records), dirs=[str(path)])
+    return list(runs.values())
+
+
+def _house_config(run: Run) -> Any:
+    """The run's ProcHouse house config (from its ``config.yaml``), to regenerate its houses."""
+    from procompnav.cfg import from_dict, load_yaml
+    from procompnav.sim.prochouse.config import HouseConfig
+
+    for d in run.dirs:
+        path = Path(d) / "config.yaml"
+        if path.exists():
+            try:
+                return from_dict(HouseConfig, load_yaml(path).get("sim", {}).get("house", {}))
+            except ProCompNavError as exc:  # an older config: fall back to the defaults
+                logger.info("%s: cannot read sim.house (%s); using defaults", path, exc)
+    return None
+
+
+def render_tables(runs: Sequence[Run]) -> dict[str, Table]:
+    """The report's tables by file stem (CoIN tables from CoIN records; Table 4 if any TextNav)."""
+    coin = coin_runs(runs)
+    tables: dict[str, Table] = {}
+    if coin:
+        tables["table1_user_burden"] = table_user_burden(coin)
+        tables["table2_main"] = table_main(coin)
+        tables["table3_ablation"] = table_ablation(coin)
+    if any(is_textnav(r) for run in runs for r in run.records):
+        tables["table4_textnav"] = table_textnav(runs)
+    tables["table_cost"] = table_cost(runs)
+    return tables
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("_") or "run"
+
+
+def write_report(
+    run_dirs: Sequence[str | Path],
+    out_dir: str | Path,
+    labels: Sequence[str] | None = None,
+    maps: int = 20,
+    step_bin: int = 100,
+    scenes_dir: str | Path | None = None,
+) -> dict[str, Path]:
+    """Write tables (Markdown, CSV, LaTeX), plots and up to ``maps`` per-episode maps per run.
+
+    Args:
+        run_dirs: run directories written by :func:`procompnav.eval.runner.evaluate`.
+        out_dir: where the report goes (created).
+        labels: one display label per run dir (default: from each run's ``run.json``).
+        maps: per-episode maps to draw per run (0: none).
+        step_bin: termination histogram bin width in steps (paper Fig. 4: 100).
+        scenes_dir: where ProcHouse scene files are (map backgrounds); by default houses are
+            regenerated from their scene id with each run's ``sim.house`` config.
+
+    Returns:
+        Written files by name.
+    """
+    runs = load_runs(run_dirs, labels)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Path] = {}
+    tables = render_tables(runs)
+    md = ["# ProCompNav evaluation report", ""]
+    for run in runs:
+        m = aggregate(run.records)
+        md.append(
+            f"- **{run.label}** ({run.agent}): {m['episodes']} episodes, {m['errors']} errored, "
+            f"distractor SR {100 * m['distractor_sr']:.1f}, from {', '.join(run.dirs)}"
+        )
+    md.append("")
+    for stem, table in tables.items():
+        md += [table.to_markdown()]
+        for ext, text in (("csv", table.to_csv()), ("tex", table.to_latex())):
+            path = out / f"{stem}.{ext}"
+            path.write_text(text, encoding="utf-8")
+            files[f"{stem}.{ext}"] = path
+    files["tables.md"] = out / "tables.md"
+    files["tables.md"].write_text("\n".join(md), encoding="utf-8")
+    files["termination_steps.png"] = plot_termination_histogram(runs, out / "termination_steps.png", step_bin)
+    files["sr_vs_rl.png"] = plot_sr_vs_rl(runs, out / "sr_vs_rl.png")
+    if maps > 0:
+        from procompnav.eval.viz import draw_episode_map, episode_background
+
+        backgrounds: dict[tuple[str, str], Any] = {}
+        for run in runs:
+            folder = out / "maps" / _slug(run.label)
+            folder.mkdir(parents=True, exist_ok=True)
+            house_cfg = _house_config(run)
+            for rec in run.records[:maps]:
+                key = (repr(house_cfg), str(rec.get("scene_id", "")))
+                if key not in backgrounds:
+                    backgrounds[key] = episode_background(rec, house_cfg, scenes_dir)
+                bg = backgrounds[key]
+                name = f"maps/{_slug(run.label)}/{_slug(str(rec['episode_id']))}.png"
+                files[name] = draw_episode_map(rec, out / name, bg)
+    return files

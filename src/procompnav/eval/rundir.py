@@ -1,0 +1,99 @@
+"""The files that describe a run directory: ``run.json`` (identity), ``config.yaml``, versions.
+
+``run.json`` holds what makes two runs the same run: the config minus execution settings
+(:data:`procompnav.eval.config.EXECUTION_FIELDS`), the dataset, agent, seed and user. Resuming into
+a run dir whose identity differs is refused unless forced.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import platform
+import sys
+from pathlib import Path
+from typing import Any
+
+from procompnav.cfg import to_dict
+from procompnav.errors import EvaluationError
+from procompnav.eval.config import EXECUTION_FIELDS
+
+__all__ = ["CONFIG_FILE", "RUN_FILE", "check_run_dir", "run_identity", "versions", "write_atomic"]
+
+logger = logging.getLogger(__name__)
+
+CONFIG_FILE = "config.yaml"
+RUN_FILE = "run.json"
+
+
+def run_identity(
+    cfg: Any, dataset: str, agent: str, seed: int, user: Any, episodes_dir: Any
+) -> dict[str, Any]:
+    """What identifies a run; two calls with equal identities produce the same records."""
+    conf = to_dict(cfg)
+    conf["eval"] = {k: v for k, v in conf.get("eval", {}).items() if k not in EXECUTION_FIELDS}
+    return {
+        "config": conf,
+        "dataset": dataset,
+        "agent": agent,
+        "seed": int(seed),
+        "user": user if (user is None or isinstance(user, str)) else type(user).__name__,
+        "episodes_dir": None if episodes_dir is None else str(episodes_dir),
+    }
+
+
+def _diff(a: Any, b: Any, path: str = "") -> list[str]:
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = []
+        for k in sorted(set(a) | set(b)):
+            out += _diff(a.get(k), b.get(k), f"{path}.{k}" if path else str(k))
+        return out
+    return [] if a == b else [f"{path}: recorded {a!r}, now {b!r}"]
+
+
+def check_run_dir(out: Path, identity: dict[str, Any], cfg: Any, label: str | None, force: bool) -> None:
+    """Refuse a run dir holding another run (unless ``force``), then write ``run.json`` and ``config.yaml``.
+
+    Raises:
+        EvaluationError: the recorded identity differs; the message lists the differing fields.
+    """
+    import yaml
+
+    run_file = out / RUN_FILE
+    if run_file.exists():
+        old = json.loads(run_file.read_text(encoding="utf-8"))
+        diffs = _diff(old.get("identity", {}), identity)
+        if diffs and not force:
+            shown = "\n  ".join(diffs[:10])
+            raise EvaluationError(
+                f"{out} holds a run with a different configuration:\n  {shown}\n"
+                "Use another --out for a new run, or --force to continue this one with the new config."
+            )
+        if diffs:
+            logger.warning("%s: continuing with a different config (--force): %s", out, "; ".join(diffs[:5]))
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {"identity": identity, "label": label, "versions": versions()}
+    write_atomic(run_file, json.dumps(meta, indent=2, sort_keys=True, default=str))
+    write_atomic(out / CONFIG_FILE, yaml.safe_dump(to_dict(cfg), sort_keys=False))
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename (never half-written)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def versions() -> dict[str, str]:
+    """Versions of what produced a run: python, numpy, procompnav, platform."""
+    import numpy as np
+
+    import procompnav
+
+    return {
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "procompnav": procompnav.__version__,
+        "platform": platform.platform(),
+    }

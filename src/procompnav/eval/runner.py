@@ -1,0 +1,391 @@
+"""Run an agent over a dataset's episodes, in parallel, resumably, into a run directory.
+
+Run directory layout (``out_dir``)::
+
+    episodes.jsonl   one JSON record per finished episode (see :mod:`procompnav.eval.records`)
+    summary.json     SR, SPL, NQ, RL, distractor SR, counts, config, versions, wall time
+    config.yaml      the full resolved config of the run
+    run.json         what identifies the run (config minus execution fields, dataset, agent, seed)
+
+Re-running the same call resumes: episodes whose (episode_id, agent, seed) is recorded are
+skipped. A run dir whose ``run.json`` differs refuses to resume (``force=True`` overrides).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from procompnav.cfg import override
+from procompnav.errors import ConfigError, EvaluationError
+from procompnav.eval.metrics import aggregate
+from procompnav.eval.records import RecordStore, jsonable_strict, record_key
+from procompnav.eval.rundir import check_run_dir, run_identity, versions, write_atomic
+from procompnav.eval.worker import (
+    WORKER_ENV,
+    WorkerSpec,
+    close_worker,
+    dataset_episodes,
+    episode_seed,
+    init_worker,
+    load_dataset_from_spec,
+    run_task,
+)
+
+__all__ = ["Summary", "evaluate", "parse_shard", "select_episodes"]
+
+logger = logging.getLogger(__name__)
+
+SUMMARY_FILE = "summary.json"
+
+
+@dataclass(frozen=True)
+class Summary:
+    """The aggregate result of a run (also written as ``summary.json``); rates are fractions."""
+
+    sr: float
+    spl: float
+    nq: float
+    rl: float
+    distractor_sr: float
+    episodes: int
+    errors: int
+    run_dir: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """Whether every episode ran without an error."""
+        return self.errors == 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """The full ``summary.json`` content."""
+        return dict(self.data)
+
+
+def parse_shard(shard: str | tuple[int, int] | None) -> tuple[int, int] | None:
+    """``"I/N"`` (0 <= I < N) or ``(I, N)`` -> ``(I, N)``.
+
+    Raises:
+        ConfigError: malformed or out of range.
+    """
+    if shard is None:
+        return None
+    if isinstance(shard, str):
+        try:
+            i_s, n_s = shard.split("/")
+            shard = (int(i_s), int(n_s))
+        except ValueError:
+            raise ConfigError(f"--shard {shard!r} must look like I/N, e.g. 0/4 (I counts from 0)") from None
+    i, n = shard
+    if n < 1 or not 0 <= i < n:
+        raise ConfigError(f"shard {i}/{n} is out of range; need N >= 1 and 0 <= I < N")
+    return (i, n)
+
+
+def select_episodes(
+    episodes: Sequence[Any], limit: int | Sequence[str] | None, shard: tuple[int, int] | None
+) -> list[Any]:
+    """Apply ``--episodes`` (first N, or a list of ids) then ``--shard I/N`` (every N-th from I).
+
+    Raises:
+        ConfigError: an id that is not in the dataset, or a negative count.
+    """
+    eps = list(episodes)
+    if isinstance(limit, int) and not isinstance(limit, bool):
+        if limit < 0:
+            raise ConfigError(f"--episodes {limit} must be >= 0")
+        eps = eps[:limit] if limit else eps
+    elif limit is not None and not isinstance(limit, bool):
+        by_id = {str(e.episode_id): e for e in eps}
+        missing = [i for i in limit if str(i) not in by_id]
+        if missing:
+            raise ConfigError(f"episode ids not in the dataset: {missing[:5]}")
+        eps = [by_id[str(i)] for i in limit]
+    if shard is not None:
+        i, n = shard
+        eps = eps[i::n]
+    return eps
+
+
+def _set_choice(cfg: Any, section: str, value: str | None) -> Any:
+    """Put a name (agent, user kind) into ``cfg.<section>`` if that section has a name field."""
+    if value is None:
+        return cfg
+    sec = getattr(cfg, section)
+    for name in ("name", "kind"):
+        if hasattr(sec, name):
+            return override(cfg, {f"{section}.{name}": value})
+    logger.debug("config section %s has no name field; %r kept in the run metadata only", section, value)
+    return cfg
+
+
+@contextlib.contextmanager
+def worker_environment() -> Iterator[None]:
+    """Set the single-thread variables while workers spawn (children inherit the environment)."""
+    saved = {k: os.environ.get(k) for k in WORKER_ENV}
+    os.environ.update(WORKER_ENV)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _run_local(spec: WorkerSpec, tasks: list[tuple[Any, int]], workers: int) -> Iterator[dict[str, Any]]:
+    if workers == 1 or len(tasks) <= 1:
+        init_worker(spec)
+        try:
+            for episode, seed in tasks:
+                yield run_task(episode, seed)
+        finally:
+            close_worker()
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    # "spawn": every worker starts clean and creates its own GL context after it starts; a
+    # forked GL/EGL state is undefined behaviour (renderer-study).
+    ctx = mp.get_context("spawn")
+    with worker_environment():
+        pool = ProcessPoolExecutor(
+            max_workers=min(workers, len(tasks)), mp_context=ctx, initializer=init_worker, initargs=(spec,)
+        )
+        try:
+            futures = [pool.submit(run_task, ep, seed) for ep, seed in tasks]
+            for fut in as_completed(futures):
+                yield fut.result()
+        except BrokenProcessPool as exc:
+            raise EvaluationError(
+                "a worker process died (crash or out of memory); finished episodes are saved in "
+                "episodes.jsonl; re-run the same command to resume"
+            ) from exc
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def evaluate(
+    cfg: Any,
+    dataset_spec: Any,
+    agent: str,
+    out_dir: str | Path,
+    episodes: int | Sequence[str] | None = None,
+    workers: int = 1,
+    seed: int = 0,
+    user: Any = None,
+    backend: str = "local",
+    episodes_dir: str | Path | None = None,
+    scenes_dir: str | Path | None = None,
+    ray_address: str | None = None,
+    *,
+    force: bool = False,
+    shard: str | tuple[int, int] | None = None,
+    retry_errors: bool = False,
+    label: str | None = None,
+    progress: bool | None = None,
+    episode_fn: Callable[..., Any] | None = None,
+    models_fn: Callable[..., Any] | None = None,
+) -> Summary:
+    """Evaluate ``agent`` on a dataset's episodes and write/resume the run directory ``out_dir``.
+
+    Args:
+        cfg: the run's :class:`procompnav.config.Config`.
+        dataset_spec: ``"prochouse:val_seen"``, ``"coin:val_unseen"``, ``"textnav:val"``, a
+            directory of episode files, or a dataset object (``.episodes``, ``.make_simulator``).
+        agent: ``procompnav``, ``aiuta``, ``pooled`` or ``first-detection``.
+        out_dir: the run directory.
+        episodes: the first N episodes, or a list of episode ids (``None``/0: all).
+        workers: parallel workers (processes, or Ray actors with ``backend="ray"``).
+        seed: run seed; each episode's seed derives from (seed, episode_id).
+        user: a user kind name (``"oracle"``, ``"vlm"``), or a User object passed to the agent.
+        backend: ``"local"`` or ``"ray"``.
+        episodes_dir: episode files for ``coin:``/``textnav:`` datasets.
+        scenes_dir: scene cache directory (``load_dataset``'s ``cache_dir``).
+        ray_address: a Ray cluster address (``None``: a local Ray instance).
+        force: continue in a run dir whose config differs.
+        shard: ``"I/N"``: run only every N-th selected episode starting at I (0-based).
+        retry_errors: drop errored records of the selection and run those episodes again.
+        label: the run's name in reports (default: the agent name).
+        progress: show a progress bar (default ``cfg.eval.progress``).
+        episode_fn: replaces ``run_episode`` (must be importable by worker processes).
+        models_fn: replaces ``build_models``.
+
+    Returns:
+        The :class:`Summary` of the selected episodes (also in ``out_dir/summary.json``).
+
+    Raises:
+        ConfigError: bad arguments. EvaluationError: config mismatch on resume, a locked run dir,
+        a worker process that died. DatasetError: the dataset cannot be loaded.
+    """
+    started = time.perf_counter()
+    if backend not in ("local", "ray"):
+        raise ConfigError(f"backend={backend!r} is not allowed; choose one of ['local', 'ray']")
+    cfg = override(cfg, {"eval.workers": int(workers), "eval.backend": backend})
+    cfg = _set_choice(cfg, "agent", agent)
+    if isinstance(user, str):
+        cfg = _set_choice(cfg, "user", user)
+    shard_t = parse_shard(shard)
+    dataset = load_dataset_from_spec(
+        dataset_spec,
+        None if episodes_dir is None else str(episodes_dir),
+        None if scenes_dir is None else str(scenes_dir),
+        cfg,
+    )
+    ds_name = dataset_spec if isinstance(dataset_spec, str) else str(getattr(dataset, "name", "dataset"))
+    selected = select_episodes(dataset_episodes(dataset), episodes, shard_t)
+    out = Path(out_dir)
+    identity = run_identity(cfg, ds_name, agent, seed, user, episodes_dir)
+
+    seeds = {str(e.episode_id): episode_seed(seed, str(e.episode_id)) for e in selected}
+    wanted = {(str(e.episode_id), agent, seeds[str(e.episode_id)]) for e in selected}
+    spec = WorkerSpec(
+        cfg=cfg,
+        # Workers reload a spec string themselves; a dataset object travels pickled.
+        dataset=dataset_spec if isinstance(dataset_spec, str) else dataset,
+        agent=agent,
+        episodes_dir=None if episodes_dir is None else str(episodes_dir),
+        scenes_dir=None if scenes_dir is None else str(scenes_dir),
+        user=None if isinstance(user, str) else user,
+        episode_fn=episode_fn,
+        models_fn=models_fn,
+    )
+    show = cfg.eval.progress if progress is None else progress
+    # the store's lock first: a concurrent run must not rewrite run.json before it fails
+    with RecordStore(out, fsync=cfg.eval.fsync) as store:
+        check_run_dir(out, identity, cfg, label or agent, force)
+        if retry_errors:
+            bad = [record_key(r) for r in store if r.get("error") and record_key(r) in wanted]
+            if bad:
+                logger.info("re-running %d errored episodes", store.remove(bad))
+        done = store.keys() & wanted
+        tasks = [
+            (e, seeds[str(e.episode_id)])
+            for e in selected
+            if (str(e.episode_id), agent, seeds[str(e.episode_id)]) not in done
+        ]
+        if done:
+            logger.info("%s: resuming, %d of %d episodes already recorded", out, len(done), len(selected))
+        records_iter: Iterator[dict[str, Any]]
+        if not tasks:
+            records_iter = iter(())
+        elif backend == "ray":
+            from procompnav.eval.ray_backend import run_ray
+
+            records_iter = run_ray(spec, tasks, workers, ray_address, cfg.eval.gpus_per_worker)
+        else:
+            records_iter = _run_local(spec, tasks, workers)
+        on_record = _map_writer(out, cfg) if cfg.eval.write_maps else None
+        _consume(records_iter, store, wanted, len(selected), len(done), show, on_record)
+        records = [r for r in store if record_key(r) in wanted]
+    return _write_summary(
+        out, records, cfg, ds_name, agent, seed, shard_t, label, time.perf_counter() - started
+    )
+
+
+def _consume(
+    records: Iterator[dict[str, Any]],
+    store: RecordStore,
+    wanted: set[tuple[str, str, int]],
+    total: int,
+    initial: int,
+    show: bool,
+    on_record: Callable[[dict[str, Any]], None] | None = None,
+) -> None:
+    """Write records as they arrive and keep the progress bar's running SR/NQ/RL current."""
+    from tqdm.auto import tqdm
+
+    so_far = [r for r in store if record_key(r) in wanted]
+    with tqdm(total=total, initial=initial, disable=not show, unit="ep", dynamic_ncols=True) as bar:
+        for rec in records:
+            if store.append(rec):
+                so_far.append(rec)
+                if on_record is not None:
+                    on_record(rec)
+            if rec.get("error"):
+                logger.warning("episode %s failed: %s", rec["episode_id"], str(rec["error"]).splitlines()[0])
+            m = aggregate(so_far)
+            bar.set_postfix(
+                SR=f"{100 * m['sr']:.1f}", NQ=f"{m['nq']:.2f}", RL=f"{m['rl']:.1f}", err=m["errors"]
+            )
+            bar.update(1)
+
+
+def _map_writer(out: Path, cfg: Any) -> Callable[[dict[str, Any]], None]:
+    """``eval.write_maps``: draw each finished episode's map into ``out/maps/`` (never fails the run)."""
+    from procompnav.eval.viz import draw_episode_map, episode_background
+
+    folder = out / "maps"
+    folder.mkdir(parents=True, exist_ok=True)
+    house = getattr(cfg.sim, "house", None)
+
+    def write(rec: dict[str, Any]) -> None:
+        try:
+            name = "".join(c if c.isalnum() or c in "._-" else "_" for c in str(rec["episode_id"]))
+            draw_episode_map(rec, folder / f"{name}.png", episode_background(rec, house))
+        except Exception as exc:  # a picture must never stop an evaluation
+            logger.warning("map for %s failed: %s", rec.get("episode_id"), exc)
+
+    return write
+
+
+def _write_summary(
+    out: Path,
+    records: list[dict[str, Any]],
+    cfg: Any,
+    dataset: str,
+    agent: str,
+    seed: int,
+    shard: tuple[int, int] | None,
+    label: str | None,
+    wall: float,
+) -> Summary:
+    m = aggregate(records)
+    terminations: dict[str, int] = {}
+    for r in records:
+        terminations[str(r.get("termination", ""))] = terminations.get(str(r.get("termination", "")), 0) + 1
+    comp: dict[str, float] = {}
+    for r in records:
+        for k, v in (r.get("timings") or {}).items():
+            comp[k] = comp.get(k, 0.0) + float(v or 0.0)
+    data = {
+        **m,
+        # per-episode seconds by component, the paper's App. I cost breakdown
+        "timings_mean": {k: v / len(records) for k, v in sorted(comp.items())} if records else {},
+        "episode_seconds_total": sum(float((r.get("runtime") or {}).get("wall_s") or 0.0) for r in records),
+        "peak_rss_mb": max(
+            [float((r.get("runtime") or {}).get("max_rss_mb") or 0.0) for r in records] or [0.0]
+        ),
+        "errored_episodes": sorted(str(r["episode_id"]) for r in records if r.get("error")),
+        "terminations": dict(sorted(terminations.items())),
+        "dataset": dataset,
+        "agent": agent,
+        "label": label or agent,
+        "seed": seed,
+        "shard": None if shard is None else f"{shard[0]}/{shard[1]}",
+        "wall_time_s": wall,
+        "config": cfg.to_dict(),
+        "versions": versions(),
+    }
+    write_atomic(out / SUMMARY_FILE, json.dumps(jsonable_strict(data), indent=2, sort_keys=True, default=str))
+    return Summary(
+        sr=m["sr"],
+        spl=m["spl"],
+        nq=m["nq"],
+        rl=m["rl"],
+        distractor_sr=m["distractor_sr"],
+        episodes=int(m["episodes"]),
+        errors=int(m["errors"]),
+        run_dir=str(out),
+        data=data,
+    )

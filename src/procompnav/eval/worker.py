@@ -1,0 +1,276 @@
+"""What one evaluation worker does: build models and a simulator once, then run episodes to records.
+
+Shared by the local process pool and the Ray back-end. A worker never raises for an episode: any
+exception (in the agent, a model, the simulator, or while setting the worker up) becomes an error
+record with its traceback, so the run continues and the failure is visible in ``episodes.jsonl``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import resource
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "WORKER_ENV",
+    "WorkerSpec",
+    "close_worker",
+    "episode_seed",
+    "error_record",
+    "init_worker",
+    "run_task",
+]
+
+# One thread per worker for llvmpipe (Mesa's CPU rasteriser) and OpenMP/BLAS: K workers on K cores
+# beat K workers fighting over K x threads (renderer-study).
+WORKER_ENV = {
+    "LP_NUM_THREADS": "1",
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+}
+
+
+def episode_seed(seed: int, episode_id: str) -> int:
+    """The per-episode seed, a pure function of (run seed, episode id).
+
+    Independent of worker count and scheduling order, so 1 and K workers give identical records.
+
+    Example:
+        >>> episode_seed(0, "ep-1") == episode_seed(0, "ep-1")
+        True
+    """
+    import numpy as np
+
+    digest = hashlib.blake2b(str(episode_id).encode("utf-8"), digest_size=8).digest()
+    words = [int.from_bytes(digest[:4], "little"), int.from_bytes(digest[4:], "little")]
+    return int(np.random.SeedSequence([int(seed) & 0xFFFFFFFF, *words]).generate_state(1)[0] & 0x7FFFFFFF)
+
+
+@dataclass
+class WorkerSpec:
+    """Everything a worker needs to build its state; must be picklable (it crosses processes).
+
+    Attributes:
+        cfg: the run's :class:`procompnav.config.Config`.
+        dataset: a dataset spec string (``"prochouse:val_seen"``, a directory) reloaded in the
+            worker, or a picklable dataset object with ``make_simulator``.
+        agent: the agent name written into every record.
+        episodes_dir: passed to ``load_dataset``.
+        scenes_dir: passed to ``load_dataset`` as its cache directory.
+        user: a user override for ``run_episode`` (a picklable User), or ``None``.
+        episode_fn: replaces ``agents.episode.run_episode`` (tests, custom agents).
+        models_fn: replaces ``agents.models.build_models``.
+    """
+
+    cfg: Any
+    dataset: Any
+    agent: str
+    episodes_dir: str | None = None
+    scenes_dir: str | None = None
+    user: Any = None
+    episode_fn: Callable[..., Any] | None = None
+    models_fn: Callable[..., Any] | None = None
+
+
+class _State:
+    spec: WorkerSpec | None = None
+    ready: bool = False
+    models: Any = None
+    simulator: Any = None
+    error: str | None = None
+
+
+_STATE = _State()
+
+
+def init_worker(spec: WorkerSpec) -> None:
+    """Remember the spec; models and simulator are built lazily by the first episode.
+
+    Lazy, because a failing set-up must become error records, not a broken pool (a failing
+    pool initializer makes ``concurrent.futures`` abandon every task).
+    """
+    close_worker()
+    _STATE.spec = spec
+    _STATE.ready = False
+    _STATE.error = None
+
+
+def close_worker() -> None:
+    """Release the simulator (its GL context) and the models of this process."""
+    sim = _STATE.simulator
+    if sim is not None and hasattr(sim, "close"):
+        try:
+            sim.close()
+        except Exception:  # closing is best effort; the process may be exiting anyway
+            pass
+    _STATE.simulator = None
+    _STATE.models = None
+    _STATE.ready = False
+
+
+def load_dataset_from_spec(
+    spec: Any, episodes_dir: str | None, scenes_dir: str | None, cfg: Any = None
+) -> Any:
+    """Resolve a dataset spec string through ``procompnav.sim.datasets``; pass objects through.
+
+    ``scenes_dir`` is the dataset cache root (generated ProcHouse splits and their scenes);
+    ``cfg`` (the run config) decides how a missing ProcHouse split is generated.
+    """
+    if not isinstance(spec, str):
+        return spec
+    from procompnav.sim.datasets import load_dataset
+
+    sim_cfg = getattr(cfg, "sim", None)
+    return load_dataset(spec, episodes_dir=episodes_dir, cache_dir=scenes_dir, config=sim_cfg)
+
+
+def dataset_episodes(dataset: Any) -> list[Any]:
+    """The episodes of a dataset object (its ``episodes`` attribute, or by iterating it)."""
+    eps = getattr(dataset, "episodes", None)
+    if eps is None:
+        eps = list(dataset)
+    return list(eps() if callable(eps) else eps)
+
+
+def make_simulator(dataset: Any, cfg: Any) -> Any:
+    """The dataset's simulator for this run's simulator config."""
+    from procompnav.errors import EvaluationError
+
+    fn = getattr(dataset, "make_simulator", None)
+    if fn is None:
+        raise EvaluationError(f"dataset {getattr(dataset, 'name', dataset)!r} has no make_simulator(config)")
+    return fn(cfg.sim)
+
+
+def _setup(spec: WorkerSpec) -> None:
+    _STATE.ready = True
+    _STATE.error = None
+    try:
+        dataset = load_dataset_from_spec(spec.dataset, spec.episodes_dir, spec.scenes_dir, spec.cfg)
+        if spec.models_fn is not None:
+            _STATE.models = spec.models_fn(spec.cfg)
+        else:
+            from procompnav.agents.models import build_models
+
+            _STATE.models = build_models(spec.cfg)
+        _STATE.simulator = make_simulator(dataset, spec.cfg)
+    except Exception as exc:  # recorded on every episode of this worker; the run goes on
+        _STATE.error = f"worker setup failed: {type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+
+
+def max_rss_mb() -> float:
+    """Peak resident memory of this process in MiB (``ru_maxrss`` is KiB on Linux, bytes on macOS)."""
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return rss / (1024.0 * 1024.0) if sys.platform == "darwin" else rss / 1024.0
+
+
+def _cpu_seconds() -> float:
+    ru = resource.getrusage(resource.RUSAGE_SELF)
+    return float(ru.ru_utime + ru.ru_stime)
+
+
+def error_record(episode: Any, agent: str, seed: int, message: str) -> dict[str, Any]:
+    """A record for an episode that crashed outside the agent's own error handling."""
+    return {
+        "episode_id": str(episode.episode_id),
+        "scene_id": str(episode.scene_id),
+        "agent": agent,
+        "split": str(getattr(episode, "split", "")),
+        "object_category": str(getattr(episode, "object_category", "")),
+        "success": False,
+        "spl": 0.0,
+        "distance_to_goal": None,
+        "distractor_success": False,
+        "steps": 0,
+        "nq": 0,
+        "rl": 0,
+        "dialogue": [],
+        "pool_size": 0,
+        "rounds": [],
+        "termination": "error",
+        "error": message,
+        "timings": {},
+        "trajectory": [],
+        "candidates": [],
+        "selected_candidate": None,
+        "target_id": getattr(getattr(episode, "goal", None), "object_id", None),
+        "seed": seed,
+        "extra": {},
+    }
+
+
+def episode_info(episode: Any) -> dict[str, Any]:
+    """What reports need from the episode itself (start, goal, view points, distractors, limit)."""
+    goal = episode.goal
+    return {
+        "start_position": list(episode.start_position),
+        "start_yaw": float(episode.start_yaw),
+        "goal_position": list(goal.position),
+        "view_points": [list(p) for p in goal.view_points],
+        "distractors": [list(p) for p in goal.distractors],
+        "distractor_ids": list(goal.distractor_ids),
+        "max_steps": int(episode.max_steps),
+        "benchmark": str(getattr(episode, "benchmark", "")),
+        "instruction_input": str(getattr(episode, "instruction_input", "")),
+    }
+
+
+def _to_dict(record: Any) -> dict[str, Any]:
+    if isinstance(record, dict):
+        return dict(record)
+    return dict(record.to_dict())
+
+
+def run_task(episode: Any, seed: int) -> dict[str, Any]:
+    """Run one episode in this worker (setting the worker up on first use) and return its record.
+
+    The record is the agent's ``EpisodeRecord.to_dict()`` plus ``episode_info`` and ``runtime``
+    (pid, host, wall seconds, peak RSS) — ``runtime`` and ``timings`` are the only fields that vary
+    between identical runs.
+    """
+    spec = _STATE.spec
+    assert spec is not None, "init_worker must be called before run_task"
+    if not _STATE.ready:
+        _setup(spec)
+    start = time.perf_counter()
+    cpu0 = _cpu_seconds()
+    if _STATE.error is not None:
+        record = error_record(episode, spec.agent, seed, _STATE.error)
+    else:
+        try:
+            fn: Callable[..., Any]
+            if spec.episode_fn is not None:
+                fn = spec.episode_fn
+            else:
+                from procompnav.agents.episode import run_episode as fn
+            kwargs: dict[str, Any] = {"seed": seed}
+            if spec.user is not None:
+                kwargs["user"] = spec.user
+            record = _to_dict(fn(spec.cfg, episode, _STATE.simulator, _STATE.models, **kwargs))
+        except Exception as exc:
+            msg = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+            record = error_record(episode, spec.agent, seed, msg)
+    # The runner's identity for resume, whatever the agent wrote.
+    record["episode_id"] = str(episode.episode_id)
+    record["agent"] = spec.agent
+    record["seed"] = seed
+    if not record.get("split"):
+        record["split"] = str(getattr(episode, "split", ""))
+    record["episode_info"] = episode_info(episode)
+    record["runtime"] = {
+        "pid": os.getpid(),
+        "host": platform.node(),
+        "wall_s": time.perf_counter() - start,
+        # CPU seconds of this episode in this process: throughput estimates that survive busy machines
+        "cpu_s": _cpu_seconds() - cpu0,
+        "max_rss_mb": max_rss_mb(),
+    }
+    return record

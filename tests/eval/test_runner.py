@@ -1,0 +1,175 @@
+import json
+import os
+
+import pytest
+
+from procompnav.cfg import override
+from procompnav.errors import ConfigError, EvaluationError
+from procompnav.eval.fakes import FakeDataset
+from procompnav.eval.records import RECORDS_FILE, read_records
+from procompnav.eval.runner import parse_shard, select_episodes
+from procompnav.eval.worker import episode_seed
+
+
+def test_summary_fields_and_files(tmp_path, run_fake):
+    s = run_fake(tmp_path, n=6)
+    data = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "sr",
+        "spl",
+        "nq",
+        "rl",
+        "distractor_sr",
+        "episodes",
+        "errors",
+        "config",
+        "versions",
+        "dataset",
+        "agent",
+        "wall_time_s",
+    ):
+        assert key in data
+    assert data["episodes"] == s.episodes == 6
+    assert set(data["versions"]) == {"python", "numpy", "procompnav", "platform"}
+    assert data["config"]["agent"]["name"] == "procompnav"
+    recs = read_records(tmp_path)
+    assert abs(s.sr - sum(r["success"] for r in recs) / 6) < 1e-12
+    assert (tmp_path / "config.yaml").exists() and (tmp_path / "run.json").exists()
+    # every record knows its episode (for maps) and the worker's peak memory
+    assert all(r["episode_info"]["max_steps"] == 500 and r["runtime"]["max_rss_mb"] > 0 for r in recs)
+
+
+def test_resume_after_kill_no_duplicates_no_loss(tmp_path, run_fake, stable):
+    run_fake(tmp_path / "full", n=6)
+    full = read_records(tmp_path / "full")
+    run_fake(tmp_path / "killed", n=6)
+    path = tmp_path / "killed" / RECORDS_FILE
+    lines = path.read_bytes().splitlines(keepends=True)
+    # kill -9 while writing the 5th record: 4 complete lines and half of the 5th
+    path.write_bytes(b"".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
+    s = run_fake(tmp_path / "killed", n=6)
+    resumed = read_records(tmp_path / "killed")
+    assert len(resumed) == s.episodes == 6
+    assert len({r["episode_id"] for r in resumed}) == 6
+    assert stable(resumed) == stable(full)
+    assert path.read_bytes().endswith(b"\n")
+
+
+def test_resume_skips_finished_episodes(tmp_path, run_fake):
+    run_fake(tmp_path, n=3)
+    before = read_records(tmp_path)
+    s = run_fake(tmp_path, n=5)  # extend the run: only the 2 new episodes run
+    after = read_records(tmp_path)
+    assert s.episodes == 5 and len(after) == 5
+    assert after[:3] == before
+
+
+def test_one_and_two_workers_identical(tmp_path, run_fake, stable):
+    run_fake(tmp_path / "w1", n=5, workers=1, seed=7)
+    run_fake(tmp_path / "w2", n=5, workers=2, seed=7)
+    r1, r2 = read_records(tmp_path / "w1"), read_records(tmp_path / "w2")
+    assert stable(r1) == stable(r2)
+    assert all(r["runtime"]["pid"] == os.getpid() for r in r1)  # 1 worker runs in-process
+    assert all(r["runtime"]["pid"] != os.getpid() for r in r2)  # 2 workers: spawned processes
+    run_fake(tmp_path / "s8", n=5, workers=1, seed=8)
+    assert stable(read_records(tmp_path / "s8")) != stable(r1)  # the seed matters
+
+
+def test_failing_episode_is_recorded_and_run_continues(tmp_path, run_fake):
+    s = run_fake(tmp_path, n=4, fail_ids=("ep001",), workers=2)
+    assert s.errors == 1 and not s.ok and s.episodes == 4
+    bad = [r for r in read_records(tmp_path) if r["error"]]
+    assert [r["episode_id"] for r in bad] == ["ep001"]
+    assert "injected failure" in bad[0]["error"] and "Traceback" in bad[0]["error"]
+    assert bad[0]["termination"] == "error"
+    assert json.loads((tmp_path / "summary.json").read_text())["errored_episodes"] == ["ep001"]
+
+
+def test_retry_errors_reruns_only_errored(tmp_path, run_fake):
+    run_fake(tmp_path, n=3, fail_ids=("ep001",))
+    s = run_fake(tmp_path, n=3, retry_errors=True)  # the failure is gone now
+    assert s.errors == 0 and len(read_records(tmp_path)) == 3
+
+
+def test_config_mismatch_refuses_resume_unless_forced(tmp_path, run_fake, cfg):
+    run_fake(tmp_path, n=2)
+    other = override(cfg, ["rcj.tau=0.7"])
+    with pytest.raises(EvaluationError, match="rcj.tau"):
+        run_fake(tmp_path, n=2, cfg=other)
+    with pytest.raises(EvaluationError, match="seed"):
+        run_fake(tmp_path, n=2, seed=5)
+    run_fake(tmp_path, n=2, workers=2)  # execution settings may change on resume
+    s = run_fake(tmp_path, n=2, cfg=other, force=True)
+    assert s.episodes == 2
+
+
+def test_shards_partition_the_selection(tmp_path, run_fake):
+    ids = []
+    for i in range(3):
+        run_fake(tmp_path / f"s{i}", n=7, shard=f"{i}/3")
+        ids += [r["episode_id"] for r in read_records(tmp_path / f"s{i}")]
+    assert sorted(ids) == [f"ep{i:03d}" for i in range(7)]
+
+
+def test_select_and_parse_shard():
+    eps = FakeDataset(n=5).episodes
+    assert [e.episode_id for e in select_episodes(eps, 3, None)] == ["ep000", "ep001", "ep002"]
+    assert [e.episode_id for e in select_episodes(eps, ["ep004"], None)] == ["ep004"]
+    assert [e.episode_id for e in select_episodes(eps, None, (1, 2))] == ["ep001", "ep003"]
+    assert parse_shard("1/4") == (1, 4)
+    for bad in ("4/4", "x", "1/0"):
+        with pytest.raises(ConfigError):
+            parse_shard(bad)
+    with pytest.raises(ConfigError):
+        select_episodes(eps, ["nope"], None)
+
+
+def test_episode_seed_is_stable():
+    assert episode_seed(0, "a") == episode_seed(0, "a")
+    assert episode_seed(0, "a") != episode_seed(1, "a")
+    assert episode_seed(0, "a") != episode_seed(0, "b")
+    assert 0 <= episode_seed(123, "x") < 2**31
+
+
+def test_bad_backend(tmp_path, run_fake):
+    with pytest.raises(ConfigError):
+        run_fake(tmp_path, backend="slurm")
+
+
+def test_write_maps_draws_each_finished_episode(tmp_path, run_fake, cfg):
+    run_fake(tmp_path, n=2, cfg=override(cfg, ["eval.write_maps=true"]))
+    assert sorted(p.name for p in (tmp_path / "maps").iterdir()) == ["ep000.png", "ep001.png"]
+
+
+def _fake_eval_cmd(out, sleep_s):
+    import sys
+
+    code = (
+        "from procompnav.config import load_config; from procompnav.eval.runner import evaluate;"
+        "from procompnav.eval.fakes import *;"
+        f"evaluate(load_config(), FakeDataset(n=6, sleep_s={sleep_s}), 'procompnav', {str(out)!r},"
+        " episode_fn=fake_run_episode, models_fn=fake_build_models, progress=False)"
+    )
+    return [sys.executable, "-c", code]
+
+
+def test_resume_after_a_real_kill_9(tmp_path, stable):
+    import signal
+    import subprocess
+    import time
+
+    # every run in a subprocess: the tree under test is the same for all three
+    proc = subprocess.Popen(_fake_eval_cmd(tmp_path / "run", 0.2))
+    path = tmp_path / "run" / RECORDS_FILE
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not path.exists() or path.read_bytes().count(b"\n") < 2):
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = path.read_bytes().count(b"\n")
+    assert 2 <= n_before < 6
+    subprocess.run(_fake_eval_cmd(tmp_path / "run", 0.0), check=True)  # resume
+    subprocess.run(_fake_eval_cmd(tmp_path / "clean", 0.0), check=True)
+    resumed = read_records(tmp_path / "run")
+    assert len(resumed) == 6
+    assert stable(resumed) == stable(read_records(tmp_path / "clean"))
