@@ -20,6 +20,7 @@ from procompnav.backends.hf.config import (
     ValueScorerConfig,
 )
 from procompnav.backends.remote.config import ChatEndpointConfig
+from procompnav.backends.remote.llm import ProposerOptions
 from procompnav.cfg import check_choice, check_positive, check_range
 from procompnav.errors import ConfigError
 
@@ -182,7 +183,12 @@ class RemoteSettings:
         text_embedder: sentence-transformers model (reference §0.3: all-MiniLM-L6-v2).
         image_embedder: DINOv2 model (reference §0.3: dinov2-large).
         detector: zero-shot detector and thresholds (reference §2.1: box 0.35, text 0.25, conf 0.45).
-        value_scorer: image-text matching model (reference §3.2: BLIP-2 ITM).
+        value_scorer: image-text matching settings (reference §3.2: BLIP-2 ITM); the ``clip``
+            scorer shares its prompt, device and dtype but loads ``clip_model``.
+        clip_model: the CLIP model of ``value_scorer="clip"`` (a lighter stand-in for BLIP-2; not
+            the paper's choice, which is ``itm``).
+        proposer: prompt options of the ``llm`` attribute proposer (off = the paper's App. H
+            wording; reference §1.6 for the authors' extra lines).
     """
 
     llm: ChatEndpointConfig = field(default_factory=ChatEndpointConfig)
@@ -192,6 +198,12 @@ class RemoteSettings:
     image_embedder: ImageEmbedderConfig = field(default_factory=ImageEmbedderConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     value_scorer: ValueScorerConfig = field(default_factory=ValueScorerConfig)
+    clip_model: str = "openai/clip-vit-base-patch32"  # CLIP ViT-B/32: the common light ITM choice
+    proposer: ProposerOptions = field(default_factory=ProposerOptions)
+
+    def __post_init__(self) -> None:
+        if not self.clip_model:
+            raise ConfigError("clip_model must name a Hugging Face model id or a local directory")
 
 
 @dataclass(frozen=True)
@@ -235,7 +247,10 @@ class ModelsConfig:
 
     @classmethod
     def paper(cls, **overrides: object) -> ModelsConfig:
-        """The paper configuration's models (Sec. 5.1): served Qwen3-VL, DeBERTa NLI, MiniLM, DINOv2."""
+        """The paper configuration's models (Sec. 5.1): served Qwen3-VL, DeBERTa NLI, MiniLM, DINOv2.
+
+        The ``paper_models`` preset selects the same names (``tests/backends/test_presets.py``).
+        """
         names = dict(
             detector="zero_shot",
             captioner="vlm",

@@ -6,8 +6,10 @@ Specs:
   schema) and ``"prochouse:textnav"`` (TextNav schema), optionally ``"...?n=50&seed=3"``. Generated
   deterministically and cached on disk (``PROCOMPNAV_CACHE`` or ``~/.cache/procompnav``).
 * a directory written by :func:`generate_dataset`.
-* ``"coin:<split>"`` / ``"textnav:<split>"`` (habitat): the habitat adapter registers a loader with
-  :func:`register_dataset_kind`; until then they raise a :class:`DatasetError`.
+* ``"coin:<split>"`` / ``"textnav:<split>"`` (habitat, paper Sec. 5.1): read from ``episodes_dir``
+  by :func:`procompnav.sim.habitat.datasets.kind_loader`, imported on first use (no habitat-sim
+  needed to read episodes; the dataset's simulator needs it). Other kinds can be added with
+  :func:`register_dataset_kind`.
 """
 
 from __future__ import annotations
@@ -94,18 +96,26 @@ class Dataset:
 Loader = Callable[[str, "Path | None", "Path | None"], Dataset]
 
 
-def _needs_habitat(kind: str) -> Loader:
+def _habitat_kind(kind: str) -> Loader:
+    """A loader that imports the habitat adapter's loader on first use (a fresh worker never imports it).
+
+    Reading the episode files needs no habitat-sim; only the dataset's simulator does.
+    """
+
     def load(rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Dataset:
-        raise DatasetError(
-            f"'{kind}:{rest}' is a habitat dataset: it needs --episodes-dir (the downloaded "
-            f"{'CoIN-Bench' if kind == 'coin' else 'TextNav'} files) and --scenes-dir (HM3D val) and the habitat "
-            'extra (pip install "procompnav[habitat]"); use prochouse:<split> for the embedded world'
-        )
+        try:
+            from procompnav.sim.habitat.datasets import kind_loader
+        except ImportError as exc:  # a broken install; the episode readers need nothing optional
+            raise DatasetError(
+                f"'{kind}:{rest}' is a habitat dataset but procompnav.sim.habitat cannot be imported ({exc}); "
+                "use prochouse:<split> for the embedded world"
+            ) from exc
+        return kind_loader(kind)(rest, episodes_dir, cache_dir)  # type: ignore[no-any-return]
 
     return load
 
 
-_LOADERS: dict[str, Loader] = {"coin": _needs_habitat("coin"), "textnav": _needs_habitat("textnav")}
+_LOADERS: dict[str, Loader] = {"coin": _habitat_kind("coin"), "textnav": _habitat_kind("textnav")}
 
 
 def register_dataset_kind(prefix: str, loader: Loader) -> None:

@@ -8,6 +8,10 @@ rotation, hfov, from_viewpoint}, goals: []``; goals carry ``position, radius, ob
 object_name, object_name_id, object_category, room_id, room_name, view_points [{agent_state:
 {position, rotation}, iou}], distractors [[x, y, z], ...]``. ProcHouse extras (canonical category,
 distractor ids, step limit) go into the free-form episode ``info``.
+
+The z-up episode fields hold 2-D ground positions, so the reader also keeps habitat's raw y-up
+start position/rotation, goal view-point positions and distractors in ``episode.info["habitat"]``
+(:func:`habitat_points`): multi-floor HM3D scenes need the height (y) the 2-D fields drop.
 """
 
 from __future__ import annotations
@@ -28,11 +32,13 @@ from procompnav.sim.frames import (
 )
 from procompnav.sim.types import CameraSpec, Episode, Goal
 
-__all__ = ["HFOV_OUTLIER", "goal_key", "read_coin", "write_coin"]
+__all__ = ["HABITAT_INFO_KEY", "HFOV_OUTLIER", "goal_key", "habitat_points", "read_coin", "write_coin"]
 
 #: hfov = -1 target cameras (scene qyAac8rV8Zk, table_350): rendered with 45° hfov and -6° pitch
 #: (reference §4.2).
 HFOV_OUTLIER = {"hfov_deg": 45.0, "pitch_deg": -6.0}
+#: ``episode.info`` key of the raw y-up habitat positions (:func:`habitat_points`).
+HABITAT_INFO_KEY = "habitat"
 #: CoIN's sensor height (reference §3.11), used to lift ``from_viewpoint`` agent poses to cameras.
 DEFAULT_CAMERA_HEIGHT = 1.31
 
@@ -100,7 +106,8 @@ def _episode_dict(ep: Episode, camera_height: float) -> dict[str, Any]:
             "hfov": _r(c.hfov_deg),
             "from_viewpoint": bool(c.from_viewpoint),
         }
-    info = {k: v for k, v in ep.info.items() if k != "view_point_iou"}
+    # the iou list goes into the view points; the raw habitat points are re-derived by the reader
+    info = {k: v for k, v in ep.info.items() if k not in ("view_point_iou", HABITAT_INFO_KEY)}
     info.update(
         {
             "canonical_category": ep.canonical_category or ep.object_category,
@@ -219,6 +226,39 @@ def parse_goal(goal: Any, source: str, where: str, distractor_ids: tuple[int, ..
     )
 
 
+def habitat_points(ep: Any, goal: Any, source: str, where: str, goal_where: str) -> dict[str, Any]:
+    """The raw y-up habitat points of an episode and its goal, for ``episode.info["habitat"]``.
+
+    Args:
+        ep: the raw episode dict (``start_position`` [x, y, z], ``start_rotation`` [x, y, z, w]).
+        goal: the raw goal dict (``view_points[].agent_state.position``, optional ``distractors``).
+        source: the file, for error messages.
+        where: the episode's field prefix, for error messages.
+        goal_where: the goal's field prefix, for error messages.
+
+    Returns:
+        ``start_position`` (3), ``start_rotation`` (4), ``view_points`` (n x 3) and ``distractors``
+        (m x 3), as lists of floats in habitat's frame (y up, metres).
+
+    Raises:
+        DatasetError: a field is missing or not a vector of the right length.
+    """
+    view_points = []
+    for i, vp in enumerate(need(goal, "view_points", source, goal_where)):
+        w = f"{goal_where}view_points[{i}]."
+        state = need(vp, "agent_state", source, w)
+        view_points.append(list(need_vec(state, "position", 3, source, f"{w}agent_state.")))
+    return {
+        "start_position": list(need_vec(ep, "start_position", 3, source, where)),
+        "start_rotation": list(need_vec(ep, "start_rotation", 4, source, where)),
+        "view_points": view_points,
+        "distractors": [
+            list(need_vec({"d": d}, "d", 3, source, f"{goal_where}distractors[{i}]"))
+            for i, d in enumerate(goal.get("distractors", []) or [])
+        ],
+    }
+
+
 _WRITER_KEYS = (
     "canonical_category",
     "distractor_ids",
@@ -229,12 +269,13 @@ _WRITER_KEYS = (
 )
 
 
-def _reader_info(info: dict[str, Any], goal: dict[str, Any]) -> dict[str, Any]:
-    """Episode ``info`` minus what became Episode fields, plus the view points' ``iou`` list."""
+def _reader_info(info: dict[str, Any], goal: dict[str, Any], habitat: dict[str, Any]) -> dict[str, Any]:
+    """Episode ``info`` minus what became Episode fields, plus the ``iou`` list and the habitat points."""
     out = {k: v for k, v in info.items() if k not in _WRITER_KEYS}
     ious = [vp.get("iou") for vp in goal.get("view_points", [])]
     if ious and all(isinstance(v, (int, float)) for v in ious):
         out["view_point_iou"] = [float(v) for v in ious]
+    out[HABITAT_INFO_KEY] = habitat
     return out
 
 
@@ -282,8 +323,9 @@ def read_coin(
             category = str(need(ep, "object_category", src, w))
             x, y, _ = habitat_to_world(need_vec(ep, "start_position", 3, src, w))
             yaw, _ = habitat_quat_to_yaw_pitch(need_vec(ep, "start_rotation", 4, src, w))
+            goal_where = f'goals["{key}"][0].'
             goal = parse_goal(
-                glist[0], src, f'goals["{key}"][0].', tuple(int(v) for v in info.get("distractor_ids", []))
+                glist[0], src, goal_where, tuple(int(v) for v in info.get("distractor_ids", []))
             )
             if goal.object_id < 0:
                 goal = Goal(
@@ -313,7 +355,7 @@ def read_coin(
                     canonical_category=str(info.get("canonical_category") or category),
                     geodesic_distance=float(geo) if isinstance(geo, (int, float)) else None,
                     max_steps=int(info.get("max_steps", max_steps)),
-                    info=_reader_info(info, glist[0]),
+                    info=_reader_info(info, glist[0], habitat_points(ep, glist[0], src, w, goal_where)),
                 )
             )
     return episodes

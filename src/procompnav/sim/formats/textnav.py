@@ -5,7 +5,7 @@ Layout (benchmarks doc §3): ``<root>/<split>/<split>_text.json.gz`` holds ``{"e
 and ``<root>/<split>/content/<scene>.json.gz`` the InstanceImageNav episodes (``goal_object_id``,
 ``goal_image_id``, ``object_category``, ...) with ``goals["<scene basename>_<goal_object_id>"]``
 (position, view_points, image_goals, object_surface_area, ...). The text goal is intrinsic + " " +
-extrinsic.
+extrinsic. As for CoIN, the raw y-up habitat points are kept in ``episode.info["habitat"]``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from procompnav.sim.formats.coin import (
     _episode_dict,
     _goal_dict,
     _reader_info,
+    habitat_points,
     parse_camera_spec,
     parse_goal,
     scene_path,
@@ -203,7 +204,9 @@ def read_textnav(
                     canonical_category=str(info.get("canonical_category") or category),
                     geodesic_distance=float(geo) if isinstance(geo, (int, float)) else None,
                     max_steps=int(info.get("max_steps", max_steps)),
-                    info=_reader_info(info, goal_raw),
+                    info=_reader_info(
+                        info, goal_raw, habitat_points(ep, goal_raw, src, w, f'goals["{key}"].')
+                    ),
                 )
             )
     return episodes

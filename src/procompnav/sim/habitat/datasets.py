@@ -1,10 +1,9 @@
 """The ``coin:`` and ``textnav:`` dataset kinds: real CoIN-Bench / TextNav files on HM3D scenes.
 
 Episodes are read by :mod:`procompnav.sim.formats.coin` / :mod:`~procompnav.sim.formats.textnav`
-(world frame, z up). Those readers keep only the 2-D ground positions the z-up types hold, but
-habitat needs the 3-D (multi-floor) start, view points and distractors, so this loader re-reads
-the raw habitat positions and keeps them in ``episode.info["habitat"]`` (y-up), the form
-:class:`~procompnav.sim.habitat.adapter.HabitatSimulator` uses.
+(world frame, z up). Besides the 2-D ground positions the z-up types hold, those readers keep
+the raw 3-D (multi-floor) start, view points and distractors in ``episode.info["habitat"]``
+(y-up), the form :class:`~procompnav.sim.habitat.adapter.HabitatSimulator` uses.
 
 Splits (paper Sec. 5.1; benchmarks doc §1, §3): ``coin:val_seen``, ``coin:val_seen_synonyms``,
 ``coin:val_unseen``, ``textnav:val``.
@@ -12,15 +11,14 @@ Splits (paper Sec. 5.1; benchmarks doc §1, §3): ``coin:val_seen``, ``coin:val_
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import os
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from procompnav.errors import DatasetError
-from procompnav.sim.formats.common import read_json_gz
+from procompnav.sim.formats.coin import HABITAT_INFO_KEY
 from procompnav.sim.types import Episode
 
 __all__ = [
@@ -29,7 +27,6 @@ __all__ = [
     "kind_loader",
     "load_habitat_dataset",
     "parse_spec",
-    "raw_habitat_points",
     "register",
 ]
 
@@ -57,48 +54,6 @@ def parse_spec(spec: str) -> tuple[str, str]:
     if kind not in SPLITS or split not in SPLITS[kind]:
         raise DatasetError(f"unknown habitat dataset {spec!r}; choose one of {valid}")
     return kind, split
-
-
-def _content_files(episodes_dir: Path, kind: str, split: str) -> list[Path]:
-    for base in (episodes_dir / split, episodes_dir):
-        top = base / (f"{split}_text.json.gz" if kind == "textnav" else f"{split}.json.gz")
-        if top.is_file():
-            return [top, *sorted((base / "content").glob("*.json.gz"))]
-    return []
-
-
-def _goal_for(doc: dict[str, Any], ep: dict[str, Any]) -> dict[str, Any] | None:
-    goals = doc.get("goals") or {}
-    scene = str(ep.get("scene_id", ""))
-    obj = ep.get("object_instance_id", ep.get("goal_object_id"))
-    name = os.path.basename(scene)
-    stem = name.removesuffix(".basis.glb").removesuffix(".glb")
-    for key in (f"{name}_{obj}", f"{stem}_{obj}"):
-        if key in goals:
-            g = goals[key]
-            return g[0] if isinstance(g, list) and g else g if isinstance(g, dict) else None
-    return None
-
-
-def raw_habitat_points(files: Iterable[Path]) -> dict[str, dict[str, Any]]:
-    """Episode id -> raw y-up habitat ``start_position``, ``start_rotation``, ``view_points``, ``distractors``."""
-    out: dict[str, dict[str, Any]] = {}
-    for path in files:
-        doc = read_json_gz(path)
-        if not isinstance(doc, dict):
-            continue
-        for ep in doc.get("episodes") or []:
-            goal = _goal_for(doc, ep) or {}
-            vps = [
-                vp["agent_state"]["position"] for vp in goal.get("view_points") or [] if "agent_state" in vp
-            ]
-            out[str(ep.get("episode_id"))] = {
-                "start_position": list(ep.get("start_position", [])),
-                "start_rotation": list(ep.get("start_rotation", [])),
-                "view_points": vps,
-                "distractors": [list(d) for d in goal.get("distractors") or []],
-            }
-    return out
 
 
 def load_habitat_dataset(
@@ -129,24 +84,19 @@ def load_habitat_dataset(
         from procompnav.sim.formats.textnav import read_textnav
 
         episodes = read_textnav(root, split)
-    raw = raw_habitat_points(_content_files(root, kind, split))
-    out = []
-    for ep in episodes:
-        extra = raw.get(ep.episode_id)
-        if extra is None:
-            raise DatasetError(f"episode {ep.episode_id!r} of {spec} has no raw habitat entry under {root}")
-        out.append(dataclasses.replace(ep, info={**ep.info, "habitat": extra}))
+    # the readers keep the raw y-up points in info["habitat"] (HABITAT_INFO_KEY) for the adapter
+    assert all(HABITAT_INFO_KEY in ep.info for ep in episodes)
     if scenes_dir is not None:
         base = Path(scenes_dir)
-        for scene in sorted({ep.scene_id for ep in out}):
+        for scene in sorted({ep.scene_id for ep in episodes}):
             path = Path(scene) if Path(scene).is_absolute() else base / scene
             if not path.exists():
                 raise DatasetError(
                     f"scene {path} (used by {spec}) does not exist; --scenes-dir must be habitat's "
                     "data/scene_datasets holding hm3d/val/... (HM3D val scenes)"
                 )
-    logger.info("%s: %d episodes from %s", spec, len(out), root)
-    return out
+    logger.info("%s: %d episodes from %s", spec, len(episodes), root)
+    return episodes
 
 
 def _habitat_config(config: Any) -> Any:

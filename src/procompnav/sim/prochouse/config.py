@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from procompnav.cfg import check_choice, check_positive, check_range
 from procompnav.errors import ConfigError
+from procompnav.sim.habitat.config import HabitatConfig  # plain dataclass: no habitat_sim import
 
 __all__ = ["HouseConfig", "ProcHouseConfig"]
 
@@ -116,6 +117,8 @@ class ProcHouseConfig:
         target_image_hfov_deg: field of view of the target image camera (CoIN target views).
         lp_num_threads: llvmpipe render threads; 0 leaves Mesa's default (renderer-study: set 1 when
             several simulator processes share the cores).
+        habitat: the habitat-sim adapter's settings, used instead of the fields above when the
+            dataset is a habitat one (``coin:``/``textnav:``; paper Sec. 5.1 configuration).
     """
 
     house: HouseConfig = field(default_factory=HouseConfig)
@@ -140,6 +143,7 @@ class ProcHouseConfig:
     episodes_per_house: int = 5
     target_image_hfov_deg: float = 60.0
     lp_num_threads: int = 0
+    habitat: HabitatConfig = field(default_factory=HabitatConfig)
 
     def __post_init__(self) -> None:
         check_range("sim.width", self.width, 8, 4096)

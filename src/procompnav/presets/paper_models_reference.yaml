@@ -1,0 +1,22 @@
+# paper_models.yaml with the authors' released code where it differs and matters for their numbers:
+# reference_code.yaml's RCJ behaviour (copied here: a preset extends one file; the test checks they
+# agree), DINOv2 patch-token pooling (reference §1.2), the proposer's extra prompt lines (§1.6) and
+# the 79 deg hfov the authors' runs inherit from habitat-lab (§3.11).
+extends: paper_models.yaml
+rcj:                                # = reference_code.yaml
+  refinement_mode: reference
+  max_same_attribute: 5             # reference §1.24
+  pre_prune_empty_policy: unpruned  # reference §1.27
+  textnav_two_way_refinement: true  # reference §1.13
+  textnav_verify_single: false      # reference §1.32
+  kmeans_modality: image            # reference §1.5
+models:
+  remote:
+    image_embedder:
+      pooling: patch_flatten        # reference §1.2: CLS dropped, patch tokens flattened
+    proposer:
+      do_not_use_line: true         # reference §1.6
+      at_most_line: true            # reference §1.6
+sim:
+  habitat:
+    hfov_deg: 79.0                  # reference §3.11: hfov not overridden, habitat-lab's 79 deg

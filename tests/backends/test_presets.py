@@ -1,0 +1,49 @@
+"""The paper_models presets: the paper's models (= ModelsConfig.paper()), user and habitat settings."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from procompnav.backends import ModelsConfig
+from procompnav.backends.remote.llm import ProposerOptions
+from procompnav.config import load_config
+from procompnav.sim.habitat.config import HabitatConfig
+
+
+def test_paper_models_preset_is_the_paper_configuration():
+    cfg = load_config("paper_models")
+    assert cfg.models == ModelsConfig.paper()
+    assert cfg.user.kind == "vlm"
+    assert cfg.sim.habitat == HabitatConfig(hfov_deg=30.0, success_distance=1.0)
+    paper = load_config("paper")
+    # everything but the models, the user and the simulator is paper.yaml's
+    assert replace(cfg, models=paper.models, user=paper.user, sim=paper.sim) == paper
+    assert cfg.sim == paper.sim  # the habitat block is the paper's default, set explicitly
+
+
+def test_reference_preset_adds_the_authors_code_behaviour():
+    cfg = load_config("paper_models_reference")
+    base, reference = load_config("paper_models"), load_config("reference_code")
+    assert cfg.rcj == reference.rcj and cfg.agent == reference.agent  # = reference_code.yaml
+    assert cfg.rcj != base.rcj
+    remote = cfg.models.remote
+    assert remote.image_embedder.pooling == "patch_flatten"
+    assert remote.proposer == ProposerOptions(do_not_use_line=True, at_most_line=True)
+    assert cfg.sim.habitat.hfov_deg == 79.0 and cfg.sim.habitat.success_distance == 1.0
+    expected_models = replace(
+        ModelsConfig.paper(),
+        remote=replace(
+            ModelsConfig().remote,
+            image_embedder=replace(ModelsConfig().remote.image_embedder, pooling="patch_flatten"),
+            proposer=ProposerOptions(do_not_use_line=True, at_most_line=True),
+        ),
+    )
+    assert cfg.models == expected_models
+    assert replace(cfg, rcj=base.rcj, models=base.models, sim=base.sim) == base
+
+
+def test_paper_models_preset_takes_overrides():
+    cfg = load_config(
+        "paper_models", ["models.remote.llm.base_url=http://gpu:8000/v1", "sim.habitat.hfov_deg=42"]
+    )
+    assert cfg.models.remote.llm.base_url == "http://gpu:8000/v1" and cfg.sim.habitat.hfov_deg == 42.0
