@@ -223,3 +223,29 @@ def test_truncation_gap_joins_an_object_cut_by_adjacent_frames():
     pool = CandidatePool(PoolConfig(truncation_gap_m=0.1), "cabinet")
     _sweep(pool, [left, right], list(_arc((3.0, 0.0), 3.0, (150, 210), 9)))
     assert sorted(pool.get(i).instance_id for i in pool.ids) == [1, 2]
+
+
+def test_retry_after_a_text_embedder_failure_embeds_without_recaptioning():
+    # a failed text embedder left captioned candidates without text embedding; the retry used to
+    # skip them (they had a description) and returned Candidates with text_embedding=None
+    from procompnav.errors import BackendError
+
+    class FailingOnce(HashTextEmbedder):
+        def __init__(self) -> None:
+            super().__init__()
+            self.failed = False
+
+        def embed(self, texts):
+            if not self.failed:
+                self.failed = True
+                raise BackendError("embedding service down")
+            return super().embed(texts)
+
+    pool = CandidatePool(PoolConfig(), "cabinet")
+    _sweep(pool, [CABINET], list(_arc((3.0, 0.0), 2.5, (100, 200), 10)))
+    cap, text, image = StepCaptioner(), FailingOnce(), HistogramEmbedder()
+    with pytest.raises(BackendError):
+        pool.build_candidates(cap, text, image)
+    (cand,) = pool.build_candidates(cap, text, image)
+    assert cand.text_embedding is not None and cand.text_embedding.shape == (8,)
+    assert len(cap.calls) == 1  # the caption was reused, only the embedding was redone

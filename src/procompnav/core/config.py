@@ -38,9 +38,9 @@ class RCJConfig:
     code's behaviour is an option and the reference-implementation section is cited.
     """
 
-    # paper Sec. 4.3.3, App. F (Table 7: 0.9 best); also the pre-pruning threshold (reference §1.26)
+    # paper Sec. 4.3.3, App. G (0.9 best of 0.5, 0.7, 0.9); also the pre-pruning threshold (reference §1.26)
     tau: float = 0.9
-    # paper Table 3 "w/o refinement", App. F "No refinement": False disables Sec. 4.3.3
+    # paper Table 3 "w/o refinement", App. G "No refinement": False disables Sec. 4.3.3
     refinement: bool = True
     # what happens when refinement absorbs the whole G_r: "paper" keeps a* and the degenerate split
     # (paper Sec. 4.3.3-4.3.4: a No then means "target not in the pool"); "reference" tries the next

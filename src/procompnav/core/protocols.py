@@ -19,7 +19,7 @@ __all__ = ["AttributeProposer", "EntailmentModel", "TextGoalVerifier", "User"]
 
 @runtime_checkable
 class AttributeProposer(Protocol):
-    """Proposes candidate attributes A from descriptions (paper Sec. 4.3.2, step i; App. H prompt)."""
+    """Proposes candidate attributes A from descriptions (paper Sec. 4.3.2, step i; App. J prompt)."""
 
     def propose(self, descriptions: Sequence[str], category: str, exclude: Sequence[str]) -> list[str]:
         """Return properties shared by ALL ``descriptions`` (distinctive ones if there is one).
@@ -73,7 +73,7 @@ class User(Protocol):
 
 @runtime_checkable
 class TextGoalVerifier(Protocol):
-    """Text-only check that a candidate matches a detailed text goal (paper App. D, App. H prompt)."""
+    """Text-only check that a candidate matches a detailed text goal (paper App. D, App. J prompt)."""
 
     def verify(self, goal: str, description: str, category: str) -> bool:
         """Return ``True`` if ``description`` refers to the same instance as the text ``goal``."""

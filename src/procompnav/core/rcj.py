@@ -123,7 +123,7 @@ class RecursiveComparativeJudgment:
 
     Args:
         config: the ``rcj`` config section.
-        proposer: proposes attributes shared by a group's descriptions (paper App. H).
+        proposer: proposes attributes shared by a group's descriptions (paper App. J).
         entailment: the NLI model; may be ``None`` only with ``rcj.da_mode = "llm"`` (which ignores it).
 
     Raises:

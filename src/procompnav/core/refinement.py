@@ -41,7 +41,7 @@ def refine(
         core: indices of G_c.
         remainder: indices of G_r.
         scores: s(d_i, a*) for every index, shape (N,).
-        tau: the conservative threshold τ (paper App. F: 0.9).
+        tau: the conservative threshold τ (paper App. G: 0.9).
         two_way: also move G_c members with s < τ to G_r (authors' TextNav code, reference §1.13).
 
     Returns:

@@ -14,6 +14,7 @@ import numpy as np
 
 __all__ = [
     "core_set",
+    "kmeans",
     "kmeans_core_set",
     "kmeans_two",
     "l2_normalise",
@@ -181,47 +182,73 @@ def core_set(similarity: np.ndarray) -> list[int]:
     return best
 
 
-def kmeans_two(embeddings: np.ndarray, seed: int = 42, n_init: int = 10, max_iter: int = 100) -> np.ndarray:
-    """2-means labels of the ℓ2-normalised rows of ``embeddings`` (numpy; k-means++ initialisation).
+def kmeans(
+    x: np.ndarray, k: int, seed: int, n_init: int = 4, max_iter: int = 100
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lloyd's k-means with k-means++ seeding, best of ``n_init`` seeded restarts.
 
-    The best of ``n_init`` seeded restarts by inertia is kept (ties → the earliest restart).
+    Shared by the 2-means grouping ablation (:func:`kmeans_two`) and the diverse view selection
+    of pool construction (paper App. B).
+
+    Args:
+        x: (N, D) float data, N >= k >= 1.
+        k: number of clusters.
+        seed: seed of the ``np.random.Generator``.
+        n_init: restarts; the lowest inertia wins (the first on ties).
+        max_iter: Lloyd iterations per restart.
+
+    Returns:
+        (labels (N,) int, centroids (k, D) float64); distance ties go to the lower cluster.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = len(x)
+    assert 1 <= k <= n
+    rng = np.random.default_rng(seed)
+    sq = np.einsum("ij,ij->i", x, x)
+    best: tuple[float, np.ndarray, np.ndarray] | None = None
+    for _ in range(n_init):
+        centres = [x[rng.integers(n)]]
+        d2 = np.maximum(sq - 2.0 * x @ centres[0] + centres[0] @ centres[0], 0.0)
+        for _c in range(1, k):
+            total = d2.sum()
+            idx = int(rng.choice(n, p=d2 / total)) if total > 0 else int(rng.integers(n))
+            centres.append(x[idx])
+            d2 = np.minimum(d2, np.maximum(sq - 2.0 * x @ x[idx] + x[idx] @ x[idx], 0.0))
+        c = np.stack(centres)
+        labels = np.zeros(n, dtype=np.int64)
+        for it in range(max_iter):
+            dist = sq[:, None] - 2.0 * x @ c.T + np.einsum("ij,ij->i", c, c)[None, :]
+            new_labels = dist.argmin(axis=1)
+            if it > 0 and np.array_equal(new_labels, labels):
+                break
+            labels = new_labels
+            for j in range(k):
+                members = labels == j
+                if members.any():
+                    c[j] = x[members].mean(axis=0)
+        inertia = float(((x - c[labels]) ** 2).sum())
+        if best is None or inertia < best[0]:
+            best = (inertia, labels.copy(), c.copy())
+    assert best is not None
+    return best[1], best[2]
+
+
+def kmeans_two(embeddings: np.ndarray, seed: int = 42, n_init: int = 10, max_iter: int = 100) -> np.ndarray:
+    """2-means labels of the ℓ2-normalised rows of ``embeddings`` (:func:`kmeans` with k = 2).
 
     Args:
         embeddings: shape (N, D).
         seed: seed of the ``np.random.Generator`` used for initialisation.
-        n_init: number of restarts.
+        n_init: number of restarts (the best by inertia is kept, ties → the earliest).
         max_iter: Lloyd iterations per restart.
 
     Returns:
         int array (N,) of labels in {0, 1}; one label may be absent when all rows coincide.
     """
     x = l2_normalise(embeddings)
-    n = x.shape[0]
-    if n == 0:
-        return np.zeros(0, dtype=np.int64)
-    rng = np.random.default_rng(seed)
-    best_labels = np.zeros(n, dtype=np.int64)
-    best_inertia = math.inf
-    for _ in range(n_init):
-        first = int(rng.integers(n))
-        d2 = np.sum((x - x[first]) ** 2, axis=1)
-        total = float(d2.sum())
-        second = int(rng.choice(n, p=d2 / total)) if total > 0 else first
-        centres = np.stack([x[first], x[second]])
-        labels = np.zeros(n, dtype=np.int64)
-        for _it in range(max_iter):
-            dist = np.sum((x[:, None, :] - centres[None, :, :]) ** 2, axis=2)  # (N, 2)
-            new = np.argmin(dist, axis=1)  # ties -> cluster 0
-            for k in (0, 1):
-                if np.any(new == k):
-                    centres[k] = x[new == k].mean(axis=0)
-            if _it > 0 and np.array_equal(new, labels):
-                break
-            labels = new
-        inertia = float(np.sum((x - centres[labels]) ** 2))
-        if inertia < best_inertia:
-            best_inertia, best_labels = inertia, labels.copy()
-    return best_labels
+    if x.shape[0] < 2:
+        return np.zeros(x.shape[0], dtype=np.int64)
+    return kmeans(x, 2, seed, n_init, max_iter)[0]
 
 
 def kmeans_core_set(embeddings: np.ndarray, seed: int = 42, n_init: int = 10) -> list[int]:

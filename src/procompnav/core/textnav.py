@@ -36,7 +36,7 @@ class TextNavRCJ:
         config: the ``rcj`` section (``tau``, ``refinement``, ``refinement_mode``, ``similarity``,
             ``max_rounds``, ``textnav_two_way_refinement``, ``textnav_verify_single`` apply).
         entailment: the NLI model.
-        verifier: text-only goal/candidate matcher (paper App. H "Text-goal Matching").
+        verifier: text-only goal/candidate matcher (paper App. J "Text-goal Matching").
     """
 
     def __init__(self, config: RCJConfig, entailment: EntailmentModel, verifier: TextGoalVerifier) -> None:

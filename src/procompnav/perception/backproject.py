@@ -115,7 +115,7 @@ def voxel_downsample(points: np.ndarray, voxel_size: float, snap: bool = False) 
 
     Example:
         >>> pts = np.array([[0.01, 0.0, 0.0], [0.03, 0.0, 0.0], [0.2, 0.0, 0.0]], np.float32)
-        >>> voxel_downsample(pts, 0.05).round(3).tolist()
+        >>> voxel_downsample(pts, 0.05).astype(np.float64).round(3).tolist()
         [[0.02, 0.0, 0.0], [0.2, 0.0, 0.0]]
 
     Args:

@@ -88,7 +88,9 @@ class PoolConfig:
     # paper App. B: K = 6 K-means clusters, the view nearest each centroid is kept
     n_views: int = 6
     kmeans_seed: int = 42  # reference §2.9: random_state 42
-    kmeans_n_init: int = 4  # restarts of the seeded k-means++ (reference §2.9: sklearn n_init "auto")
+    # restarts of the seeded k-means++; reference §2.9 uses sklearn n_init "auto", which is ONE
+    # k-means++ run: 4 restarts make the selection less sensitive to the seed (not in the paper)
+    kmeans_n_init: int = 4
     panel_size: int = 224  # collage panel side in pixels (reference §2.10 draws 3-inch panels)
     # paper Table 3 "w/o multi-view aggregation" / reference §2.18: False keeps one view per
     # candidate (its detection nearest the candidate centroid) and captions that view alone

@@ -260,7 +260,9 @@ class CandidatePool:
         """
         wanted = self.ids if ids is None else sorted(set(int(i) for i in ids))
         cands = [self.get(cid) for cid in wanted]
-        stale = [c for c in cands if c.description is None and c.views]
+        # a missing text embedding alone (the text embedder failed after captioning) is stale too:
+        # the caption cache below then re-embeds the description without captioning again
+        stale = [c for c in cands if (c.description is None or c.text_embedding is None) and c.views]
         t0 = time.perf_counter()
         self._embed_views(stale, image_embedder)
         to_embed: list[PoolCandidate] = []

@@ -10,6 +10,7 @@ import numpy as np
 from PIL import Image
 
 from procompnav.backends.protocols import View
+from procompnav.core.similarity import kmeans
 from procompnav.sim.types import AgentPose
 
 __all__ = [
@@ -143,54 +144,6 @@ def redundant_view(views: Sequence[View], infos: Sequence[ViewInfo]) -> int:
     assert best is not None
     _, i, j = best
     return j if infos[j].area < infos[i].area else i
-
-
-def kmeans(
-    x: np.ndarray, k: int, seed: int, n_init: int = 4, max_iter: int = 100
-) -> tuple[np.ndarray, np.ndarray]:
-    """Lloyd's k-means with k-means++ seeding, best of ``n_init`` seeded restarts.
-
-    Args:
-        x: (N, D) float data, N >= k >= 1.
-        k: number of clusters.
-        seed: seed of the ``np.random.Generator`` (reference §2.9: random_state 42).
-        n_init: restarts; the lowest inertia wins (the first on ties).
-        max_iter: Lloyd iterations per restart.
-
-    Returns:
-        (labels (N,) int, centroids (k, D) float64).
-    """
-    x = np.asarray(x, dtype=np.float64)
-    n = len(x)
-    assert 1 <= k <= n
-    rng = np.random.default_rng(seed)
-    sq = np.einsum("ij,ij->i", x, x)
-    best: tuple[float, np.ndarray, np.ndarray] | None = None
-    for _ in range(n_init):
-        centres = [x[rng.integers(n)]]
-        d2 = np.maximum(sq - 2.0 * x @ centres[0] + centres[0] @ centres[0], 0.0)
-        for _c in range(1, k):
-            total = d2.sum()
-            idx = int(rng.choice(n, p=d2 / total)) if total > 0 else int(rng.integers(n))
-            centres.append(x[idx])
-            d2 = np.minimum(d2, np.maximum(sq - 2.0 * x @ x[idx] + x[idx] @ x[idx], 0.0))
-        c = np.stack(centres)
-        labels = np.zeros(n, dtype=np.int64)
-        for it in range(max_iter):
-            dist = sq[:, None] - 2.0 * x @ c.T + np.einsum("ij,ij->i", c, c)[None, :]
-            new_labels = dist.argmin(axis=1)
-            if it > 0 and np.array_equal(new_labels, labels):
-                break
-            labels = new_labels
-            for j in range(k):
-                members = labels == j
-                if members.any():
-                    c[j] = x[members].mean(axis=0)
-        inertia = float(((x - c[labels]) ** 2).sum())
-        if best is None or inertia < best[0]:
-            best = (inertia, labels.copy(), c.copy())
-    assert best is not None
-    return best[1], best[2]
 
 
 def select_diverse_views(embeddings: np.ndarray, k: int, seed: int, n_init: int = 4) -> list[int]:

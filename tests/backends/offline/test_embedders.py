@@ -48,6 +48,9 @@ def test_color_layout_embedder():
     assert ColorLayoutImageEmbedder(grid=3, size=64).embed([red]).shape == (1, 144 + 27)
     with pytest.raises(ValueError):
         e.embed([np.zeros((4, 4), np.uint8)])
+    # a float image in [0, 1] used to be cast to uint8 and embedded as black, silently
+    with pytest.raises(ValueError, match="uint8"):
+        e.embed([red.astype(np.float32) / 255.0])
 
 
 def test_srgb_to_lab_reference_values():

@@ -93,3 +93,13 @@ def test_split_hypothesis():
         "a red box on top",
     )
     assert split_hypothesis("something else") == (None, "something else")
+
+
+def test_paper_hypothesis_template_without_category():
+    # rcj.hypothesis_style="instance": the template has no {category}; this raised IndexError
+    from procompnav.core.entailment import PAPER_HYPOTHESIS_TEMPLATE as paper
+
+    assert split_hypothesis("the instance has attribute red color", paper) == (None, "red color")
+    m = FactEntailmentModel(template=paper)
+    sm = score_matrix(m, [DESC, "The cabinet is green."], ["red color"], "cabinet", paper)
+    assert (sm > 0.9).tolist() == [[True, False]]

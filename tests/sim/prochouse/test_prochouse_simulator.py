@@ -155,3 +155,18 @@ def test_topdown_transform_round_trips(sim):
     np.testing.assert_allclose(top.pixel_to_world(top.world_to_pixel(xy)), xy)
     col, row = top.world_to_pixel(np.array([[5.25, 1.0]]))[0]
     assert tuple(top.image[int(row), int(col)]) == (200, 40, 40)  # the cabinet's colour
+
+
+def test_target_image_of_another_scene_keeps_the_running_scene(room, sim_config):
+    # cache_size=1: rendering another scene's target image used to evict and release the
+    # renderer of the running episode's scene, so the next step() rendered with a freed renderer
+    s = ProcHouseSimulator(sim_config, cache_size=1)
+    s.add_house(room)
+    ep = _episode()
+    first = s.reset(ep)
+    other = _episode(scene_id="prochouse-s1", camera_spec=CameraSpec((2.0, 2.0, 1.2), 0.0))
+    assert s.render_target_image(other, 16, 16).shape == (16, 16, 3)
+    obs = s.step(L)
+    obs = s.step(R)
+    assert np.array_equal(obs.depth, first.depth) and np.array_equal(obs.instance_ids, first.instance_ids)
+    s.close()

@@ -6,7 +6,7 @@ instance under the views' masks (majority id), and a related object (scene-graph
 ``min_visible_px`` pixels in at least one of the given views. Six diverse views therefore
 mention more neighbours than one view, as the paper's multi-view description intends (Sec. 4.2).
 
-What is said follows the paper's "Multi-view Object Description" prompt (App. H): the object's
+What is said follows the paper's "Multi-view Object Description" prompt (App. J): the object's
 appearance, then the nearby objects with colour, shape and relation. The prompt asks for "color,
 shape" only; the default adds material, because ProcHouse draws it as the colour of the object's
 parts (legs, doors, frames), a visible feature a multimodal model names when it describes
@@ -37,7 +37,7 @@ from procompnav.sim.scenegraph import SceneGraph, SceneObject
 
 __all__ = ["DEFAULT_ATTRIBUTES", "SceneGraphCaptioner", "object_facts", "related_objects"]
 
-#: Own attributes a description states: the App. H prompt's colour and shape, plus material.
+#: Own attributes a description states: the App. J prompt's colour and shape, plus material.
 DEFAULT_ATTRIBUTES: tuple[str, ...] = ("color", "shape", "material")
 
 logger = logging.getLogger(__name__)

@@ -205,12 +205,13 @@ class ColorLayoutImageEmbedder:
 
     def _one(self, image: np.ndarray) -> np.ndarray:
         arr = np.asarray(image)
-        if arr.ndim != 3 or arr.shape[2] != 3:
-            raise ValueError(f"images must be (H, W, 3) uint8, got shape {arr.shape}")
+        if arr.ndim != 3 or arr.shape[2] != 3 or arr.dtype != np.uint8:
+            # a float image in [0, 1] cast to uint8 would silently embed as black
+            raise ValueError(f"images must be (H, W, 3) uint8, got shape {arr.shape} dtype {arr.dtype}")
         from PIL import Image
 
         small = np.asarray(
-            Image.fromarray(arr.astype(np.uint8)).resize((self.size, self.size), Image.Resampling.BOX)
+            Image.fromarray(np.ascontiguousarray(arr)).resize((self.size, self.size), Image.Resampling.BOX)
         )
         lab = srgb_to_lab(small).reshape(-1, 3)
         lo, hi = np.array([0.0, -80.0, -80.0]), np.array([100.0, 80.0, 80.0])

@@ -55,7 +55,8 @@ def split_hypothesis(hypothesis: str, template: str = HYPOTHESIS_TEMPLATE) -> tu
     m = _template_regex(template).match(hypothesis)
     if m is None:
         return None, hypothesis
-    return m.group("category"), m.group("attribute")
+    # a template without "{category}" (PAPER_HYPOTHESIS_TEMPLATE) has no category group
+    return m.groupdict().get("category"), m.group("attribute")
 
 
 class FactEntailmentModel:
@@ -102,7 +103,7 @@ class FactEntailmentModel:
             if len(self._claims) > 4096:
                 self._claims.clear()
             m = self._regex.match(text)
-            category, attribute = (m.group("category"), m.group("attribute")) if m else (None, text)
+            category, attribute = (m.groupdict().get("category"), m.group("attribute")) if m else (None, text)
             self._claims[text] = (category, parse_claims(attribute, category, self.vocab))
         return self._claims[text]
 

@@ -94,9 +94,7 @@ class ObjectFacts:
         own = {**dict(self.own), **dict(other.own)}
         not_own = {p for p in self.not_own if own.get(p[0]) != p[1]} | set(other.not_own)
         nearby = set(self.nearby) | set(other.nearby)
-        absent = {a for a in self.absent if not any(_excludes(a, n) for n in other.nearby)} | set(
-            other.absent
-        )
+        absent = {a for a in self.absent if not any(_covers(a, n) for n in other.nearby)} | set(other.absent)
         return ObjectFacts.make(own, nearby, absent, not_own)
 
     @property
@@ -120,16 +118,6 @@ class Claim:
     negated: bool = False
 
 
-def _excludes(a: Nearby, p: Nearby) -> bool:
-    """Whether the absence ``a`` ("no red box on top") rules out every way ``p`` could hold."""
-    return (
-        (a.relation is None or a.relation == p.relation)
-        and (a.category is None or a.category == p.category)
-        and (a.color is None or a.color == p.color)
-        and (a.shape is None or a.shape == p.shape)
-    )
-
-
 def claims_of(facts: ObjectFacts) -> list[Claim]:
     """Every fact as a claim: own slots, nearby objects, then the negative facts."""
     out = [Claim(s, v) for s, v in facts.own]
@@ -141,7 +129,10 @@ def claims_of(facts: ObjectFacts) -> list[Claim]:
 
 # ---- judging -------------------------------------------------------------------------------------
 def _covers(pattern: Nearby, n: Nearby) -> bool:
-    """Whether fact ``n`` satisfies ``pattern`` (None fields of the pattern match anything)."""
+    """Whether fact ``n`` satisfies ``pattern`` (None fields of the pattern match anything).
+
+    Also: whether the absence ``pattern`` ("no red box on top") rules out every way ``n`` could hold.
+    """
     return (
         (pattern.relation is None or pattern.relation == n.relation)
         and (pattern.category is None or pattern.category == n.category)
@@ -170,7 +161,7 @@ def _judge_positive(claim: Claim, facts: ObjectFacts, closed_world: bool) -> Ver
     assert isinstance(p, Nearby)
     if any(_covers(p, n) for n in facts.nearby):
         return ENTAILED
-    if any(_excludes(a, p) for a in facts.absent):
+    if any(_covers(a, p) for a in facts.absent):
         return CONTRADICTED
     if closed_world:
         return CONTRADICTED

@@ -1,4 +1,4 @@
-"""The embedded world's stand-in for the paper's shared-property LLM call (Sec. 4.3.2 step i, App. H).
+"""The embedded world's stand-in for the paper's shared-property LLM call (Sec. 4.3.2 step i, App. J).
 
 :class:`OfflineAttributeProposer` reads the core set's descriptions (text only) into facts and
 returns the properties every description states, as concise phrases: own appearance ("red
@@ -26,7 +26,7 @@ from procompnav.backends.offline.vocabulary import OWN_SLOTS, Vocabulary, defaul
 
 __all__ = ["OfflineAttributeProposer", "atoms"]
 
-# paper App. H prompt: "Each property must be no more than 10 words"; reference §1.6: at most 10.
+# paper App. J prompt: "Each property must be no more than 10 words"; reference §1.6: at most 10.
 MAX_ATTRIBUTES = 10
 MAX_WORDS = 10
 

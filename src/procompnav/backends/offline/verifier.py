@@ -1,4 +1,4 @@
-"""The embedded world's stand-in for the TextNav text-goal verifier (paper App. D, App. H prompt).
+"""The embedded world's stand-in for the TextNav text-goal verifier (paper App. D, App. J prompt).
 
 :class:`OfflineTextGoalVerifier` parses the text goal and the candidate description into facts
 and accepts when they plausibly refer to the same object. As the paper's prompt notes that

@@ -9,10 +9,12 @@ first by :class:`Vocabulary.lookup`.
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import lru_cache
+
+from procompnav.sim.prochouse.describe import material_adjective
+from procompnav.sim.prochouse.describe import plural as english_plural
 
 __all__ = [
     "CONFUSABLE_COLORS",
@@ -22,7 +24,6 @@ __all__ = [
     "default_vocabulary",
 ]
 
-logger = logging.getLogger(__name__)
 
 #: The word kinds; the first five are the own-attribute slots a description or fact can hold.
 OWN_SLOTS: tuple[str, ...] = ("color", "shape", "material", "size", "room")
@@ -247,18 +248,8 @@ CONFUSABLE_COLORS: dict[str, tuple[str, ...]] = {
     "black": ("gray", "navy"),
 }
 
+
 # the adjective used when rendering a material before a noun ("a wooden cabinet")
-_MATERIAL_ADJ = {"wood": "wooden", "metal": "metal", "stone": "stone"}
-
-
-def _plural(word: str) -> str:
-    if word.endswith(("s", "x", "ch", "sh")):
-        return word + "es"
-    if word.endswith("f"):
-        return word[:-1] + "ves"
-    return word + "s"
-
-
 @dataclass(frozen=True)
 class Vocabulary:
     """Canonical values per kind and every phrase that maps to one of them.
@@ -295,7 +286,7 @@ class Vocabulary:
                 phrases[tuple(canon.split())] = (kind, canon)
         for key, (kind, canon) in list(phrases.items()):
             if kind == "category":
-                plural = (*key[:-1], _plural(key[-1]))
+                plural = (*key[:-1], english_plural(key[-1]))
                 phrases.setdefault(plural, (kind, canon))
         longest = max((len(p) for p in phrases), default=1)
         return cls(vals, phrases, longest)
@@ -324,7 +315,7 @@ class Vocabulary:
 
     def material_adjective(self, material: str) -> str:
         """The adjective for a material before a noun: wood → wooden, glass → glass."""
-        return _MATERIAL_ADJ.get(material, material)
+        return material_adjective(material)
 
     def with_categories(self, categories: Iterable[str]) -> Vocabulary:
         """A copy that also knows ``categories`` (e.g. the categories of a scene graph)."""
@@ -340,21 +331,17 @@ class Vocabulary:
         return Vocabulary.build(values, _SYNONYMS)
 
 
-def _catalog_values() -> dict[str, tuple[str, ...]] | None:
-    try:
-        from procompnav.sim.prochouse import catalog
-    except ImportError:  # the embedded world is optional for the vocabulary
-        return None
-    try:
-        return {
-            "color": tuple(catalog.COLORS),
-            "material": tuple(catalog.MATERIALS),
-            "room": tuple(catalog.ROOM_TYPES),
-            "category": (*catalog.FURNITURE, *catalog.SMALL),
-        }
-    except AttributeError as exc:  # a renamed list: keep working on the fallback lists
-        logger.warning("ProcHouse catalog lacks an expected list (%s); using built-in word lists", exc)
-        return None
+def _catalog_values() -> dict[str, tuple[str, ...]]:
+    # the catalog ships in this package (sim sits below backends): a renamed list is a bug to
+    # surface, not something to paper over with the built-in lists
+    from procompnav.sim.prochouse import catalog
+
+    return {
+        "color": tuple(catalog.COLORS),
+        "material": tuple(catalog.MATERIALS),
+        "room": tuple(catalog.ROOM_TYPES),
+        "category": (*catalog.FURNITURE, *catalog.SMALL),
+    }
 
 
 @lru_cache(maxsize=1)
@@ -368,8 +355,6 @@ def default_vocabulary() -> Vocabulary:
         "shape": _SHAPES,
         "size": _SIZES,
     }
-    cat = _catalog_values()
-    if cat is not None:
-        for kind, words in cat.items():
-            values[kind] = tuple(dict.fromkeys((*words, *values[kind])))
+    for kind, words in _catalog_values().items():
+        values[kind] = tuple(dict.fromkeys((*words, *values[kind])))
     return Vocabulary.build(values, _SYNONYMS)

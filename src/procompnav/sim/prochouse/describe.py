@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from procompnav.sim.scenegraph import SceneGraph, SceneObject
 
-__all__ = ["describe", "full_description", "material_adjective", "noun_phrase"]
+__all__ = ["describe", "full_description", "material_adjective", "noun_phrase", "plural"]
 
 _MATERIAL_ADJ = {"wood": "wooden", "wicker": "wicker", "stone": "stone"}
 
@@ -70,16 +70,19 @@ def describe(sg: SceneGraph, instance_id: int, name: str | None = None) -> tuple
 _NUMBERS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 
 
+def plural(word: str) -> str:
+    """English plural of one noun: ``"chair"`` -> ``"chairs"``, ``"shelf"`` -> ``"shelves"``, ``"box"`` -> ``"boxes"``."""
+    if word.endswith("f"):
+        return word[:-1] + "ves"
+    if word.endswith(("s", "x", "ch", "sh")):
+        return word + "es"
+    return word + "s"
+
+
 def _plural(words: str) -> str:
-    """Plural of the last word: ``"pink chair"`` -> ``"pink chairs"``, ``"shelf"`` -> ``"shelves"``."""
+    """Plural of the last word: ``"pink chair"`` -> ``"pink chairs"``."""
     head, _, last = words.rpartition(" ")
-    if last.endswith("f"):
-        last = last[:-1] + "ves"
-    elif last.endswith(("s", "x", "ch", "sh")):
-        last += "es"
-    else:
-        last += "s"
-    return f"{head} {last}".strip()
+    return f"{head} {plural(last)}".strip()
 
 
 def full_description(sg: SceneGraph, instance_id: int, name: str | None = None) -> str:

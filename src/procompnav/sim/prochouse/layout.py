@@ -122,7 +122,7 @@ def _assign_types(rng: np.random.Generator, rects: list[tuple[int, int, int, int
     def take(kind: str, key) -> None:
         if not free:
             return
-        i = min(free, key=key)
+        i = min(sorted(free), key=key)  # sorted: ties go to the lowest index, not to set order
         types[i] = kind
         free.discard(i)
 
@@ -133,7 +133,7 @@ def _assign_types(rng: np.random.Generator, rects: list[tuple[int, int, int, int
     take("kitchen", lambda i: (abs(area[i] - 1200), i))
     take("bedroom", lambda i: -area[i])
     extra = ["bedroom", "office", "dining room", "bathroom", "bedroom", "office", "dining room"]
-    for k, i in enumerate(sorted(free, key=lambda i: -area[i])):
+    for k, i in enumerate(sorted(sorted(free), key=lambda i: -area[i])):
         types[i] = extra[(k + int(rng.integers(0, 2))) % len(extra)]
     assert all(t in ROOM_TYPES for t in types)
     return types

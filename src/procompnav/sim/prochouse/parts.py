@@ -19,6 +19,7 @@ class Part:
 # ---- part builders: (w, d, h) -> parts, support surface, under space ---------------------------
 Surface = tuple[float, float, float, float, float]  # x0, y0, x1, y1, z in the local frame
 Built = tuple[list[Part], Surface | None, Surface | None]
+Builder = Callable[[float, float, float], Built]
 
 
 def _b(x0: float, y0: float, z0: float, x1: float, y1: float, z1: float, role: str = "main") -> Part:
@@ -230,24 +231,18 @@ def _lamp(w: float, d: float, h: float) -> Built:
     )
 
 
-def _vase(w: float, d: float, h: float) -> Built:
-    return [_b(0, 0, 0, w, d, 0.65 * h), _b(w * 0.3, d * 0.3, 0.65 * h, w * 0.7, d * 0.7, h)], None, None
+def _stacked(split: float, lo: tuple[float, float], hi: tuple[float, float], top_role: str) -> Builder:
+    """A builder of a body (floor to ``split`` x height) with a smaller top part (neck, wick, handle).
 
+    ``lo``/``hi`` are the top part's (x, y) extent as fractions of the width and depth.
+    """
 
-def _bottle(w: float, d: float, h: float) -> Built:
-    return (
-        [_b(0, 0, 0, w, d, 0.7 * h), _b(w * 0.32, d * 0.32, 0.7 * h, w * 0.68, d * 0.68, h, "second")],
-        None,
-        None,
-    )
+    def build(w: float, d: float, h: float) -> Built:
+        body = _b(0, 0, 0, w, d, split * h)
+        top = _b(w * lo[0], d * lo[1], split * h, w * hi[0], d * hi[1], h, top_role)
+        return [body, top], None, None
 
-
-def _jar(w: float, d: float, h: float) -> Built:
-    return (
-        [_b(0, 0, 0, w, d, 0.82 * h), _b(w * 0.05, d * 0.05, 0.82 * h, w * 0.95, d * 0.95, h, "second")],
-        None,
-        None,
-    )
+    return build
 
 
 def _bowl(w: float, d: float, h: float) -> Built:
@@ -277,36 +272,12 @@ def _laptop(w: float, d: float, h: float) -> Built:
     )
 
 
-def _candle(w: float, d: float, h: float) -> Built:
-    return (
-        [_b(0, 0, 0, w, d, 0.85 * h), _b(w * 0.4, d * 0.4, 0.85 * h, w * 0.6, d * 0.6, h, "dark")],
-        None,
-        None,
-    )
-
-
 def _block_face(w: float, d: float, h: float) -> Built:
     m = min(w, h) * 0.15
     return [_b(0, 0, 0, w, d, h), _b(m, d, m, w - m, d + 0.005, h - m, "white_part")], None, None
 
 
-def _toy(w: float, d: float, h: float) -> Built:
-    return (
-        [_b(0, 0, 0, w, d, 0.6 * h), _b(w * 0.25, d * 0.25, 0.6 * h, w * 0.75, d * 0.75, h, "second")],
-        None,
-        None,
-    )
-
-
-def _bag(w: float, d: float, h: float) -> Built:
-    return (
-        [_b(0, 0, 0, w, d, 0.75 * h), _b(w * 0.3, d * 0.4, 0.75 * h, w * 0.7, d * 0.6, h, "second")],
-        None,
-        None,
-    )
-
-
-BUILDERS: dict[str, Callable[[float, float, float], Built]] = {
+BUILDERS: dict[str, Builder] = {
     "block": _block,
     "cabinet": _cabinet,
     "wardrobe": _wardrobe,
@@ -325,15 +296,15 @@ BUILDERS: dict[str, Callable[[float, float, float], Built]] = {
     "stove": _stove,
     "plant": _plant,
     "lamp": _lamp,
-    "vase": _vase,
-    "bottle": _bottle,
-    "jar": _jar,
+    "vase": _stacked(0.65, (0.3, 0.3), (0.7, 0.7), "main"),
+    "bottle": _stacked(0.7, (0.32, 0.32), (0.68, 0.68), "second"),
+    "jar": _stacked(0.82, (0.05, 0.05), (0.95, 0.95), "second"),
     "bowl": _bowl,
     "laptop": _laptop,
-    "candle": _candle,
+    "candle": _stacked(0.85, (0.4, 0.4), (0.6, 0.6), "dark"),
     "block_face": _block_face,
-    "toy": _toy,
-    "bag": _bag,
+    "toy": _stacked(0.6, (0.25, 0.25), (0.75, 0.75), "second"),
+    "bag": _stacked(0.75, (0.3, 0.4), (0.7, 0.6), "second"),
     "panel_screen": lambda w, d, h: _panel(w, d, h, "dark"),
     "panel_picture": lambda w, d, h: _panel(w, d, h, "main"),
     "panel_mirror": lambda w, d, h: _panel(w, d, h, "mirror"),

@@ -97,8 +97,12 @@ class ProcHouseSimulator:
         scene = _Scene(house, self.config)
         self._scenes[name] = scene
         while len(self._scenes) > self._cache_size:
-            _, old = self._scenes.popitem(last=False)
-            old.renderer.release()
+            # least recently used first, but never the scene of the running episode: a target
+            # image of another scene must not release the renderer that step() still uses
+            victim = next((k for k, s in self._scenes.items() if s is not self._scene and k != name), None)
+            if victim is None:
+                break
+            self._scenes.pop(victim).renderer.release()
         return scene
 
     def add_house(self, house: House) -> None:
