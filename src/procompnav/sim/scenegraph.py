@@ -30,6 +30,10 @@ class Relation:
     subject: int
     object: int
 
+    def __post_init__(self) -> None:
+        if self.kind not in RELATIONS:
+            raise DatasetError(f"relation kind {self.kind!r} is unknown; allowed: {list(RELATIONS)}")
+
 
 @dataclass(frozen=True)
 class Room:
@@ -79,7 +83,16 @@ class SceneGraph:
     metadata: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_by_id", {o.id: o for o in self.objects})
+        by_id = {o.id: o for o in self.objects}
+        if len(by_id) != len(self.objects):
+            seen: set[int] = set()
+            dup = sorted({o.id for o in self.objects if o.id in seen or seen.add(o.id)})
+            raise DatasetError(f"scene {self.scene_id!r}: duplicate object ids {dup}")
+        known = set(by_id)
+        dangling = sorted({i for r in self.relations for i in (r.subject, r.object)} - known)
+        if dangling:
+            raise DatasetError(f"scene {self.scene_id!r}: relations name unknown object ids {dangling}")
+        object.__setattr__(self, "_by_id", by_id)
 
     def object(self, instance_id: int) -> SceneObject:
         """The object with ``instance_id``; raises ``KeyError`` if there is none."""
@@ -130,8 +143,11 @@ class SceneGraph:
 
         try:
             rooms = tuple(
-                Room(int(need(r, "id", f"rooms[{i}].")), str(need(r, "type", f"rooms[{i}].")),
-                     tuple(float(v) for v in need(r, "bounds", f"rooms[{i}].")))  # type: ignore[arg-type]
+                Room(
+                    int(need(r, "id", f"rooms[{i}].")),
+                    str(need(r, "type", f"rooms[{i}].")),
+                    tuple(float(v) for v in need(r, "bounds", f"rooms[{i}].")),
+                )  # type: ignore[arg-type]
                 for i, r in enumerate(data.get("rooms", []))
             )
             objects = tuple(
@@ -147,8 +163,11 @@ class SceneGraph:
                 for i, o in enumerate(need(data, "objects", ""))
             )
             relations = tuple(
-                Relation(str(need(r, "kind", f"relations[{i}].")), int(need(r, "subject", f"relations[{i}].")),
-                         int(need(r, "object", f"relations[{i}].")))
+                Relation(
+                    str(need(r, "kind", f"relations[{i}].")),
+                    int(need(r, "subject", f"relations[{i}].")),
+                    int(need(r, "object", f"relations[{i}].")),
+                )
                 for i, r in enumerate(data.get("relations", []))
             )
         except (TypeError, ValueError) as exc:
@@ -172,7 +191,9 @@ class SceneGraph:
         except OSError as exc:
             raise DatasetError(f"cannot read scene graph {path}: {exc.strerror}") from exc
         except json.JSONDecodeError as exc:
-            raise DatasetError(f"{path}: not valid JSON (truncated?) at line {exc.lineno}: {exc.msg}") from exc
+            raise DatasetError(
+                f"{path}: not valid JSON (truncated?) at line {exc.lineno}: {exc.msg}"
+            ) from exc
         return cls.from_json(data, source=str(path))
 
 
