@@ -69,7 +69,7 @@ class SceneObject:
     @property
     def center(self) -> tuple[float, float, float]:
         """Centre of the bounding box."""
-        return tuple((a + b) / 2.0 for a, b in zip(self.bbox_min, self.bbox_max))  # type: ignore[return-value]
+        return tuple((a + b) / 2.0 for a, b in zip(self.bbox_min, self.bbox_max, strict=True))  # type: ignore[return-value]
 
 
 @dataclass(frozen=True)
