@@ -198,6 +198,7 @@ def test_merge_overlapping_joins_candidates_that_grow_together():
             assert cid == 1 and cand.detections == 3 and [v.step for v in cand.views] == [0, 1, 2]
             assert pool.stats()["merged_candidates"] == 1
             assert pool.resolve(2) == 1 and pool.resolve(1) == 1
+            assert pool.get(2).id == 1  # an id held across updates follows the merge
             with pytest.raises(KeyError):
                 pool.resolve(7)
     assert counts == {False: 2, True: 1}

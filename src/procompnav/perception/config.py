@@ -32,8 +32,10 @@ class PoolConfig:
     # when no candidate passes the overlap rule. With the paper's 30 deg FOV and 30 deg turns,
     # consecutive frames do not overlap, so an object across the frame edge is seen as disjoint
     # pieces. Measured (benchmarks/bench_perception.py, 50 ProcHouse episodes): candidates per
-    # detected instance 1.61 -> 1.13 at 0.1 m, no instance mixed; None = off (paper).
-    truncation_gap_m: float | None = None
+    # detected instance 1.61 -> 1.13 at 0.1 m, no instance mixed. On by default because split
+    # candidates break comparative judgment (two candidates of one object cannot be told apart);
+    # None = off, the paper's rule alone (preset `paper_strict`).
+    truncation_gap_m: float | None = 0.1
     # reference §2.4 fallback (not in the paper): with no overlap >= threshold, assign to the
     # nearest candidate whose 2-D centroid is within this many metres; None = off (paper)
     centroid_fallback_m: float | None = None
@@ -41,7 +43,8 @@ class PoolConfig:
     # overlap_threshold (not in the paper, whose rule never revisits candidates; the reference
     # de-duplicates by captions instead, §2.14). Off = the paper. Measured: 1.61 -> 1.34
     # candidates per detected instance (1.11 with truncation_gap_m=0.1), no instance mixed.
-    merge_overlapping: bool = False
+    # On by default for the same reason; False = the paper's rule alone (preset `paper_strict`).
+    merge_overlapping: bool = True
     # reference §2.7 (not in the paper): a candidate counts towards N_min only `maturity_steps`
     # steps after it was first seen; 0 = every candidate counts at once (paper). Reference: 20.
     maturity_steps: int = 0

@@ -202,11 +202,12 @@ class CandidatePool:
         return sorted(self._candidates)
 
     def get(self, candidate_id: int) -> PoolCandidate:
-        """The candidate with ``candidate_id``; raises ``KeyError`` naming the known ids."""
-        try:
-            return self._candidates[candidate_id]
-        except KeyError:
-            raise KeyError(f"no candidate {candidate_id} in the pool; ids are {self.ids}") from None
+        """The candidate holding ``candidate_id`` (following merges); ``KeyError`` names the known ids.
+
+        With ``PoolConfig.merge_overlapping`` an id held across updates may have been merged into
+        another candidate; ``get`` returns that one (its ``id`` is the surviving id).
+        """
+        return self._candidates[self.resolve(candidate_id)]
 
     def resolve(self, candidate_id: int) -> int:
         """The id that now holds ``candidate_id``: itself, or the candidate it was merged into.
