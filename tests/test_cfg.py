@@ -73,3 +73,10 @@ def test_load_yaml_extends_and_errors(tmp_path):
         load_yaml(tmp_path / "bad.yaml")
     with pytest.raises(ConfigError, match="cannot read config file"):
         load_yaml(tmp_path / "missing.yaml")
+
+
+def test_load_yaml_extends_a_list_in_order(tmp_path):
+    (tmp_path / "a.yaml").write_text("inner:\n  tau: 0.5\n  mode: reference\n")
+    (tmp_path / "b.yaml").write_text("inner:\n  tau: 0.6\n")
+    (tmp_path / "c.yaml").write_text("extends: [a.yaml, b.yaml]\nseed: 2\n")
+    assert load_yaml(tmp_path / "c.yaml") == {"inner": {"tau": 0.6, "mode": "reference"}, "seed": 2}

@@ -220,7 +220,7 @@ def override(cfg: T, assignments: Iterable[str] | Mapping[str, Any]) -> T:
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping with the safe loader; ``extends: other.yaml`` merges a base file first.
+    """Read a YAML mapping with the safe loader; ``extends:`` (a file or a list) merges bases first.
 
     Raises:
         ConfigError: the file is missing, is not valid YAML, or is not a mapping.
@@ -238,8 +238,10 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path} is not valid YAML: {exc}") from exc
     if not isinstance(data, dict):
         raise ConfigError(f"{path} must hold a mapping at the top level")
-    base = data.pop("extends", None)
-    if base:
-        parent = load_yaml(path.parent / base)
-        data = _merge(parent, data)
-    return data
+    bases = data.pop("extends", None) or []
+    if isinstance(bases, str):
+        bases = [bases]
+    merged: dict[str, Any] = {}
+    for base in bases:  # later bases override earlier ones; the file itself overrides them all
+        merged = _merge(merged, load_yaml(path.parent / str(base)))
+    return _merge(merged, data)

@@ -24,7 +24,7 @@ def test_paper_models_preset_is_the_paper_configuration():
 def test_reference_preset_adds_the_authors_code_behaviour():
     cfg = load_config("paper_models_reference")
     base, reference = load_config("paper_models"), load_config("reference_code")
-    assert cfg.rcj == reference.rcj and cfg.agent == reference.agent  # = reference_code.yaml
+    assert cfg.rcj == reference.rcj and cfg.agent == reference.agent and cfg.pool == reference.pool
     assert cfg.rcj != base.rcj
     remote = cfg.models.remote
     assert remote.image_embedder.pooling == "patch_flatten"
@@ -39,7 +39,7 @@ def test_reference_preset_adds_the_authors_code_behaviour():
         ),
     )
     assert cfg.models == expected_models
-    assert replace(cfg, rcj=base.rcj, models=base.models, sim=base.sim) == base
+    assert replace(cfg, rcj=base.rcj, agent=base.agent, pool=base.pool, models=base.models, sim=base.sim) == base
 
 
 def test_paper_models_preset_takes_overrides():

@@ -1,12 +1,98 @@
-"""Configuration: The agent: which strategy, and when its stages switch (paper Sec. 5.1)."""
+"""Configuration of the agent: which strategy runs, and when its stages switch (paper Sec. 5.1)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["AgentConfig"]
+from procompnav.cfg import check_choice, check_range
+from procompnav.core.matching import AIUTA_MAX_QUESTIONS_PER_OBJECT
+from procompnav.errors import ConfigError
+
+__all__ = [
+    "AGENT_NAMES",
+    "POOLED_TIE_BREAKS",
+    "SINGLE_VIEW_MODES",
+    "ZERO_CANDIDATE_POLICIES",
+    "AgentConfig",
+]
+
+# the strategies of the paper's Table 2 / App. A, all on the same perception and navigation
+AGENT_NAMES = ("procompnav", "aiuta", "pooled", "first-detection")
+# what the ProCompNav agent does when the RCJ trigger fires with an empty pool: the paper is silent;
+# "keep_exploring" goes on until a candidate appears or the steps run out, "stop" is the authors'
+# immediate STOP (reference §2.17, §8.10)
+ZERO_CANDIDATE_POLICIES = ("keep_exploring", "stop")
+# pooled matching tie-break among candidates sharing the top score (paper App. A: "an LLM is given
+# their descriptions and asked to select"): "entailment" picks the candidate whose description best
+# entails the collected facts, "reasoner" asks the matching reasoner's optional ``select`` (falls back
+# to "entailment" when the back-end has none), "first" takes the lowest candidate id
+POOLED_TIE_BREAKS = ("entailment", "reasoner", "first")
+# how the AIUTA-style agent describes a new detection: "pool" = the pool's multi-view description of
+# the candidate (it has one view when new), "single_view" = a description of that detection's frame
+# alone (the original AIUTA, benchmarks doc §2 Self-Questioner)
+SINGLE_VIEW_MODES = ("single_view", "pool")
 
 
 @dataclass(frozen=True)
 class AgentConfig:
-    """The agent: which strategy, and when its stages switch (paper Sec. 5.1). Owner: the agents package. Add validated fields with comments citing the paper."""
+    """Which agent runs and when its stages switch (owner: ``procompnav.agents``).
+
+    Defaults are the paper's; the authors' code behaviour is offered as options (reference doc §).
+    """
+
+    # one of AGENT_NAMES; ablation presets all run "procompnav" with rcj.*/pool.* changes
+    name: str = "procompnav"
+    # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. G ablates 4 and 6)
+    n_min: int = 5
+    # the paper gives no TextNav N_min; the authors' launcher uses 3 (reference §0.4)
+    n_min_textnav: int = 3
+    # paper Sec. 5.1: "if it has not started by step 400 on CoIN or step 600 on TextNav, we start it"
+    trigger_step: int = 400
+    trigger_step_textnav: int = 600
+    # reference §2.16: RCJ also starts when no frontier is left (paper silent; waiting idle until the
+    # trigger step would only burn steps, so it is on by default)
+    trigger_on_exhausted: bool = True
+    # (the reference's 20-step maturity delay, §2.7, is pool.maturity_steps)
+    zero_candidate_policy: str = "keep_exploring"
+    # exploration counts as exhausted once Explorer.explore() returned None this many steps in a row
+    # (the agent turns in place meanwhile: 12 x 30 deg = one full turn, paper App. E turn angle)
+    exhausted_patience: int = 12
+    # AIUTA-style matching (reference §5.2, benchmarks doc §2): the Stop/Skip thresholds (7 / 5) are
+    # core.matching constants; at most 4 questions per object; the best-scored object at step 400
+    aiuta_questions_per_object: int = AIUTA_MAX_QUESTIONS_PER_OBJECT
+    aiuta_best_step: int = 400
+    aiuta_description: str = "pool"
+    # pooled independent matching (paper App. A)
+    pooled_tie_break: str = "entailment"
+    # write each candidate's multi-view collage I_i as PNG under collage_dir (the human demo shows
+    # their paths); off for evaluation speed
+    write_collages: bool = False
+    collage_dir: str = "collages"
+
+    def __post_init__(self) -> None:
+        check_choice("agent.name", self.name, AGENT_NAMES)
+        _int("agent.n_min", self.n_min, 1, 100)
+        _int("agent.n_min_textnav", self.n_min_textnav, 1, 100)
+        _int("agent.trigger_step", self.trigger_step, 0, None)
+        _int("agent.trigger_step_textnav", self.trigger_step_textnav, 0, None)
+        _bool("agent.trigger_on_exhausted", self.trigger_on_exhausted)
+        check_choice("agent.zero_candidate_policy", self.zero_candidate_policy, ZERO_CANDIDATE_POLICIES)
+        _int("agent.exhausted_patience", self.exhausted_patience, 1, 1000)
+        _int("agent.aiuta_questions_per_object", self.aiuta_questions_per_object, 0, 100)
+        _int("agent.aiuta_best_step", self.aiuta_best_step, 0, None)
+        check_choice("agent.aiuta_description", self.aiuta_description, SINGLE_VIEW_MODES)
+        check_choice("agent.pooled_tie_break", self.pooled_tie_break, POOLED_TIE_BREAKS)
+        _bool("agent.write_collages", self.write_collages)
+        if not isinstance(self.collage_dir, str) or not self.collage_dir:
+            raise ConfigError(f"agent.collage_dir must be a non-empty path, got {self.collage_dir!r}")
+
+
+def _bool(name: str, value: object) -> None:
+    if not isinstance(value, bool):
+        raise ConfigError(f"{name} must be true or false, got {value!r}")
+
+
+def _int(name: str, value: object, lo: int | None, hi: int | None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
+    check_range(name, value, lo, hi)

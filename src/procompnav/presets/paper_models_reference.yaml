@@ -1,15 +1,7 @@
 # paper_models.yaml with the authors' released code where it differs and matters for their numbers:
-# reference_code.yaml's RCJ behaviour (copied here: a preset extends one file; the test checks they
-# agree), DINOv2 patch-token pooling (reference §1.2), the proposer's extra prompt lines (§1.6) and
-# the 79 deg hfov the authors' runs inherit from habitat-lab (§3.11).
-extends: paper_models.yaml
-rcj:                                # = reference_code.yaml
-  refinement_mode: reference
-  max_same_attribute: 5             # reference §1.24
-  pre_prune_empty_policy: unpruned  # reference §1.27
-  textnav_two_way_refinement: true  # reference §1.13
-  textnav_verify_single: false      # reference §1.32
-  kmeans_modality: image            # reference §1.5
+# reference_code.yaml's behaviour, DINOv2 patch-token pooling (reference §1.2), the proposer's extra
+# prompt lines (§1.6) and the 79 deg hfov the authors' runs inherit from habitat-lab (§3.11).
+extends: [paper_models.yaml, reference_code.yaml]
 models:
   remote:
     image_embedder:

@@ -8,3 +8,13 @@ rcj:
   textnav_two_way_refinement: true  # reference §1.13
   textnav_verify_single: false      # reference §1.32
   kmeans_modality: image            # reference §1.5
+agent:
+  zero_candidate_policy: stop       # reference §2.17: no candidates at the trigger -> STOP
+pool:
+  truncation_gap_m: null            # the paper's App. B rule, plus the authors' additions:
+  merge_overlapping: false
+  centroid_fallback_m: 1.0          # reference §2.4
+  maturity_steps: 20                # reference §2.7
+  min_distance: 0.5                 # reference §2.3
+  largest_cluster: true             # reference §2.3 (DBSCAN stand-in)
+  erosion_keep_pixels: 0            # reference §2.3: erode 5 iterations whatever remains

@@ -1,1 +1,75 @@
-"""users package."""
+"""Users who know the target: the ground-truth oracle, a VLM looking at the target image, a human.
+
+:func:`make_user` builds the one named by ``user.kind`` for an episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from procompnav.errors import ConfigError
+from procompnav.sim.types import Episode
+from procompnav.users.config import USER_KINDS, UserConfig
+from procompnav.users.human import HumanUser
+from procompnav.users.oracle import OracleUser
+from procompnav.users.tokens import count_tokens
+
+__all__ = ["USER_KINDS", "HumanUser", "OracleUser", "UserConfig", "count_tokens", "make_user"]
+
+
+def make_user(
+    cfg: Any,
+    episode: Episode,
+    simulator: Any,
+    *,
+    models: Any = None,
+    rng: np.random.Generator | None = None,
+    client: Any = None,
+) -> Any:
+    """Build the user of ``episode`` named by ``cfg.kind`` (``cfg``: a UserConfig or a whole Config).
+
+    Args:
+        cfg: the ``user`` config section, or the run ``Config`` holding it.
+        episode: the episode (its goal's ``object_id`` is the target).
+        simulator: the reset simulator; the oracle reads its ``scene_graph``, the VLM user renders
+            the target image with its ``render_target_image`` (lazily, at the first question).
+        models: the run's ``ModelBundle``; its ``user_client`` serves the VLM user.
+        rng: generator of the oracle's answer flips (default: seeded from ``cfg.seed``).
+        client: a chat client for the VLM user (overrides ``models.user_client``).
+
+    Raises:
+        ConfigError: the simulator or models cannot support the requested kind.
+    """
+    ucfg: UserConfig = cfg.user if hasattr(cfg, "user") else cfg
+    if ucfg.kind == "oracle":
+        scene = getattr(simulator, "scene_graph", None)
+        if scene is None:
+            raise ConfigError(
+                "user.kind=oracle needs a simulator with a scene graph (ProcHouse); "
+                "use user.kind=vlm or user.kind=human with other simulators"
+            )
+        from procompnav.backends.offline.oracle import OracleKnowledge
+
+        knowledge = OracleKnowledge(scene, episode.goal.object_id)
+        gen = rng if rng is not None else np.random.default_rng(ucfg.seed)
+        return OracleUser(knowledge, gen, error_rate=ucfg.error_rate)
+    if ucfg.kind == "human":
+        return HumanUser(show_collages=ucfg.show_collages, max_reasks=ucfg.max_reasks)
+    # "vlm": an MLLM that sees only the target image (paper Sec. 5.1, reference §4.1)
+    chat = client if client is not None else getattr(models, "user_client", None)
+    if chat is None:
+        raise ConfigError(
+            "user.kind=vlm needs a chat client for the user simulator: configure the VLM endpoint "
+            "in the models section (models.user_client) or pass client=..."
+        )
+    render = getattr(simulator, "render_target_image", None)
+    if not callable(render):
+        raise ConfigError(
+            f"user.kind=vlm needs a simulator that renders target images; {type(simulator).__name__} does not"
+        )
+    from procompnav.backends.remote.user import VLMUser
+
+    width, height = ucfg.target_image_width, ucfg.target_image_height
+    return VLMUser(chat, lambda: render(episode, width, height))

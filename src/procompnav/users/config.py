@@ -1,12 +1,46 @@
-"""Configuration: The user (simulator) that answers the agent's questions."""
+"""Configuration of the user (simulator) that answers the agent's questions (paper Sec. 3, 5.1)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["UserConfig"]
+from procompnav.cfg import check_choice, check_range
+from procompnav.errors import ConfigError
+
+__all__ = ["USER_KINDS", "UserConfig"]
+
+# "oracle": answers from the scene graph's ground truth (embedded world default); "vlm": an MLLM that
+# looks at the rendered target image (paper Sec. 5.1, reference §4.1); "human": a person at a terminal
+USER_KINDS = ("oracle", "vlm", "human")
 
 
 @dataclass(frozen=True)
 class UserConfig:
-    """The user (simulator) that answers the agent's questions. Owner: the users package. Add validated fields with comments citing the paper."""
+    """The user who knows the target (owner: ``procompnav.users``)."""
+
+    kind: str = "oracle"
+    # probability that the oracle flips a yes/no answer (robustness studies; 0 = truthful user)
+    error_rate: float = 0.0
+    # mixed with the episode seed, so one run's users are reproducible and independent of the agent
+    seed: int = 0
+    # reference §4.2: the user simulator's target image is rendered at 1024 x 1024
+    target_image_width: int = 1024
+    target_image_height: int = 1024
+    # human user: show the paths of the candidates' collages (needs agent.write_collages)
+    show_collages: bool = True
+    # human user: how many unparsable replies to a yes/no question before giving up (error answer)
+    max_reasks: int = 5
+
+    def __post_init__(self) -> None:
+        check_choice("user.kind", self.kind, USER_KINDS)
+        check_range("user.error_rate", self.error_rate, 0.0, 1.0)
+        for name in ("seed", "target_image_width", "target_image_height", "max_reasks"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"user.{name} must be an integer, got {value!r}")
+        check_range("user.seed", self.seed, 0, None)
+        check_range("user.target_image_width", self.target_image_width, 16, 8192)
+        check_range("user.target_image_height", self.target_image_height, 16, 8192)
+        check_range("user.max_reasks", self.max_reasks, 0, 1000)
+        if not isinstance(self.show_collages, bool):
+            raise ConfigError(f"user.show_collages must be true or false, got {self.show_collages!r}")

@@ -1,0 +1,256 @@
+"""The step loop every agent shares: observe, detect, grow the pool, then the strategy decides.
+
+Each step runs ``Explorer.observe`` -> ``Detector.detect`` -> ``CandidatePool.update`` and then asks
+the agent's strategy for one action (explore, approach, stop); asking the user happens inside a
+step and takes no action (paper Sec. 3: the robot "may optionally ask" at each timestep).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from procompnav.agents.dialogue import Dialogue, ProgressFn
+from procompnav.agents.models import ModelBundle
+from procompnav.agents.timing import Timer
+from procompnav.config import Config
+from procompnav.core.types import Candidate
+from procompnav.sim.types import Action, Episode, Observation, Simulator
+
+__all__ = ["Agent", "EpisodeState"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class EpisodeState:
+    """Everything an agent's strategy may read or change during one episode.
+
+    Attributes:
+        models: the (timed) back-ends of this episode.
+        dialogue: the user, wrapped for NQ/RL/dialogue accounting.
+        explorer: the ``navigation.explorer.Explorer`` of this episode.
+        pool: the ``perception.pool.CandidatePool`` of this episode.
+        category: the category the agent was told (``episode.object_category``).
+        step: actions taken so far.
+        target: candidate id being approached once the agent has decided, else ``None``.
+        termination: why the episode ended (see ``EpisodeRecord.termination``).
+        rounds: RCJ rounds and other decisions (dicts) for the record.
+        notes: free-form per-agent facts for ``EpisodeRecord.extra``.
+    """
+
+    cfg: Config
+    episode: Episode
+    simulator: Simulator
+    models: ModelBundle
+    dialogue: Dialogue
+    explorer: Any
+    pool: Any
+    timer: Timer
+    rng: np.random.Generator
+    obs: Observation
+    progress: ProgressFn | None = None
+    step: int = 0
+    target: int | None = None
+    termination: str = ""
+    stop_now: bool = False
+    exhausted_count: int = 0
+    trajectory: list[tuple[float, float, float]] = field(default_factory=list)
+    rounds: list[dict[str, Any]] = field(default_factory=list)
+    notes: dict[str, Any] = field(default_factory=dict)
+    # the description d_i each candidate had when the agent last used it (views added later reset
+    # the pool's cache; the record keeps what the decision was based on)
+    descriptions: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def category(self) -> str:
+        return self.episode.object_category
+
+    @property
+    def is_textnav(self) -> bool:
+        """TextNav episodes carry a detailed text goal and allow no user interaction."""
+        return self.episode.text_goal is not None
+
+    @property
+    def max_steps(self) -> int:
+        return int(self.episode.max_steps)
+
+    def emit(self, event: str, **payload: Any) -> None:
+        """Send a progress event (``stage``, ``decision``, ...) to the caller's callback."""
+        if self.progress is not None:
+            self.progress(event, {"step": self.step, **payload})
+
+
+class Agent:
+    """Base class: the shared loop (:meth:`run`) and helpers; subclasses implement :meth:`decide`.
+
+    Args:
+        cfg: the run configuration (``cfg.agent`` selects and tunes the strategy).
+    """
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, cfg: Config) -> None:
+        self.cfg = cfg
+
+    # --- the strategy -------------------------------------------------------------------------
+    def begin(self, state: EpisodeState) -> None:
+        """Reset per-episode strategy state (called once after the simulator reset)."""
+
+    def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
+        """Return this step's action; ``changed`` = pool ids created or updated this step."""
+        raise NotImplementedError
+
+    # --- the loop -----------------------------------------------------------------------------
+    def run(self, state: EpisodeState) -> None:
+        """Step until STOP or the episode's step limit; fills ``state`` for the record."""
+        self.begin(state)
+        timer = state.timer
+        state.trajectory.append(_pose(state.obs))
+        last_action: Action | None = None
+        while state.step < state.max_steps:
+            obs = state.obs
+            with timer("mapping"):
+                # the action sent, which may not be the explorer's own (e.g. a turn while exhausted)
+                state.explorer.observe(obs, last_action=last_action)
+            with timer("detection"):
+                detections = state.models.detector.detect(obs, state.category)
+            with timer("pool_update"):
+                changed = state.pool.update(obs, detections)
+            if state.stop_now:
+                action = Action.STOP
+            elif state.target is not None:
+                action = self.approach(state, state.target)
+            else:
+                action = self.decide(state, list(changed))
+                if state.stop_now:
+                    action = Action.STOP
+            with timer("render"):
+                state.obs = state.simulator.step(action)
+            last_action = action
+            state.step += 1
+            state.trajectory.append(_pose(state.obs))
+            if action == Action.STOP:
+                if not state.termination:
+                    state.termination = "stopped"
+                return
+        # out of steps: keep what the agent had decided (e.g. "target_found" while still approaching)
+        if state.termination:
+            state.notes["decision_before_max_steps"] = state.termination
+        state.termination = "max_steps"
+
+    # --- helpers for strategies ---------------------------------------------------------------
+    def explore(self, state: EpisodeState) -> Action:
+        """One exploration action; when no frontier is left, turn in place (and count it)."""
+        with state.timer("planning"):
+            action = state.explorer.explore()
+        if action is None:
+            state.exhausted_count += 1
+            return Action.TURN_LEFT
+        state.exhausted_count = 0
+        return action
+
+    def exhausted(self, state: EpisodeState) -> bool:
+        """Whether exploration found no frontier for ``agent.exhausted_patience`` steps in a row."""
+        return state.exhausted_count >= self.cfg.agent.exhausted_patience
+
+    def approach(self, state: EpisodeState, candidate_id: int) -> Action:
+        """One action towards the candidate's points (STOP once there, by the explorer's rules)."""
+        points = state.pool.get(candidate_id).points
+        with state.timer("planning"):
+            return state.explorer.approach(points)
+
+    def go_to(self, state: EpisodeState, candidate_id: int, termination: str) -> Action:
+        """Commit to ``candidate_id``: approach it from now on and stop there."""
+        state.target = int(candidate_id)
+        state.termination = termination
+        state.emit("decision", candidate=int(candidate_id), termination=termination)
+        log.debug(
+            "episode %s: going to candidate %d (%s)", state.episode.episode_id, candidate_id, termination
+        )
+        return self.approach(state, candidate_id)
+
+    def stop(self, state: EpisodeState, termination: str) -> Action:
+        """Stop where the agent is."""
+        state.termination = termination
+        state.stop_now = True
+        state.emit("decision", candidate=None, termination=termination)
+        return Action.STOP
+
+    def n_min(self, state: EpisodeState) -> int:
+        """Pool size that starts the comparison stage (paper Sec. 5.1; reference §0.4 on TextNav)."""
+        return self.cfg.agent.n_min_textnav if state.is_textnav else self.cfg.agent.n_min
+
+    def trigger_step(self, state: EpisodeState) -> int:
+        """Step by which the comparison stage starts at the latest (paper Sec. 5.1)."""
+        return self.cfg.agent.trigger_step_textnav if state.is_textnav else self.cfg.agent.trigger_step
+
+    def mature_count(self, state: EpisodeState) -> int:
+        """Candidates that count toward N_min (``pool.maturity_steps``, reference §2.7; 0 = all)."""
+        return int(state.pool.mature_count(state.step))
+
+    def pool_trigger(self, state: EpisodeState) -> str | None:
+        """Why the pool construction stage ends now ("n_min", "trigger_step", "exhausted"), or None."""
+        if self.mature_count(state) >= self.n_min(state):
+            return "n_min"
+        if state.step >= self.trigger_step(state):
+            return "trigger_step"
+        if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
+            return "exhausted"
+        return None
+
+    def pool_stage(self, state: EpisodeState) -> Action | None:
+        """The pool construction stage: ``None`` once the pool is ready for comparison.
+
+        Otherwise this step's action: explore, or STOP when the trigger fires on an empty pool
+        (``agent.zero_candidate_policy``) or nothing is left to explore and the pool is empty.
+        """
+        reason = self.pool_trigger(state)
+        if reason is not None and len(state.pool):
+            state.notes.setdefault("triggers", []).append(
+                {"step": state.step, "reason": reason, "pool": len(state.pool)}
+            )
+            return None
+        if reason is not None:  # triggered with no candidate at all
+            if self.cfg.agent.zero_candidate_policy == "stop" or self.exhausted(state):
+                return self.stop(state, "stopped_no_candidates")
+        return self.explore(state)
+
+    def candidates(self, state: EpisodeState, ids: Sequence[int] | None = None) -> list[Candidate]:
+        """Descriptions and embeddings of pool candidates (``CandidatePool.build_candidates``).
+
+        Their collages are written to disk when ``agent.write_collages`` is on.
+        """
+        m = state.models
+        with state.timer("pool_build"):
+            cands = state.pool.build_candidates(m.captioner, m.text_embedder, m.image_embedder, ids)
+        state.descriptions.update({c.id: c.description for c in cands})
+        if self.cfg.agent.write_collages:
+            cands = [self._write_collage(state, c) for c in cands]
+        return list(cands)
+
+    def _write_collage(self, state: EpisodeState, cand: Candidate) -> Candidate:
+        collage = state.pool.get(cand.id).collage
+        if collage is None:
+            return cand
+        from PIL import Image
+
+        folder = Path(self.cfg.agent.collage_dir) / _safe(state.episode.episode_id)
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"candidate_{cand.id}.png"
+        Image.fromarray(np.ascontiguousarray(collage)).save(path)
+        return dataclasses.replace(cand, collage_path=str(path))
+
+
+def _pose(obs: Observation) -> tuple[float, float, float]:
+    return (float(obs.pose.x), float(obs.pose.y), float(obs.pose.yaw))
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or "episode"

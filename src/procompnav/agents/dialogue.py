@@ -1,0 +1,137 @@
+"""The agent's side of the conversation: every question and answer, counted for NQ and RL."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from typing import Any, TextIO
+
+from procompnav.agents.timing import Timer
+from procompnav.core.types import Answer, Candidate, Question
+from procompnav.errors import ProCompNavError
+
+__all__ = ["Dialogue", "ProgressFn", "text_progress"]
+
+log = logging.getLogger(__name__)
+
+ProgressFn = Callable[[str, dict[str, Any]], None]
+
+
+class Dialogue:
+    """Wraps a :class:`~procompnav.core.protocols.User`; implements the same ``answer`` method.
+
+    Each call is recorded as ``{step, kind, question, attribute, answer, value, tokens, error}``.
+    NQ counts valid answers only (a yes/no answer needs a parsed value); RL sums their tokens
+    (paper Sec. 5.1). A user that fails (an :class:`Answer` with ``error``, or a raised
+    :class:`~procompnav.errors.ProCompNavError`) is recorded with its message and never counted,
+    and its answer is never turned into a default "yes" (DESIGN "Errors"; unlike reference §1.20).
+
+    Args:
+        user: the user back-end.
+        timer: where the time spent waiting for the user is added (key ``"user"``).
+        step: returns the current episode step, for the record.
+        progress: optional ``callback(event, payload)``; events "question", "answer".
+    """
+
+    def __init__(
+        self,
+        user: Any,
+        timer: Timer,
+        step: Callable[[], int],
+        progress: ProgressFn | None = None,
+    ) -> None:
+        self.user = user
+        self.timer = timer
+        self._step = step
+        self.progress = progress
+        self.entries: list[dict[str, Any]] = []
+        self.nq = 0
+        self.rl = 0
+
+    def _emit(self, event: str, payload: dict[str, Any]) -> None:
+        if self.progress is not None:
+            self.progress(event, payload)
+
+    def show_candidates(self, candidates: Sequence[Candidate]) -> None:
+        """Forward the candidates to a user that can look at them (the human demo)."""
+        show = getattr(self.user, "show_candidates", None)
+        if callable(show):
+            show(candidates)
+
+    def answer(self, question: Question) -> Answer:
+        """Ask the user, record the exchange, and return the (possibly failed) answer."""
+        step = self._step()
+        self._emit("question", {"step": step, "kind": question.kind, "question": question.text})
+        with self.timer("user"):
+            try:
+                answer = self.user.answer(question)
+            except ProCompNavError as exc:  # a back-end that gave up after its retries
+                log.warning("user failed on %r: %s", question.text, exc)
+                answer = Answer(text=getattr(exc, "raw", ""), error=f"{type(exc).__name__}: {exc}")
+        if answer.error is None and question.kind == "yes_no" and answer.value is None:
+            answer = Answer(text=answer.text, tokens=answer.tokens, error="reply is neither yes nor no")
+        valid = answer.error is None
+        if valid:
+            self.nq += 1
+            self.rl += int(answer.tokens)
+        entry = {
+            "step": step,
+            "kind": question.kind,
+            "question": question.text,
+            "attribute": question.attribute,
+            "answer": answer.text,
+            "value": answer.value,
+            "tokens": int(answer.tokens) if valid else 0,
+            "error": answer.error,
+        }
+        self.entries.append(entry)
+        self._emit("answer", dict(entry))
+        return answer
+
+    @property
+    def valid_answers(self) -> int:
+        """How many questions were answered validly (NQ)."""
+        return self.nq
+
+
+def text_progress(stream: TextIO, dialogue: bool = True) -> ProgressFn:
+    r"""A progress callback that writes the live dialogue and decisions as text lines to ``stream``.
+
+    Args:
+        stream: where the lines go (e.g. ``sys.stdout``).
+        dialogue: also echo questions and answers (off when a :class:`HumanUser` shows them).
+
+    Example:
+        >>> import io
+        >>> buf = io.StringIO()
+        >>> text_progress(buf)("answer", {"step": 12, "answer": "Yes", "error": None})
+        >>> buf.getvalue()
+        '[step 12] user:  Yes\n'
+    """
+
+    def show(event: str, payload: dict[str, Any]) -> None:
+        step = payload.get("step", "")
+        if not dialogue and event in ("question", "answer"):
+            return
+        if event == "question":
+            line = f"[step {step}] robot: {payload.get('question', '')}"
+        elif event == "answer":
+            err = payload.get("error")
+            line = f"[step {step}] user:  {payload.get('answer', '')}" + (f"  (error: {err})" if err else "")
+        elif event == "rcj_start":
+            line = f"[step {step}] comparing candidates {payload.get('pool')}"
+        elif event == "decision":
+            line = (
+                f"[step {step}] going to candidate {payload.get('candidate')} ({payload.get('termination')})"
+            )
+        elif event == "re_explore":
+            line = f"[step {step}] the target seems missing from the pool: exploring for more candidates"
+        elif event == "episode_end":
+            ok = "success" if payload.get("success") else "failure"
+            line = f"episode {payload.get('episode_id')}: {ok} ({payload.get('termination')}), NQ {payload.get('nq')}"
+        else:
+            return
+        stream.write(line + "\n")
+        stream.flush()
+
+    return show

@@ -1,0 +1,225 @@
+"""Run one agent on one episode end to end and return its :class:`EpisodeRecord`."""
+
+from __future__ import annotations
+
+import logging
+import time
+import traceback
+import zlib
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from procompnav.agents import make_agent
+from procompnav.agents.base import EpisodeState
+from procompnav.agents.dialogue import Dialogue, ProgressFn
+from procompnav.agents.models import ModelBundle
+from procompnav.agents.record import EpisodeRecord, jsonable
+from procompnav.agents.timing import Timer
+from procompnav.sim.types import Episode, Simulator
+
+__all__ = ["majority_instance", "run_episode"]
+
+log = logging.getLogger(__name__)
+
+
+def _seeds(cfg: Any, episode: Episode, seed: int) -> list[np.random.Generator]:
+    """Independent generators (explorer, user) from the master seed, episode seed and episode id."""
+    key = zlib.crc32(f"{episode.scene_id}/{episode.episode_id}".encode())
+    ss = np.random.SeedSequence([int(cfg.seed), int(seed), key, int(cfg.user.seed)])
+    return [np.random.default_rng(s) for s in ss.spawn(2)]
+
+
+def majority_instance(views: Any) -> int:
+    """Majority ground-truth instance id under a candidate's view masks (0 when unknown)."""
+    counts: dict[int, int] = {}
+    for view in views:
+        ids = getattr(view, "instance_ids", None)
+        if ids is None:
+            continue
+        under = np.asarray(ids)[np.asarray(view.mask, dtype=bool)]
+        under = under[under > 0]
+        if under.size:
+            vals, n = np.unique(under, return_counts=True)
+            for v, c in zip(vals.tolist(), n.tolist(), strict=True):
+                counts[int(v)] = counts.get(int(v), 0) + int(c)
+    if not counts:
+        return 0
+    return min(counts, key=lambda k: (-counts[k], k))
+
+
+def run_episode(
+    cfg: Any,
+    episode: Episode,
+    simulator: Simulator,
+    models: ModelBundle,
+    *,
+    user: Any = None,
+    seed: int = 0,
+    progress: ProgressFn | None = None,
+) -> EpisodeRecord:
+    """Run ``cfg.agent.name`` on ``episode`` and return its record.
+
+    Never raises for an in-episode failure: the exception and its traceback are recorded and
+    ``termination`` is ``"error"``.
+
+    Args:
+        cfg: the run ``Config``.
+        episode: the episode to play.
+        simulator: a ``Simulator`` (ProcHouse or habitat); reset here.
+        models: the worker's ``ModelBundle`` (see :func:`procompnav.agents.models.build_models`).
+        user: answers the agent's questions; default: built from ``cfg.user``.
+        seed: the episode seed (simulator reset, exploration, user noise).
+        progress: optional ``callback(event, payload)``; events: ``episode_start``, ``question``,
+            ``answer``, ``rcj_start``, ``round``, ``decision``, ``re_explore``, ``judged``,
+            ``episode_end``.
+
+    Returns:
+        The filled :class:`EpisodeRecord`; identical for the same seed apart from ``timings``.
+    """
+    from procompnav.navigation.explorer import Explorer
+    from procompnav.perception.pool import CandidatePool
+    from procompnav.users import make_user
+
+    record = EpisodeRecord(
+        episode_id=str(episode.episode_id),
+        scene_id=str(episode.scene_id),
+        agent=cfg.agent.name,
+        split=episode.split,
+        object_category=episode.object_category,
+        target_id=int(episode.goal.object_id),
+        seed=int(seed),
+    )
+    timer = Timer()
+    t0 = time.perf_counter()
+    state: EpisodeState | None = None
+    dialogue: Dialogue | None = None
+    pool: Any = None
+    the_user = user
+    if progress is not None:
+        progress("episode_start", {"episode_id": record.episode_id, "category": episode.object_category})
+    try:
+        explorer_rng, user_rng = _seeds(cfg, episode, seed)
+        agent = make_agent(cfg.agent.name, cfg)
+        with timer("render"):
+            obs = simulator.reset(episode, seed=seed)
+        scene = getattr(simulator, "scene_graph", None)
+        if scene is not None:
+            models.set_scene(scene)
+        if the_user is None:
+            the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
+        timed = models.timed(timer)
+        explorer = Explorer(cfg.exploration, timed.value_scorer, rng=explorer_rng)
+        explorer.reset(episode.object_category)
+        pool = CandidatePool(cfg.pool, episode.object_category)
+        box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
+        dialogue = Dialogue(the_user, timer, step=lambda: box[0].step if box else 0, progress=progress)
+        state = EpisodeState(
+            cfg=cfg,
+            episode=episode,
+            simulator=simulator,
+            models=timed,
+            dialogue=dialogue,
+            explorer=explorer,
+            pool=pool,
+            timer=timer,
+            rng=explorer_rng,
+            obs=obs,
+            progress=progress,
+        )
+        box.append(state)
+        agent.run(state)
+        record.termination = state.termination
+    except Exception as exc:  # an in-episode failure is data, not a crash of the run
+        log.warning("episode %s failed: %s: %s", episode.episode_id, type(exc).__name__, exc)
+        record.error = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+        record.termination = "error"
+    _fill(record, episode, simulator, state, dialogue, pool, the_user)
+    seconds = {**record.timings, **timer.as_dict()}
+    seconds["perception"] = seconds.get("detection", 0.0) + seconds.get("pool_update", 0.0)
+    seconds["total"] = time.perf_counter() - t0
+    record.timings = {k: round(v, 6) for k, v in sorted(seconds.items())}
+    if progress is not None:
+        progress(
+            "episode_end",
+            {
+                "episode_id": record.episode_id,
+                "success": record.success,
+                "termination": record.termination,
+                "nq": record.nq,
+                "rl": record.rl,
+            },
+        )
+    return record
+
+
+def _fill(
+    record: EpisodeRecord,
+    episode: Episode,
+    simulator: Simulator,
+    state: EpisodeState | None,
+    dialogue: Dialogue | None,
+    pool: Any,
+    user: Any,
+) -> None:
+    """Copy metrics, dialogue, rounds and candidates into ``record`` (robust to partial state)."""
+    try:
+        m = simulator.measure()
+        record.success = bool(m.success) and record.error is None
+        record.spl = float(m.spl) if record.success else 0.0
+        record.distance_to_goal = float(m.distance_to_goal)
+        record.distractor_success = bool(m.distractor_success)
+        record.steps = int(m.steps)
+        record.extra["path_length"] = float(m.path_length)
+        record.extra["shortest_path"] = float(m.shortest_path)
+        record.extra["stop_called"] = bool(m.stop_called)
+    except Exception as exc:  # the simulator may not have been reset
+        if record.error is None:
+            record.error = f"measure failed: {type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+            record.termination = "error"
+        record.steps = state.step if state is not None else 0
+    if dialogue is not None:
+        record.dialogue = [dict(e) for e in dialogue.entries]
+        record.nq = dialogue.nq
+        record.rl = dialogue.rl
+    if state is not None:
+        record.rounds = [jsonable(r) for r in state.rounds]
+        record.trajectory = list(state.trajectory)
+        record.selected_candidate = state.target
+        record.extra["notes"] = jsonable(state.notes)
+        modes = getattr(getattr(state.explorer, "trace", None), "modes", None)
+        if modes:
+            record.extra["exploration_modes"] = dict(sorted(Counter(modes).items()))
+    if getattr(user, "flipped", None) is not None:
+        record.extra["user_flipped_answers"] = int(user.flipped)
+    if pool is not None:
+        try:
+            record.pool_size = len(pool)
+            used = state.descriptions if state is not None else {}
+            record.candidates = [_candidate(pool.get(i), episode, used.get(i)) for i in pool.ids]
+            stats = dict(pool.stats())
+            # wall-clock stats go to the timings so that the rest of the record is deterministic
+            for key in [k for k in stats if k.endswith("_ms")]:
+                record.timings[f"pool_{key[:-3]}"] = float(stats.pop(key)) / 1e3
+            record.extra["pool_stats"] = jsonable(stats)
+        except Exception as exc:  # never let the record's extras hide the episode's result
+            record.extra["candidates_error"] = f"{type(exc).__name__}: {exc}"
+
+
+def _candidate(pc: Any, episode: Episode, used_description: str | None) -> dict[str, Any]:
+    # ground truth of the candidate (evaluation only): the pool's count over its detections, else
+    # the majority instance id under its stored view masks
+    inst = int(getattr(pc, "instance_id", 0) or 0) or majority_instance(pc.views)
+    centroid = np.asarray(pc.centroid, dtype=np.float64).tolist() if len(pc.points) else None
+    return {
+        "id": int(pc.id),
+        "position": centroid,
+        "description": used_description if used_description is not None else pc.description,
+        "first_seen_step": int(pc.first_seen_step),
+        "views": len(pc.views),
+        "detections": int(pc.detections),
+        "instance_id": inst,
+        "is_target": bool(inst) and inst == int(episode.goal.object_id),
+        "is_distractor": bool(inst) and inst in {int(d) for d in episode.goal.distractor_ids},
+    }

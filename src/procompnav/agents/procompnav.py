@@ -1,0 +1,153 @@
+"""The ProCompNav agent: build a candidate pool, then Recursive Comparative Judgment with the user.
+
+Stage 1 (paper Sec. 4.2) explores until |C| >= N_min (5; 3 on TextNav, reference §0.4), the trigger
+step (400; 600 on TextNav, paper Sec. 5.1) or, optionally, until no frontier is left (reference
+§2.16). Stage 2 (paper Sec. 4.3) runs the core RCJ driver on the pool's candidates. A No with an
+empty remainder ("need_more_candidates", Sec. 4.3.4) resumes stage 1 until one more candidate has
+joined the pool, then RCJ runs again on the whole pool, pre-pruned by the facts collected so far.
+The identified candidate is approached and the agent stops there.
+
+Decisions the paper leaves open (documented here once):
+
+* A trigger with an empty pool keeps exploring (``agent.zero_candidate_policy``); the authors'
+  code stops at once (reference §2.17). Exploration exhausted with an empty pool -> STOP.
+* Waiting for one more candidate when exploration is exhausted (nothing new can appear): a
+  forced choice of the pool candidate most consistent with the facts.
+* A user that fails (RCJ status "user_error"): a forced choice among the remaining active set,
+  by consistency with the facts collected so far; the failure is in the dialogue and the record.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from typing import Any
+
+from procompnav.agents.base import Agent, EpisodeState
+from procompnav.agents.record import jsonable
+from procompnav.core.matching import consistency_scores, most_consistent
+from procompnav.core.rcj import RCJResult, RecursiveComparativeJudgment
+from procompnav.core.textnav import TextNavRCJ
+from procompnav.core.types import Candidate, Fact
+from procompnav.sim.types import Action
+
+__all__ = ["ProCompNavAgent"]
+
+log = logging.getLogger(__name__)
+
+
+class ProCompNavAgent(Agent):
+    """Pool construction + RCJ (paper Sec. 4); the TextNav variant on episodes with a text goal."""
+
+    name = "procompnav"
+
+    def begin(self, state: EpisodeState) -> None:
+        self.facts: tuple[Fact, ...] = ()
+        self.questions_asked = 0
+        self.runs = 0
+        self.wait_for: int | None = None  # pool size to reach before the next RCJ run
+        self.goal_attributes: list[str] | None = None
+        state.notes["rcj_runs"] = []
+
+    def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
+        if self.wait_for is not None:  # re-exploration after "need_more_candidates"
+            if len(state.pool) < self.wait_for:
+                if self.exhausted(state):
+                    return self._forced_on_pool(state, "exploration exhausted while re-exploring")
+                return self.explore(state)
+            self.wait_for = None
+        else:
+            action = self.pool_stage(state)
+            if action is not None:
+                return action
+        return self._compare(state)
+
+    # -- stage 2 ---------------------------------------------------------------------------------
+    def _compare(self, state: EpisodeState) -> Action:
+        cands = self.candidates(state)
+        state.dialogue.show_candidates(cands)
+        state.emit("rcj_start", pool=[c.id for c in cands], run=self.runs)
+        with state.timer("rcj"):
+            result = self._run_rcj(state, cands)
+        self._record(state, result)
+        self.runs += 1
+        # CoIN: the user's answers; TextNav: the goal attributes as Yes-facts (for forced choices)
+        self.facts = result.facts
+        self.questions_asked = result.questions_asked
+        if result.status in ("target_found", "forced_choice"):
+            assert result.selected is not None
+            return self.go_to(state, result.selected, result.status)
+        if result.status == "user_error":
+            return self._forced(state, cands, result.pool or tuple(c.id for c in cands), "user_error")
+        # need_more_candidates: resume pool construction until one more candidate has joined
+        self.wait_for = len(state.pool) + 1
+        state.emit("re_explore", pool=len(state.pool), reason=result.reason)
+        if self.exhausted(state):
+            return self._forced_on_pool(state, "exploration exhausted")
+        return self.explore(state)
+
+    def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
+        m = state.models
+        if state.is_textnav:
+            goal = state.episode.text_goal.text  # type: ignore[union-attr]
+            if self.goal_attributes is None:
+                self.goal_attributes = self._goal_attributes(state, goal)
+            return TextNavRCJ(self.cfg.rcj, m.entailment, m.verifier).run(
+                cands, state.category, goal, self.goal_attributes
+            )
+        driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
+        return driver.run(cands, state.category, state.dialogue, self.facts, self.questions_asked)
+
+    def _goal_attributes(self, state: EpisodeState, goal: str) -> list[str]:
+        """Attributes parsed once from the text goal (paper App. D (1), reference §1.29)."""
+        proposer = state.models.proposer
+        # the LLM proposer has the authors' text-goal prompt (reference §1.29)
+        from_goal = getattr(proposer, "goal_attributes", None)
+        if callable(from_goal):
+            attrs = list(from_goal(goal, state.category))
+        else:  # one "description" -> the proposer's distinctive-property variant (reference §1.6)
+            attrs = list(proposer.propose([goal], state.category, ()))
+        state.notes["goal_attributes"] = attrs
+        return attrs
+
+    # -- forced choices ----------------------------------------------------------------------------
+    def _forced_on_pool(self, state: EpisodeState, reason: str) -> Action:
+        cands = self.candidates(state)
+        return self._forced(state, cands, tuple(c.id for c in cands), reason)
+
+    def _forced(self, state: EpisodeState, cands: list[Candidate], ids: Sequence[int], reason: str) -> Action:
+        """Go to the candidate of ``ids`` most consistent with the facts (ties -> smallest id)."""
+        chosen_cands = [c for c in cands if c.id in set(ids)] or cands
+        chosen_ids = [c.id for c in chosen_cands]
+        facts = list(self.facts)
+        if facts and state.models.entailment is not None:
+            with state.timer("rcj"):
+                cons = consistency_scores(
+                    state.models.entailment, [c.description for c in chosen_cands], facts, state.category
+                )
+            chosen = most_consistent(chosen_ids, cons)
+        else:
+            chosen = min(chosen_ids)
+        state.notes.setdefault("forced", []).append({"step": state.step, "reason": reason, "chosen": chosen})
+        return self.go_to(state, chosen, "forced_choice")
+
+    # -- the record ------------------------------------------------------------------------------
+    def _record(self, state: EpisodeState, result: RCJResult) -> None:
+        for rnd in result.rounds:
+            entry: dict[str, Any] = jsonable(rnd)
+            entry.update(run=self.runs, step=state.step)
+            state.rounds.append(entry)
+            state.emit("round", **entry)
+        state.notes["rcj_runs"].append(
+            {
+                "run": self.runs,
+                "step": state.step,
+                "status": result.status,
+                "selected": result.selected,
+                "forced": result.forced,
+                "pool": list(result.pool),
+                "prepruned_pool": None if result.prepruned_pool is None else list(result.prepruned_pool),
+                "facts": [{"attribute": f.attribute, "answer": f.answer} for f in result.facts],
+                "reason": result.reason,
+            }
+        )

@@ -1,0 +1,169 @@
+"""Every agent end to end on small ProcHouse episodes with the offline models and the oracle user."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+
+import numpy as np
+import pytest
+
+from procompnav.agents.episode import run_episode
+from procompnav.agents.models import ModelBundle, build_models
+from procompnav.agents.record import EpisodeRecord
+from procompnav.config import Config, load_config
+from procompnav.core.types import Answer
+from procompnav.sim.datasets import load_dataset
+from procompnav.sim.prochouse.simulator import ProcHouseSimulator
+from procompnav.users import HumanUser
+
+# small frames and a short horizon (150 steps, RCJ forced at 100) keep the file to seconds
+FAST = ["sim.width=96", "sim.height=96", "agent.trigger_step=100", "agent.aiuta_best_step=100"]
+N_EPISODES = 4
+MAX_STEPS = 150
+
+
+def _cfg(agent: str, *extra: str) -> Config:
+    return load_config(None, [*FAST, f"agent.name={agent}", *extra])
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    cfg = _cfg("procompnav")
+    ds = load_dataset(f"prochouse:val_seen?n={N_EPISODES}", cache_dir=tmp_path_factory.mktemp("datasets"))
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    episodes = [dataclasses.replace(ep, max_steps=MAX_STEPS) for ep in ds.episodes]
+    return cfg, episodes, sim, build_models(cfg)
+
+
+def _strip(rec: EpisodeRecord) -> dict:
+    d = rec.to_dict()
+    d.pop("timings")
+    return d
+
+
+@pytest.fixture(scope="module")
+def asking(world):
+    """An episode in which the ProCompNav agent asks the oracle at least one question."""
+    cfg, episodes, sim, models = world
+    for ep in episodes:
+        rec = run_episode(cfg, ep, sim, models, seed=0)
+        if rec.nq > 0:
+            return ep, rec
+    raise AssertionError("no episode of the test dataset leads to a question; enlarge N_EPISODES")
+
+
+@pytest.mark.parametrize("agent", ["procompnav", "aiuta", "pooled", "first-detection"])
+def test_agent_runs_end_to_end(world, agent):
+    _, episodes, sim, models = world
+    episodes = episodes[:2]
+    cfg = _cfg(agent)
+    for i, ep in enumerate(episodes):
+        rec = run_episode(cfg, ep, sim, models, seed=i)
+        assert rec.error is None, rec.error
+        assert rec.agent == agent and rec.episode_id == ep.episode_id
+        assert rec.termination and rec.termination != "error"
+        assert 0 < rec.steps <= ep.max_steps and len(rec.trajectory) == rec.steps + 1
+        assert rec.timings["total"] > 0 and "render" in rec.timings
+        assert rec.nq == sum(e["error"] is None for e in rec.dialogue)
+        if rec.selected_candidate is not None:
+            assert rec.selected_candidate in {c["id"] for c in rec.candidates}
+        if agent == "procompnav":
+            assert {e["kind"] for e in rec.dialogue} <= {"yes_no"}
+            assert rec.nq <= cfg.rcj.question_budget
+            assert rec.rl == rec.nq  # the oracle answers "Yes"/"No": one token each
+        if agent == "first-detection":
+            assert rec.dialogue == []
+        if agent in ("aiuta", "pooled"):
+            assert {e["kind"] for e in rec.dialogue} <= {"open"}
+
+
+def test_aiuta_asks_open_questions(world):
+    _, episodes, sim, models = world
+    recs = [run_episode(_cfg("aiuta"), ep, sim, models, seed=i) for i, ep in enumerate(episodes)]
+    asked = [e for r in recs for e in r.dialogue]
+    assert asked and all(e["kind"] == "open" and e["answer"] for e in asked)
+    assert sum(r.rl for r in recs) > sum(r.nq for r in recs)  # sentences, not single tokens
+
+
+def test_same_seed_gives_the_same_record(world):
+    cfg, episodes, sim, models = world
+    a = run_episode(cfg, episodes[0], sim, models, seed=3)
+    b = run_episode(cfg, episodes[0], sim, models, seed=3)
+    assert _strip(a) == _strip(b)
+
+
+def test_record_candidates_carry_ground_truth(asking):
+    ep, rec = asking
+    assert rec.candidates and rec.target_id == ep.goal.object_id
+    for c in rec.candidates:
+        assert c["instance_id"] > 0 and c["is_target"] == (c["instance_id"] == rec.target_id)
+    EpisodeRecord.from_dict(rec.to_dict())
+
+
+class _BrokenCaptioner:
+    def describe(self, collage, views, category):
+        raise RuntimeError("captioner exploded")
+
+
+def test_a_failing_component_is_recorded_not_raised(world, asking):
+    cfg, _, sim, models = world
+    broken = ModelBundle(**{**models.__dict__, "captioner": _BrokenCaptioner()})
+    rec = run_episode(cfg, asking[0], sim, broken, seed=0)
+    assert rec.termination == "error" and not rec.success
+    assert "captioner exploded" in rec.error and "Traceback" in rec.error
+    assert rec.steps > 0 and rec.pool_size > 0 and len(rec.trajectory) == rec.steps + 1
+
+
+class _Failing:
+    def answer(self, question):
+        return Answer(text="", error="user simulator unreachable")
+
+
+def test_a_failing_user_is_recorded_and_never_counted(world, asking):
+    cfg, _, sim, models = world
+    rec = run_episode(cfg, asking[0], sim, models, seed=0, user=_Failing())
+    assert rec.error is None and rec.nq == 0 and rec.rl == 0
+    assert rec.dialogue and all(e["error"] == "user simulator unreachable" for e in rec.dialogue)
+    assert all(e["value"] is None for e in rec.dialogue)
+
+
+def test_human_user_with_a_scripted_terminal(world, asking, tmp_path):
+    _, _, sim, models = world
+    cfg = _cfg("procompnav", "agent.write_collages=true", f"agent.collage_dir={tmp_path}")
+    out = io.StringIO()
+    user = HumanUser(io.StringIO("what?\n" + "yes\nno\n" * 10), out)
+    events: list[str] = []
+    rec = run_episode(cfg, asking[0], sim, models, seed=0, user=user, progress=lambda e, p: events.append(e))
+    assert rec.error is None and rec.dialogue
+    assert rec.dialogue[0]["value"] is True and rec.nq == len(rec.dialogue)
+    assert "Please answer 'yes' or 'no'." in out.getvalue()
+    collages = sorted(tmp_path.rglob("candidate_*.png"))
+    assert collages and str(collages[0]) in out.getvalue()
+    assert events[0] == "episode_start" and events[-1] == "episode_end" and "question" in events
+    assert np.isfinite(rec.distance_to_goal)
+
+
+@pytest.fixture(scope="module")
+def textnav(tmp_path_factory):
+    cfg = _cfg("procompnav")
+    ds = load_dataset("prochouse:textnav?n=2", cache_dir=tmp_path_factory.mktemp("textnav"))
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    episodes = [dataclasses.replace(ep, max_steps=MAX_STEPS) for ep in ds.episodes]
+    return episodes, sim, build_models(cfg)
+
+
+def test_textnav_agents_ask_nothing_and_use_the_text_goal(textnav):
+    episodes, sim, models = textnav
+    assert all(ep.text_goal is not None for ep in episodes)
+    for agent in ("procompnav", "aiuta"):
+        cfg = _cfg(agent, "agent.trigger_step_textnav=100")
+        recs = [run_episode(cfg, ep, sim, models, seed=0) for ep in episodes]
+        assert all(r.error is None and r.dialogue == [] and r.nq == 0 for r in recs)
+        if agent == "procompnav":  # TextNav RCJ (paper App. D): goal attributes, no user
+            assert all(r.extra["notes"]["goal_attributes"] for r in recs if r.rounds)
+            assert {rd["attribute_source"] for r in recs for rd in r.rounds if rd["chosen_attribute"]} <= {
+                "goal"
+            }
+        else:  # AIUTA on TextNav: Stop or Skip only
+            assert {rd["action"] for r in recs for rd in r.rounds} <= {"stop", "skip"}

@@ -1,0 +1,153 @@
+"""The oracle, human and VLM users, the RL tokenizer and the user config."""
+
+import io
+import types
+
+import numpy as np
+import pytest
+
+from procompnav.core.types import Candidate, Question
+from procompnav.errors import ConfigError
+from procompnav.users import HumanUser, OracleUser, UserConfig, count_tokens, make_user
+from procompnav.users.human import parse_yes_no
+
+
+class _Knowledge:
+    """What is true about a toy target: it is red and has a lamp on top."""
+
+    def holds(self, attribute: str) -> bool:
+        return attribute in {"red", "a lamp on top"}
+
+    def answer_open(self, question: str) -> str:
+        return "It is red and wooden."
+
+
+def _yn(attribute: str | None) -> Question:
+    return Question(text=f"Is it {attribute}?", kind="yes_no", category="cabinet", attribute=attribute)
+
+
+def test_tokenizer_is_the_documented_word_piece_count():
+    assert count_tokens("Yes") == 1
+    assert count_tokens("No.") == 2
+    assert count_tokens("It is red and wooden.") == 6
+    assert count_tokens("") == 0
+
+
+def test_oracle_answers_from_knowledge():
+    user = OracleUser(_Knowledge(), np.random.default_rng(0))
+    yes, no = user.answer(_yn("red")), user.answer(_yn("blue"))
+    assert (yes.text, yes.value, yes.tokens, yes.error) == ("Yes", True, 1, None)
+    assert (no.text, no.value, no.tokens) == ("No", False, 1)
+    open_answer = user.answer(Question(text="What colour is it?", kind="open", category="cabinet"))
+    assert open_answer.value is None and open_answer.text == "It is red and wooden."
+    assert open_answer.tokens == 6
+
+
+def test_oracle_yes_no_without_attribute_is_an_error_not_a_yes():
+    answer = OracleUser(_Knowledge(), np.random.default_rng(0)).answer(_yn(None))
+    assert answer.value is None and answer.error
+
+
+def test_oracle_error_rate_flips_answers_reproducibly():
+    def answers(seed: int, rate: float) -> list[bool]:
+        user = OracleUser(_Knowledge(), np.random.default_rng(seed), error_rate=rate)
+        return [user.answer(_yn("red")).value for _ in range(200)]
+
+    assert all(answers(0, 0.0))
+    assert not any(answers(0, 1.0))
+    noisy = answers(1, 0.3)
+    assert noisy == answers(1, 0.3)
+    assert 30 < noisy.count(False) < 90
+
+
+def test_oracle_rejects_bad_error_rate():
+    with pytest.raises(ValueError):
+        OracleUser(_Knowledge(), np.random.default_rng(0), error_rate=1.5)
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [("y", True), ("YES", True), (" yes. ", True), ("n", False), ("No!", False), ("nope", None)],
+)
+def test_parse_yes_no(text, value):
+    assert parse_yes_no(text) is value
+
+
+def test_human_reasks_on_garbage_then_accepts():
+    out = io.StringIO()
+    user = HumanUser(io.StringIO("maybe\n\nY\n"), out)
+    answer = user.answer(_yn("red"))
+    assert (answer.value, answer.text, answer.tokens, answer.error) == (True, "Y", 1, None)
+    assert out.getvalue().count("Please answer 'yes' or 'no'.") == 2
+    assert "Does the cabinet you mean have this property: red?" in out.getvalue()
+
+
+def test_human_end_of_input_is_an_error():
+    answer = HumanUser(io.StringIO("what?\n"), io.StringIO()).answer(_yn("red"))
+    assert answer.value is None and "input ended" in answer.error
+
+
+def test_human_gives_up_after_max_reasks():
+    answer = HumanUser(io.StringIO("a\nb\nc\n"), io.StringIO(), max_reasks=1).answer(_yn("red"))
+    assert answer.value is None and "2 tries" in answer.error
+
+
+def test_human_open_answer_and_collage_paths():
+    out = io.StringIO()
+    user = HumanUser(io.StringIO("\nIt has a lamp on top.\n"), out)
+    user.show_candidates([Candidate(1, "d", collage_path="/tmp/c1.png"), Candidate(2, "d")])
+    answer = user.answer(Question(text="What is on it?", kind="open", category="cabinet"))
+    assert answer.text == "It has a lamp on top." and answer.tokens == 7
+    assert "candidate 1: /tmp/c1.png" in out.getvalue() and "candidate 2" not in out.getvalue()
+
+
+def test_user_config_validates():
+    assert UserConfig().kind == "oracle"
+    with pytest.raises(ConfigError, match="user.kind"):
+        UserConfig(kind="robot")
+    with pytest.raises(ConfigError, match="user.error_rate"):
+        UserConfig(error_rate=2.0)
+
+
+def test_make_user_needs_what_the_kind_needs():
+    from procompnav.sim.types import Episode, Goal
+
+    ep = Episode("e", "s", "cabinet", Goal(1, (0, 0, 0), ((0, 0),)), (0, 0), 0.0)
+    with pytest.raises(ConfigError, match="scene graph"):
+        make_user(UserConfig(), ep, object())
+    with pytest.raises(ConfigError, match="chat client"):
+        make_user(UserConfig(kind="vlm"), ep, object())
+    assert isinstance(make_user(UserConfig(kind="human"), ep, object()), HumanUser)
+
+
+def test_make_user_vlm_renders_the_target_lazily_and_counts_server_tokens():
+    from procompnav.backends.remote.chat import ChatResult
+    from procompnav.sim.types import Episode, Goal
+
+    class Client:
+        config = types.SimpleNamespace(jpeg_quality=90)
+
+        def __init__(self):
+            self.prompts = []
+
+        def complete(self, prompt, images=(), **kwargs):
+            self.prompts.append(prompt)
+            return ChatResult(text="Yes", completion_tokens=2, usage_reported=True)
+
+    class Sim:
+        def __init__(self):
+            self.calls = []
+
+        def render_target_image(self, episode, width=512, height=512):
+            self.calls.append((episode.episode_id, width, height))
+            return np.zeros((height, width, 3), np.uint8)
+
+    ep = Episode("e7", "s", "cabinet", Goal(1, (0, 0, 0), ((0, 0),)), (0, 0), 0.0)
+    sim, client = Sim(), Client()
+    user = make_user(
+        UserConfig(kind="vlm", target_image_width=48, target_image_height=32), ep, sim, client=client
+    )
+    assert sim.calls == []  # nothing rendered before the first question
+    answer = user.answer(_yn("red"))
+    assert (answer.value, answer.tokens, answer.error) == (True, 2, None)
+    assert sim.calls == [("e7", 48, 32)] and "PROPERTY: [red]" in client.prompts[0]
