@@ -137,16 +137,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _config(args: argparse.Namespace) -> Any:
-    from importlib import resources
+def _config(args: argparse.Namespace, defaults: tuple[str, ...] = ()) -> Any:
+    """The run's config: preset, then the command's own ``defaults``, then the user's ``--set``."""
+    from procompnav.config import load_config
 
-    from procompnav.config import available_presets, load_config
-
-    preset = args.preset
-    if preset in available_presets():
-        # a shipped name like "tau_0.7" would otherwise be read as a file with suffix ".7"
-        preset = str(resources.files("procompnav") / "presets" / f"{preset}.yaml")
-    return load_config(preset, list(args.overrides or []))
+    return load_config(args.preset, [*defaults, *(args.overrides or [])])
 
 
 def _label(args: argparse.Namespace) -> str:
@@ -232,7 +227,11 @@ def _print_progress_only(event: str, payload: dict[str, Any]) -> None:
 def _cmd_demo(args: argparse.Namespace) -> int:
     from procompnav.eval.demo import run_demo
 
-    cfg = _config(args)
+    # a person reads the demo: short questions, and the collages on disk when a human answers
+    defaults = ("rcj.question_style=human",)
+    if args.user == "human":
+        defaults += ("agent.write_collages=true",)
+    cfg = _config(args, defaults)
     result = run_demo(
         cfg,
         args.out,
