@@ -1,0 +1,495 @@
+"""The Explorer: frontier exploration with the paper's heuristics (App. E) and driving to a chosen candidate."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from procompnav.backends.protocols import ValueScorer
+from procompnav.navigation.config import ExplorationConfig
+from procompnav.navigation.frontiers import Frontiers, extract_frontiers
+from procompnav.navigation.heuristics import FrontierBlacklist, LoopDetector, RotationTrigger, openness
+from procompnav.navigation.maps import GridMap
+from procompnav.navigation.picture import draw_map
+from procompnav.navigation.planner import GridPlan, action_towards, approach_goal, plan_from, wrap_angle
+from procompnav.navigation.value import BLACKLIST_SCORE, FrontierSelector, ValueMap, information_gain
+from procompnav.sim.types import Action, AgentPose, Observation
+
+__all__ = ["ExplorationTrace", "Explorer"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class ExplorationTrace:
+    """Per-step record for visualisation and the episode record."""
+
+    poses: list[tuple[float, float, float]] = field(default_factory=list)  # (x, y, yaw)
+    frontier_targets: list[tuple[float, float] | None] = field(default_factory=list)
+    loop_scores: list[float] = field(default_factory=list)
+    rotations: list[tuple[float, float]] = field(default_factory=list)  # where 360° turns started
+    blacklisted: list[tuple[float, float]] = field(default_factory=list)
+    modes: list[str] = field(default_factory=list)  # "rotate" | "frontier" | "approach" | "stuck" ...
+
+
+class Explorer:
+    """Frontier exploration with the paper's heuristics, and driving to a chosen candidate.
+
+    Uses only the RGB-D frame, pose, intrinsics and ``camera_to_world`` of each observation (never
+    instance ids or a simulator's map). Call :meth:`observe` once per step first, then
+    :meth:`explore` or :meth:`approach` for the action.
+    """
+
+    def __init__(
+        self,
+        config: ExplorationConfig,
+        value_scorer: ValueScorer | None = None,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        self.config = config
+        self.value_scorer = value_scorer
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._loop = LoopDetector(config)
+        self._blacklist = FrontierBlacklist(config)
+        self._visited = FrontierBlacklist(config)
+        self._rotation = RotationTrigger(config)
+        self._selector = FrontierSelector(config)
+        self.reset("")
+
+    # ------------------------------------------------------------------ episode state
+    def reset(self, category: str) -> None:
+        """New episode: clear maps, queue the initial 360° turn (App. E / reference §3.1)."""
+        self.category = category
+        self.map: GridMap | None = None
+        self.value_map: ValueMap | None = None
+        self._trace = ExplorationTrace()
+        self._queue: list[tuple[Action, str]] = [(Action.TURN_LEFT, "rotate")] * self.config.initial_turns
+        self._pose: AgentPose | None = None
+        self._step = 0
+        self._last_action: Action | None = None
+        self._frontiers: Frontiers | None = None
+        self._frontier_xy = np.zeros((0, 2))
+        self._plan: GridPlan | None = None
+        self._path: np.ndarray | None = None
+        self._target: np.ndarray | None = None
+        self._plan_step = -(10**9)
+        self._plan_version = -1
+        self._approach_key: tuple[float, ...] | None = None
+        self._approach_best = math.inf
+        self._approach_stall = 0
+        self._bumps: list[np.ndarray] = []  # cells marked by collisions (not seen by the camera)
+        self._blocked_moves: list[tuple[float, float, float]] = []  # (x, y, yaw) of failed forwards
+        self._collisions_at: dict[tuple[int, int], int] = {}  # collisions per frontier target cell
+        self._driving = "explore"  # which of explore()/approach() was called last
+        self._loop.reset()
+        self._blacklist.reset()
+        self._visited.reset()
+        self._rotation.reset()
+        self._selector.reset()
+
+    @property
+    def prompt(self) -> str:
+        """The value-map prompt for this episode's category (reference §3.2)."""
+        return self.config.prompt.format(category=self.category)
+
+    @property
+    def trace(self) -> ExplorationTrace:
+        return self._trace
+
+    @property
+    def pose(self) -> AgentPose | None:
+        """The pose of the last observation."""
+        return self._pose
+
+    # ------------------------------------------------------------------ sensing
+    def observe(self, observation: Observation, last_action: Action | None = None) -> None:
+        """Update obstacle/explored maps (and value map) from this frame. Call once per step, first.
+
+        Args:
+            observation: the frame after the last action.
+            last_action: the action that led to it, if it was not returned by this explorer
+                (drives the loop detector's update-on-forward rule, reference §3.6).
+        """
+        cfg = self.config
+        pose = observation.pose
+        if self.map is None:
+            self.map = GridMap(cfg, (pose.x, pose.y))
+            self._rotation.reset((pose.x, pose.y))
+            self._loop.reset(pose.xy)
+            if self.value_scorer is not None:
+                self.value_map = ValueMap(self.map.size, cfg)
+        action = last_action if last_action is not None else self._last_action
+        self._pose, self._step = pose, observation.step
+        if observation.collided:
+            self._mark_collision(pose)
+            if cfg.collision_blacklist and self._target is not None and self._driving == "explore":
+                # Repeated collisions on the way to one frontier (furniture tops below the view):
+                # give that frontier up for a while, like a loop (an addition to App. E.1).
+                cell = self._blacklist.cell_of(self._target)
+                self._collisions_at[cell] = self._collisions_at.get(cell, 0) + 1
+                if self._collisions_at[cell] >= cfg.collision_blacklist:
+                    self._visited.add(self._target, observation.step, cfg.blacklist_steps)
+                    self._collisions_at[cell] = 0
+                    self._target = None
+        self.map.update(observation.depth, observation.intrinsics, observation.camera_to_world)
+        self.map.mark_explored_disk((pose.x, pose.y), cfg.agent_radius)
+        if self.value_map is not None and self.value_scorer is not None:
+            score = float(self.value_scorer.score(observation.rgb, self.category))
+            rows, cols, ang = self.map.last_visible
+            self.value_map.update(rows, cols, ang, self.map.last_half_fov, score)
+        if action == Action.MOVE_FORWARD:
+            self._loop.update(pose.xy)
+        r0, r1, c0, c1 = self.map.crop(2)
+        self._crop = (r0, c0)
+        res2 = cfg.map_resolution**2
+        self._frontiers = extract_frontiers(
+            self.map.explored[r0:r1, c0:c1],
+            ~self.map.inflated[r0:r1, c0:c1],
+            cfg.frontier_min_area / res2,
+            cfg.frontier_min_length / cfg.map_resolution,
+        )
+        cells = self._frontiers.waypoints + np.array([r0, c0])
+        self._frontier_xy = self.map.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
+        self._trace.poses.append((pose.x, pose.y, pose.yaw))
+        self._trace.loop_scores.append(self._loop.loop)
+
+    def _mark_collision(self, pose: AgentPose) -> None:
+        """Blocked forward move: mark the cell just ahead as an obstacle, back off by turning."""
+        assert self.map is not None
+        cfg = self.config
+        ahead = cfg.agent_radius + cfg.map_resolution
+        pts = []
+        for da in (-0.35, 0.0, 0.35):  # a short arc covers a blocked corner too
+            pts.append((pose.x + ahead * math.cos(pose.yaw + da), pose.y + ahead * math.sin(pose.yaw + da)))
+        cells = self.map.world_to_cell(np.asarray(pts))
+        new = ~self.map.obstacle[cells[:, 0], cells[:, 1]]
+        self._bumps.append(cells[new])
+        self._blocked_moves.append((pose.x, pose.y, pose.yaw))
+        self.map.add_obstacles(cells[:, 0], cells[:, 1])
+        turn = Action.TURN_LEFT if self.rng.random() < 0.5 else Action.TURN_RIGHT
+        self._queue = [(turn, "recover")] * cfg.recovery_turns + self._queue
+        self._path = None
+
+    # ------------------------------------------------------------------ exploration
+    def _emit(self, action: Action | None, mode: str, target: np.ndarray | None = None) -> Action | None:
+        self._last_action = action
+        self._trace.modes.append(mode)
+        self._trace.frontier_targets.append(None if target is None else (float(target[0]), float(target[1])))
+        return action
+
+    def _act(self, action: Action, mode: str, target: np.ndarray | None = None) -> Action:
+        self._emit(action, mode, target)
+        return action
+
+    def _path_blocked(self) -> bool:
+        assert self.map is not None
+        if self._path is None:
+            return True
+        cells = self.map.world_to_cell(self._path)
+        ok = self.map.in_bounds(cells)
+        return bool(self.map.inflated[cells[ok, 0], cells[ok, 1]].any())
+
+    def _trim_path(self, pose: AgentPose) -> None:
+        if self._path is None or len(self._path) < 2:
+            return
+        d = np.hypot(self._path[:, 0] - pose.x, self._path[:, 1] - pose.y)
+        self._path = self._path[int(np.argmin(d)) :]
+
+    def _frontier_scores(self, plan: GridPlan) -> tuple[np.ndarray, np.ndarray]:
+        assert self.map is not None and self._frontiers is not None
+        cfg = self.config
+        xy = self._frontier_xy
+        dist = plan.distances(xy)
+        if self.value_map is not None:
+            cells = self._frontiers.waypoints + np.array(self._crop)
+            values = self.value_map.frontier_values(cells, cfg.frontier_value_radius / cfg.map_resolution)
+        else:
+            # Offline utility: unexplored area (m²) near the frontier per metre of path.
+            gain = (
+                information_gain(
+                    self._frontiers.unexplored,
+                    self._frontiers.waypoints,
+                    cfg.utility_gain_radius / cfg.map_resolution,
+                )
+                * cfg.map_resolution**2
+            )
+            values = gain / (np.where(np.isfinite(dist), dist, 0.0) + cfg.utility_distance_offset)
+        bad = self._blacklist.mask(xy, self._step) | self._visited.mask(xy, self._step)
+        values = np.where(bad, BLACKLIST_SCORE, values)
+        return values, dist
+
+    def _select_frontier(self) -> None:
+        assert self.map is not None and self._pose is not None
+        cfg = self.config
+        self._plan = plan_from(
+            self.map,
+            (self._pose.x, self._pose.y),
+            cfg.planner_downsample,
+            cfg.unknown_traversable,
+            clearance=cfg.clearance,
+            clearance_penalty=cfg.clearance_penalty,
+            unseen_penalty=cfg.unseen_penalty,
+        )
+        self._plan_step, self._plan_version = self._step, self.map.version
+        self._target, self._path = None, None
+        if len(self._frontier_xy) == 0:
+            self._selector.reset()
+            return
+        values, dist = self._frontier_scores(self._plan)
+        if not np.isfinite(dist).any() and self._bumps:
+            # Collision marks can wall the agent in (e.g. between two tables whose tops it cannot
+            # see): forget them once before declaring exploration exhausted.
+            logger.debug(
+                "no reachable frontier at step %d: clearing %d collision marks", self._step, len(self._bumps)
+            )
+            bumps = np.concatenate(self._bumps)
+            self._bumps = []
+            self.map.remove_obstacles(bumps[:, 0], bumps[:, 1])
+            self._select_frontier()
+            return
+        i = self._selector.choose(self._frontier_xy, values, dist)
+        if i is None:
+            return
+        self._target = self._frontier_xy[i].copy()
+        self._path = self._plan.path_to(self._target)
+
+    def explore(self) -> Action | None:
+        """Next exploration action, or None when exploration is exhausted (no reachable frontier)."""
+        if self.map is None or self._pose is None:
+            raise RuntimeError("Explorer.observe() must be called before explore()")
+        cfg = self.config
+        pose = self._pose
+        self._driving = "explore"
+        if self._queue:
+            queued = self._pop_queue()
+            if queued is not None:
+                return queued
+        vanished = self._target is not None and (
+            len(self._frontier_xy) == 0
+            or float(np.min(np.hypot(*(self._frontier_xy - self._target).T))) > cfg.frontier_stick_radius
+        )
+        if (
+            self._target is None
+            or vanished
+            or self._step - self._plan_step >= cfg.replan_period
+            or (self.map.version != self._plan_version and self._path_blocked())
+        ):
+            self._select_frontier()
+        for _ in range(3):  # reached or looping targets are blacklisted, then choose again
+            if self._target is None or self._path is None:
+                break
+            if math.hypot(self._target[0] - pose.x, self._target[1] - pose.y) <= cfg.waypoint_tolerance:
+                self._visited.add(self._target, self._step, cfg.blacklist_steps)
+            elif self._loop.count_step(self._blacklist.cell_of(self._target)):
+                self._blacklist.add(self._target, self._step)
+                self._trace.blacklisted.append((float(self._target[0]), float(self._target[1])))
+                logger.debug("loop detected at step %d, blacklisting %s", self._step, self._target)
+            else:
+                break
+            self._selector.reset()
+            self._select_frontier()
+        # Line-of-sight rotation, checked after the frontier choice (reference §3.8).
+        xy = (pose.x, pose.y)
+        if cfg.rotation_turns > 0 and self._rotation.far_enough(xy):
+            occ = self.map.obstacle if cfg.rotation_occupancy == "obstacles" else self.map.inflated
+            r0, r1, c0, c1 = self.map.crop(2)
+            cell = self.map.world_to_cell(np.asarray(xy))
+            o = openness(
+                occ[r0:r1, c0:c1],
+                (int(cell[0]) - r0, int(cell[1]) - c0),
+                cfg.map_resolution,
+                cfg.rotation_bins,
+                cfg.rotation_range,
+            )
+            if self._rotation.should_rotate(xy, o):
+                self._trace.rotations.append(xy)
+                self._queue = [(Action.TURN_LEFT, "rotate")] * (cfg.rotation_turns - 1)
+                return self._emit(Action.TURN_LEFT, "rotate", self._target)
+        if self._target is None or self._path is None:
+            return self._emit(None, "exhausted")
+        return self._drive(pose, "frontier")
+
+    def _forward_clear(self, pose: AgentPose, heading: float) -> bool:
+        """Whether a forward step along ``heading`` keeps its clearance on the agent's own map.
+
+        A forward move that already collided from (about) this pose and heading is never retried,
+        even after its collision marks were cleared.
+        """
+        assert self.map is not None
+        cfg = self.config
+        half = math.radians(cfg.turn_angle) / 2.0
+        for bx, by, byaw in self._blocked_moves:
+            if (
+                math.hypot(bx - pose.x, by - pose.y) < 0.5 * cfg.forward_step
+                and abs(wrap_angle(byaw - heading)) < half
+            ):
+                return False
+        t = np.arange(1, 6) / 5.0 * cfg.forward_step
+        pts = np.stack([pose.x + t * math.cos(heading), pose.y + t * math.sin(heading)], axis=1)
+        need = cfg.agent_radius + 0.5 * cfg.map_resolution
+        c0 = float(self.map.clearance(np.array([[pose.x, pose.y]]))[0])
+        return bool(np.all(self.map.clearance(pts) >= min(need, c0) - 1e-3))
+
+    def _drive(self, pose: AgentPose, mode: str) -> Action:
+        """Follow the current path; swerve to the nearest free heading if the step ahead is blocked."""
+        assert self._path is not None
+        cfg = self.config
+        self._trim_path(pose)
+        action = action_towards(pose, self._path, cfg.lookahead, cfg.turn_angle)
+        if action != Action.MOVE_FORWARD or not cfg.safe_forward or self._forward_clear(pose, pose.yaw):
+            return self._act(action, mode, self._target)
+        d = np.hypot(self._path[:, 0] - pose.x, self._path[:, 1] - pose.y)
+        far = np.nonzero(d >= cfg.lookahead)[0]
+        goal = self._path[far[0]] if far.size else self._path[-1]
+        desired = math.atan2(goal[1] - pose.y, goal[0] - pose.x)
+        turn = math.radians(cfg.turn_angle)
+        best: tuple[float, int] | None = None
+        for k in (1, -1, 2, -2, 3, -3):
+            h = pose.yaw + k * turn
+            if self._forward_clear(pose, h):
+                cand = (abs(wrap_angle(h - desired)), k)
+                best = cand if best is None or cand < best else best
+        if best is None:
+            side = Action.TURN_LEFT if wrap_angle(desired - pose.yaw) >= 0 else Action.TURN_RIGHT
+            return self._act(side, "avoid", self._target)
+        k = best[1]
+        side = Action.TURN_LEFT if k > 0 else Action.TURN_RIGHT
+        self._queue = [(side, "avoid")] * (abs(k) - 1) + [(Action.MOVE_FORWARD, "avoid")] + self._queue
+        return self._act(side, "avoid", self._target)
+
+    def _pop_queue(self) -> Action | None:
+        """Emit the next queued action (a queued forward step is dropped if it became blocked)."""
+        assert self._pose is not None
+        while self._queue:
+            action, mode = self._queue.pop(0)
+            if (
+                action == Action.MOVE_FORWARD
+                and self.config.safe_forward
+                and not self._forward_clear(self._pose, self._pose.yaw)
+            ):
+                continue
+            return self._emit(action, mode)
+        return None
+
+    # ------------------------------------------------------------------ approach
+    def approach(self, target_points: np.ndarray) -> Action:
+        """Next action to reach a navigable point near the candidate; STOP when close enough.
+
+        The candidate is given by its world points ``target_points`` (N, 3) (or (N, 2)).
+        Action.STOP comes once within the stop radius of the object (or by the stall rule).
+
+        ``approach_mode="paper"``: the goal is the reachable cell with the shortest path among the
+        cells within ``stop_radius`` of the object's points (the nearest reachable cell to the object
+        if there is none); STOP when the agent is within ``stop_radius`` of the nearest point.
+        ``"reference"``: the goal is the points' centroid (reference §3.10), STOP within
+        ``reference_stop_radius`` of it. Both also STOP when the distance has not decreased by more
+        than ``stall_epsilon`` for ``stall_steps`` calls, or when the goal cell is reached.
+        """
+        if self.map is None or self._pose is None:
+            raise RuntimeError("Explorer.observe() must be called before approach()")
+        cfg = self.config
+        pose = self._pose
+        self._driving = "approach"
+        pts = np.asarray(target_points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[0] == 0 or pts.shape[1] not in (2, 3):
+            raise ValueError(f"target_points must have shape (N, 3) or (N, 2) with N > 0, got {pts.shape}")
+        pts = pts[:, :2]
+        if pts.shape[0] > 2000:  # enough for nearest-point distances
+            pts = pts[self.rng.choice(pts.shape[0], 2000, replace=False)]
+        if cfg.approach_mode == "reference":
+            centre = pts.mean(axis=0)
+            dist = math.hypot(centre[0] - pose.x, centre[1] - pose.y)
+            radius = cfg.reference_stop_radius
+        else:
+            dist = float(np.min(np.hypot(pts[:, 0] - pose.x, pts[:, 1] - pose.y)))
+            radius = cfg.stop_radius
+        key = (float(pts[:, 0].mean()), float(pts[:, 1].mean()), float(pts.shape[0]))
+        if key != self._approach_key:
+            self._approach_key, self._approach_best, self._approach_stall = key, math.inf, 0
+            self._path = None
+        if dist < radius:
+            return self._act(Action.STOP, "approach")
+        blocked = self.map.version != self._plan_version and self._path_blocked()
+        if self._path is None or blocked or self._step - self._plan_step >= cfg.replan_period:
+            self._plan_approach(pts)
+            if blocked:  # a detour may be longer: progress is judged afresh
+                self._approach_best = math.inf
+        if self._path is None or self._target is None:
+            return self._act(Action.STOP, "stuck")
+        # Stall rule (reference §3.10). The paper mode measures progress along the planned path
+        # (a detour around a wall moves away from the object); the reference mode by distance.
+        progress = dist if cfg.approach_mode == "reference" else self._remaining_path(pose)
+        if progress < self._approach_best - cfg.stall_epsilon:
+            self._approach_best, self._approach_stall = progress, 0
+        else:
+            self._approach_stall += 1
+            if self._approach_stall >= cfg.stall_steps:
+                return self._act(Action.STOP, "stuck")
+        if (
+            math.hypot(self._target[0] - pose.x, self._target[1] - pose.y)
+            <= cfg.map_resolution * cfg.planner_downsample
+        ):
+            # At the goal cell but still outside the radius: nothing closer is reachable.
+            return self._act(Action.STOP, "approach")
+        # A pending exploration rotation is dropped when approaching; recovery and swerves are kept.
+        self._queue = [q for q in self._queue if q[1] in ("recover", "avoid")]
+        if self._queue:
+            queued = self._pop_queue()
+            if queued is not None:
+                return queued
+        return self._drive(pose, "approach")
+
+    def _remaining_path(self, pose: AgentPose) -> float:
+        """Length (m) of the rest of the current path from the agent."""
+        assert self._path is not None
+        self._trim_path(pose)
+        p = self._path
+        seg = float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
+        return seg + math.hypot(p[0][0] - pose.x, p[0][1] - pose.y)
+
+    def _plan_approach(self, pts: np.ndarray) -> None:
+        assert self.map is not None and self._pose is not None
+        cfg = self.config
+        plan = plan_from(
+            self.map,
+            (self._pose.x, self._pose.y),
+            cfg.planner_downsample,
+            cfg.unknown_traversable,
+            include_xy=pts,
+            clearance=cfg.clearance,
+            clearance_penalty=cfg.clearance_penalty,
+            unseen_penalty=cfg.unseen_penalty,
+        )
+        self._plan, self._plan_step, self._plan_version = plan, self._step, self.map.version
+        self._path, self._target = None, None
+        reach = np.isfinite(plan.dist)
+        if reach.sum() <= 1 and self._bumps:  # walled in by collision marks: forget them once
+            bumps = np.concatenate(self._bumps)
+            self._bumps = []
+            self.map.remove_obstacles(bumps[:, 0], bumps[:, 1])
+            self._plan_approach(pts)
+            return
+        goal = approach_goal(plan, pts, cfg)
+        if goal is None:
+            return
+        self._target = goal
+        self._path = plan.path_to(goal, snap=0.0)
+
+    # ------------------------------------------------------------------ pictures
+    def map_image(self) -> tuple[np.ndarray, tuple[float, float], float]:
+        """Picture of the agent's own map: (H, W, 3) uint8 image, world (x0, y0) of pixel (0, 0), m/pixel.
+
+        For per-episode pictures (free/obstacle/unexplored/frontiers).
+        The picture covers the touched area; row index grows with y (``np.flipud`` shows y up).
+        Colours: unexplored grey, explored free white, within the agent radius of an obstacle
+        light grey, obstacles black, frontier cells blue, current path green, target magenta,
+        agent red.
+        """
+        if self.map is None:
+            return np.zeros((1, 1, 3), dtype=np.uint8), (0.0, 0.0), self.config.map_resolution
+        labels = None if self._frontiers is None else (self._frontiers.labels > 0, self._crop)
+        pose = None if self._pose is None else (self._pose.x, self._pose.y)
+        return draw_map(self.map, labels, self._path, self._target, pose)
