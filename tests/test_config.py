@@ -4,8 +4,18 @@ from procompnav.config import Config, available_presets, load_config
 from procompnav.errors import ConfigError
 
 TABLE3_AND_APPENDIX = [
-    "paper", "tau_none", "tau_0.5", "tau_0.7", "tau_0.9", "nmin_4", "nmin_5", "nmin_6",
-    "single_view", "llm_only_da", "kmeans", "no_refinement",
+    "paper",
+    "tau_none",
+    "tau_0.5",
+    "tau_0.7",
+    "tau_0.9",
+    "nmin_4",
+    "nmin_5",
+    "nmin_6",
+    "single_view",
+    "llm_only_da",
+    "kmeans",
+    "no_refinement",
 ]
 
 

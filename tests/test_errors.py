@@ -4,8 +4,14 @@ from procompnav import errors
 
 
 def test_tree():
-    for name in ["ConfigError", "DependencyNotInstalled", "DatasetError", "BackendError",
-                 "SimulatorError", "EvaluationError"]:
+    for name in [
+        "ConfigError",
+        "DependencyNotInstalled",
+        "DatasetError",
+        "BackendError",
+        "SimulatorError",
+        "EvaluationError",
+    ]:
         assert issubclass(getattr(errors, name), errors.ProCompNavError)
     assert issubclass(errors.BackendTimeout, errors.BackendError)
     assert issubclass(errors.MalformedResponse, errors.BackendError)

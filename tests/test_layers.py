@@ -3,8 +3,22 @@
 import subprocess
 import sys
 
-HEAVY = ["torch", "transformers", "sentence_transformers", "openai", "httpx", "habitat_sim", "ray",
-         "scipy", "sklearn", "PIL", "moderngl", "matplotlib", "yaml", "gymnasium"]
+HEAVY = [
+    "torch",
+    "transformers",
+    "sentence_transformers",
+    "openai",
+    "httpx",
+    "habitat_sim",
+    "ray",
+    "scipy",
+    "sklearn",
+    "PIL",
+    "moderngl",
+    "matplotlib",
+    "yaml",
+    "gymnasium",
+]
 EXTRAS = ["torch", "transformers", "sentence_transformers", "openai", "httpx", "habitat_sim", "ray"]
 
 

@@ -39,7 +39,9 @@ def test_reference_preset_adds_the_authors_code_behaviour():
         ),
     )
     assert cfg.models == expected_models
-    assert replace(cfg, rcj=base.rcj, agent=base.agent, pool=base.pool, models=base.models, sim=base.sim) == base
+    assert (
+        replace(cfg, rcj=base.rcj, agent=base.agent, pool=base.pool, models=base.models, sim=base.sim) == base
+    )
 
 
 def test_paper_models_preset_takes_overrides():
