@@ -103,6 +103,20 @@ def test_config_mismatch_refuses_resume_unless_forced(tmp_path, run_fake, cfg):
     assert s.episodes == 2
 
 
+def test_corrupt_run_json_is_a_typed_error_naming_the_file(tmp_path, run_fake, capsys):
+    from procompnav.cli import main
+
+    run_fake(tmp_path, n=2)
+    run_file = tmp_path / "run.json"
+    run_file.write_text(run_file.read_text()[:50])  # half-copied
+    with pytest.raises(EvaluationError, match="run.json"):
+        run_fake(tmp_path, n=2)
+    # the report reads run.json too: exit code 2 and a message, no traceback
+    assert main(["report", str(tmp_path), "--out", str(tmp_path / "rep"), "--maps", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "run.json" in err and "Traceback" not in err
+
+
 def test_shards_partition_the_selection(tmp_path, run_fake):
     ids = []
     for i in range(3):

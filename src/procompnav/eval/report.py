@@ -15,7 +15,6 @@ Output directory layout::
 
 from __future__ import annotations
 
-import json
 import logging
 import re
 from collections.abc import Sequence
@@ -26,6 +25,7 @@ from procompnav.errors import EvaluationError, ProCompNavError
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
 from procompnav.eval.records import RECORDS_FILE, read_records
+from procompnav.eval.rundir import read_run_meta
 from procompnav.eval.tables import (
     Run,
     Table,
@@ -41,13 +41,6 @@ from procompnav.eval.tables import (
 __all__ = ["load_runs", "render_tables", "write_report"]
 
 logger = logging.getLogger(__name__)
-
-
-def _meta(run_dir: Path) -> dict[str, Any]:
-    path = run_dir / "run.json"
-    if path.exists():
-        return json.loads(path.read_text(encoding="utf-8"))
-    return {}
 
 
 def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = None) -> list[Run]:
@@ -66,7 +59,7 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         path = Path(d)
         if not (path / RECORDS_FILE).exists():
             raise EvaluationError(f"{path} is not a run directory (no {RECORDS_FILE})")
-        meta = _meta(path)
+        meta = read_run_meta(path)
         identity = meta.get("identity", {})
         records = read_records(path)
         agent = str(identity.get("agent") or (records[0].get("agent") if records else "") or "")

@@ -19,7 +19,15 @@ from procompnav.cfg import to_dict
 from procompnav.errors import EvaluationError
 from procompnav.eval.config import EXECUTION_FIELDS
 
-__all__ = ["CONFIG_FILE", "RUN_FILE", "check_run_dir", "run_identity", "versions", "write_atomic"]
+__all__ = [
+    "CONFIG_FILE",
+    "RUN_FILE",
+    "check_run_dir",
+    "read_run_meta",
+    "run_identity",
+    "versions",
+    "write_atomic",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -52,6 +60,28 @@ def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     return [] if a == b else [f"{path}: recorded {a!r}, now {b!r}"]
 
 
+def read_run_meta(run_dir: Path) -> dict[str, Any]:
+    """The content of ``run_dir/run.json`` (``{}`` when there is none).
+
+    Raises:
+        EvaluationError: the file is not a JSON object (edited by hand or half-copied).
+    """
+    path = run_dir / RUN_FILE
+    if not path.exists():
+        return {}
+    try:
+        meta: Any = json.loads(path.read_text(encoding="utf-8"))
+        problem = "" if isinstance(meta, dict) else f"a JSON {type(meta).__name__}, not an object"
+    except (OSError, ValueError) as exc:
+        problem = str(exc)
+    if problem:
+        raise EvaluationError(
+            f"{path} is not a valid run description ({problem}); restore it, or delete it only if "
+            "the records in this directory came from the command you are running now"
+        )
+    return meta
+
+
 def check_run_dir(out: Path, identity: dict[str, Any], cfg: Any, label: str | None, force: bool) -> None:
     """Refuse a run dir holding another run (unless ``force``), then write ``run.json`` and ``config.yaml``.
 
@@ -62,7 +92,7 @@ def check_run_dir(out: Path, identity: dict[str, Any], cfg: Any, label: str | No
 
     run_file = out / RUN_FILE
     if run_file.exists():
-        old = json.loads(run_file.read_text(encoding="utf-8"))
+        old = read_run_meta(out)
         diffs = _diff(old.get("identity", {}), identity)
         if diffs and not force:
             shown = "\n  ".join(diffs[:10])
