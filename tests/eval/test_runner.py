@@ -187,3 +187,11 @@ def test_resume_after_a_real_kill_9(tmp_path, stable):
     resumed = read_records(tmp_path / "run")
     assert len(resumed) == 6
     assert stable(resumed) == stable(read_records(tmp_path / "clean"))
+
+
+def test_explicit_configured_user_resumes_a_run_started_without_it(tmp_path, run_fake, cfg):
+    run_fake(tmp_path, n=2)
+    assert cfg.user.kind == "oracle"
+    run_fake(tmp_path, n=2, user="oracle")  # the same run: no mismatch
+    with pytest.raises(EvaluationError, match="user"):
+        run_fake(tmp_path, n=2, user="vlm")

@@ -61,7 +61,7 @@ def test_oracle_error_rate_flips_answers_reproducibly():
 
 
 def test_oracle_rejects_bad_error_rate():
-    with pytest.raises(ValueError):
+    with pytest.raises(ConfigError, match="user.error_rate"):
         OracleUser(_Knowledge(), np.random.default_rng(0), error_rate=1.5)
 
 

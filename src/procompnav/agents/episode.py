@@ -169,7 +169,7 @@ def _fill(
         record.success = bool(m.success) and record.error is None
         record.spl = float(m.spl) if record.success else 0.0
         record.distance_to_goal = float(m.distance_to_goal)
-        record.distractor_success = bool(m.distractor_success)
+        record.distractor_success = bool(m.distractor_success) and record.error is None
         record.steps = int(m.steps)
         record.extra["path_length"] = float(m.path_length)
         record.extra["shortest_path"] = float(m.shortest_path)

@@ -51,6 +51,15 @@ def run_identity(
     }
 
 
+def _normalised(identity: dict[str, Any]) -> dict[str, Any]:
+    """``user: None`` means the configured ``user.kind``: ``--user oracle`` resumes a run without it."""
+    if identity.get("user") is None and isinstance(identity.get("config"), dict):
+        kind = identity["config"].get("user", {}).get("kind")
+        if kind is not None:
+            return {**identity, "user": kind}
+    return identity
+
+
 def _diff(a: Any, b: Any, path: str = "") -> list[str]:
     if isinstance(a, dict) and isinstance(b, dict):
         out = []
@@ -93,7 +102,7 @@ def check_run_dir(out: Path, identity: dict[str, Any], cfg: Any, label: str | No
     run_file = out / RUN_FILE
     if run_file.exists():
         old = read_run_meta(out)
-        diffs = _diff(old.get("identity", {}), identity)
+        diffs = _diff(_normalised(old.get("identity", {})), _normalised(identity))
         if diffs and not force:
             shown = "\n  ".join(diffs[:10])
             raise EvaluationError(

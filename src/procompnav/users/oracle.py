@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from procompnav.core.types import Answer, Question
+from procompnav.errors import ConfigError
 from procompnav.users.tokens import count_tokens
 
 __all__ = ["OracleUser"]
@@ -27,7 +28,7 @@ class OracleUser:
 
     def __init__(self, knowledge: object, rng: np.random.Generator, error_rate: float = 0.0) -> None:
         if not 0.0 <= error_rate <= 1.0:
-            raise ValueError(f"error_rate must be in [0, 1], got {error_rate!r}")
+            raise ConfigError(f"user.error_rate={error_rate!r} is out of range; allowed: [0.0, 1.0]")
         self.knowledge = knowledge
         self.rng = rng
         self.error_rate = float(error_rate)
