@@ -41,3 +41,14 @@ def test_custom_vocabulary():
     v = Vocabulary.build({"color": ["mauve"], "category": ["widget"]}, {"category": {"gizmo": "widget"}})
     assert v.category("gizmos") == "widget" and v.canonical("color", "mauve") == "mauve"
     assert v.with_categories(["doohickey"]).category("doohickey") == "doohickey"
+
+
+def test_every_synonym_query_of_the_generator_resolves_to_its_category():
+    # val_seen_synonyms asks for "writing table", "lavatory", ...: the ground-truth detector and
+    # the language models must know them, or no candidate is ever detected
+    from procompnav.backends.offline.vocabulary import default_vocabulary
+    from procompnav.sim.prochouse.catalog import SYNONYMS
+
+    vocab = default_vocabulary()
+    for category, synonym in SYNONYMS.items():
+        assert vocab.category(synonym) == category, synonym

@@ -357,4 +357,11 @@ def default_vocabulary() -> Vocabulary:
     }
     for kind, words in _catalog_values().items():
         values[kind] = tuple(dict.fromkeys((*words, *values[kind])))
-    return Vocabulary.build(values, _SYNONYMS)
+    # the generator's own synonym queries (val_seen_synonyms) must resolve to its category names
+    from procompnav.sim.prochouse import catalog
+
+    synonyms = {
+        **_SYNONYMS,
+        "category": {**{s: c for c, s in catalog.SYNONYMS.items()}, **_SYNONYMS["category"]},
+    }
+    return Vocabulary.build(values, synonyms)

@@ -8,6 +8,7 @@ from procompnav.sim.prochouse.parts import BUILDERS, Built, Part
 
 __all__ = [
     "COLORS",
+    "SYNONYMS",
     "FURNITURE",
     "MATERIALS",
     "ROOM_TYPES",
@@ -232,3 +233,30 @@ def role_color(role: str, main: tuple[int, int, int], material: str) -> tuple[in
     if role == "metal":
         return MATERIALS["metal"]  # type: ignore[return-value]
     return _FIXED[role]
+
+
+#: The query word of each category on the val_seen_synonyms split (CoIN-Bench uses synonyms of
+#: seen categories); the offline models read it so a synonym query finds the generator's name.
+SYNONYMS: dict[str, str] = {
+    "bed": "bedstead",
+    "book": "volume",
+    "box": "carton",
+    "cabinet": "cupboard",
+    "chair": "seat",
+    "counter": "countertop",
+    "desk": "writing table",
+    "lamp": "floor light",
+    "nightstand": "bedside table",
+    "picture": "painting",
+    "pillow": "cushion",
+    "plant": "houseplant",
+    "shelf": "bookcase",
+    "sink": "basin",
+    "sofa": "couch",
+    "table": "dining table",
+    "toilet": "lavatory",
+    "towel": "hand towel",
+    "tv": "television",
+    "vase": "flower vase",
+    "bag": "handbag",
+}

@@ -9,6 +9,7 @@ from collections import Counter
 import numpy as np
 
 from procompnav.errors import ConfigError
+from procompnav.sim.prochouse.catalog import SYNONYMS
 from procompnav.sim.prochouse.config import ProcHouseConfig
 from procompnav.sim.prochouse.describe import describe, full_description
 from procompnav.sim.prochouse.generator import generate_house
@@ -81,29 +82,6 @@ UNSEEN_CATEGORIES: tuple[str, ...] = (
     "washing machine",
 )
 #: The query word on ``val_seen_synonyms`` (canonical category -> synonym).
-SYNONYMS: dict[str, str] = {
-    "bed": "bedstead",
-    "book": "volume",
-    "box": "carton",
-    "cabinet": "cupboard",
-    "chair": "seat",
-    "counter": "countertop",
-    "desk": "writing table",
-    "lamp": "floor light",
-    "nightstand": "bedside table",
-    "picture": "painting",
-    "pillow": "cushion",
-    "plant": "houseplant",
-    "shelf": "bookcase",
-    "sink": "basin",
-    "sofa": "couch",
-    "table": "dining table",
-    "toilet": "lavatory",
-    "towel": "hand towel",
-    "tv": "television",
-    "vase": "flower vase",
-    "bag": "handbag",
-}
 #: Splits per benchmark.
 SPLITS: dict[str, tuple[str, ...]] = {
     "coin": ("val_seen", "val_seen_synonyms", "val_unseen"),
