@@ -250,3 +250,30 @@ def test_collision_marks_the_cell_ahead_and_is_not_retried():
     assert [ex.explore() for _ in range(CFG.recovery_turns)] and ex.trace.modes[-CFG.recovery_turns :] == [
         "recover"
     ] * CFG.recovery_turns
+
+
+def test_approach_keeps_its_plan_for_candidates_with_many_points():
+    # more points than approach() uses: the target's identity (and with it the plan and the stall
+    # counter) must not change from one call to the next, so replanning follows replan_period
+    sim = BoxSim(room_boxes(8.0, 5.0))
+    cfg = ExplorationConfig(depth_stride=2, replan_period=4)
+    ex = Explorer(cfg, rng=np.random.default_rng(0))
+    ex.reset("x")
+    obs = sim.reset(1.0, 2.5, 0.0)
+    rng = np.random.default_rng(1)
+    cloud = np.column_stack([6.0 + rng.uniform(0, 0.5, 2500), 2.2 + rng.uniform(0, 0.6, 2500)])
+    plans = []
+    original = ex._plan_approach
+
+    def counting(pts):
+        plans.append(len(pts))
+        return original(pts)
+
+    ex._plan_approach = counting
+    for _ in range(12):
+        ex.observe(obs)
+        a = ex.approach(cloud)
+        if a == Action.STOP:
+            break
+        obs = sim.step(a)
+    assert 1 <= len(plans) <= 12 // cfg.replan_period + 2

@@ -22,6 +22,9 @@ __all__ = ["ExplorationTrace", "Explorer"]
 
 logger = logging.getLogger(__name__)
 
+# approach(): at most this many of a candidate's points enter the nearest-point distances
+_APPROACH_POINTS = 2000
+
 
 @dataclass
 class ExplorationTrace:
@@ -397,8 +400,11 @@ class Explorer:
         if pts.ndim != 2 or pts.shape[0] == 0 or pts.shape[1] not in (2, 3):
             raise ValueError(f"target_points must have shape (N, 3) or (N, 2) with N > 0, got {pts.shape}")
         pts = pts[:, :2]
-        if pts.shape[0] > 2000:  # enough for nearest-point distances
-            pts = pts[self.rng.choice(pts.shape[0], 2000, replace=False)]
+        # the target's identity comes from all its points, so that the stall counter and the plan
+        # survive from one call to the next (a fresh random sample changed the key every step)
+        key = (float(pts[:, 0].mean()), float(pts[:, 1].mean()), float(pts.shape[0]))
+        if pts.shape[0] > _APPROACH_POINTS:  # enough for nearest-point distances; deterministic
+            pts = pts[np.linspace(0, pts.shape[0] - 1, _APPROACH_POINTS).astype(np.int64)]
         if cfg.approach_mode == "reference":
             centre = pts.mean(axis=0)
             dist = math.hypot(centre[0] - pose.x, centre[1] - pose.y)
@@ -406,7 +412,6 @@ class Explorer:
         else:
             dist = float(np.min(np.hypot(pts[:, 0] - pose.x, pts[:, 1] - pose.y)))
             radius = cfg.stop_radius
-        key = (float(pts[:, 0].mean()), float(pts[:, 1].mean()), float(pts.shape[0]))
         if key != self._approach_key:
             self._approach_key, self._approach_best, self._approach_stall = key, math.inf, 0
             self._path = None
