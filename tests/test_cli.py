@@ -117,3 +117,15 @@ def test_report_command(tmp_path, capsys):
 def test_config_show_preset_with_a_dot_in_its_name(capsys):
     assert main(["config", "show", "--preset", "tau_0.7"]) == 0
     assert yaml.safe_load(capsys.readouterr().out)["rcj"]["tau"] == 0.7
+
+
+def test_a_dead_worker_exits_1_not_2(monkeypatch, capsys):
+    from procompnav import cli
+    from procompnav.errors import WorkerCrashed
+
+    def crash(args):
+        raise WorkerCrashed("a worker process died")
+
+    monkeypatch.setitem(cli.COMMANDS, "doctor", crash)
+    assert cli.main(["doctor"]) == 1
+    assert "a worker process died" in capsys.readouterr().err

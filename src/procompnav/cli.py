@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import procompnav
-from procompnav.errors import ProCompNavError
+from procompnav.errors import ProCompNavError, WorkerCrashed
 
 __all__ = ["build_parser", "main"]
 
@@ -331,6 +331,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return COMMANDS[args.command](args)
+    except WorkerCrashed as exc:  # the run itself failed, not its arguments
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     except ProCompNavError as exc:  # anything a user can fix: message, no traceback
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -15,6 +15,7 @@ fix it. ``assert`` is kept for internal invariants only.
     │   └── MalformedResponse       ... by answering something that cannot be parsed
     ├── SimulatorError              a simulator or renderer cannot start or was misused
     └── EvaluationError             an evaluation run cannot proceed (e.g. a config mismatch on resume)
+        └── WorkerCrashed           a worker process died mid-run (finished episodes are kept)
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ __all__ = [
     "MalformedResponse",
     "ProCompNavError",
     "SimulatorError",
+    "WorkerCrashed",
     "require_package",
 ]
 
@@ -71,6 +73,10 @@ class SimulatorError(ProCompNavError):
 
 class EvaluationError(ProCompNavError):
     """An evaluation run cannot proceed as asked."""
+
+
+class WorkerCrashed(EvaluationError):
+    """A worker process died (a crash or out of memory); re-running the command resumes."""
 
 
 def require_package(module: str, extra: str, purpose: str = "") -> object:

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from procompnav.cfg import override
-from procompnav.errors import ConfigError, EvaluationError
+from procompnav.errors import ConfigError, WorkerCrashed
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.records import RecordStore, jsonable_strict, record_key
 from procompnav.eval.rundir import check_run_dir, run_identity, versions, write_atomic
@@ -167,7 +167,7 @@ def _run_local(spec: WorkerSpec, tasks: list[tuple[Any, int]], workers: int) -> 
             for fut in as_completed(futures):
                 yield fut.result()
         except BrokenProcessPool as exc:
-            raise EvaluationError(
+            raise WorkerCrashed(
                 "a worker process died (crash or out of memory); finished episodes are saved in "
                 "episodes.jsonl; re-run the same command to resume"
             ) from exc
