@@ -136,7 +136,11 @@ def explore_house(sim, cfg, seed, steps, rng, frames=None):
 
 
 def bench_timing(args, cfg):
-    sim = ProcHouseSimulator(ProcHouseConfig(width=256, height=256, hfov_deg=args.hfov, lp_num_threads=1))
+    sim = ProcHouseSimulator(
+        ProcHouseConfig(
+            width=256, height=256, hfov_deg=args.hfov, camera_pitch_deg=args.pitch, lp_num_threads=1
+        )
+    )
     sizes = []
     for seed in range(1, args.scan + 1):
         h = generate_house(seed, sim.config.house)
@@ -182,7 +186,13 @@ def bench_timing(args, cfg):
 
 def bench_coverage(args, cfg):
     sim = ProcHouseSimulator(
-        ProcHouseConfig(width=args.size, height=args.size, hfov_deg=args.hfov, lp_num_threads=1)
+        ProcHouseConfig(
+            width=args.size,
+            height=args.size,
+            hfov_deg=args.hfov,
+            camera_pitch_deg=args.pitch,
+            lp_num_threads=1,
+        )
     )
     rng = np.random.default_rng(1)
     rows = []
@@ -208,7 +218,13 @@ def bench_coverage(args, cfg):
 
 def bench_pairs(args, cfg):
     sim = ProcHouseSimulator(
-        ProcHouseConfig(width=args.size, height=args.size, hfov_deg=args.hfov, lp_num_threads=1)
+        ProcHouseConfig(
+            width=args.size,
+            height=args.size,
+            hfov_deg=args.hfov,
+            camera_pitch_deg=args.pitch,
+            lp_num_threads=1,
+        )
     )
     rng = np.random.default_rng(0)
     succ = clean = 0
@@ -249,6 +265,7 @@ def main():
     p.add_argument("--steps", type=int, default=500)
     p.add_argument("--hfov", type=float, default=30.0, help="paper §3: 30° FOV")
     p.add_argument("--size", type=int, default=256, help="image size of the coverage run")
+    p.add_argument("--pitch", type=float, default=0.0, help="camera pitch in degrees (negative: down)")
     p.add_argument("--timing-houses", type=int, default=3)
     p.add_argument("--scan", type=int, default=30, help="seeds scanned to find the largest houses")
     p.add_argument("--pairs", type=int, default=0, help="point-goal planner pairs (0 = skip)")

@@ -14,10 +14,10 @@ prochouse = pytest.importorskip("procompnav.sim.prochouse.simulator")
 from procompnav.sim.prochouse.config import HouseConfig, ProcHouseConfig  # noqa: E402
 
 
-def make_sim(hfov=79.0):
+def make_sim(hfov=79.0, pitch=0.0):
     # The reference's effective 79° FOV (reference §3.11) separates planning from the blind zone
     # of the paper's 30° camera; benchmarks/bench_navigation.py reports both.
-    cfg = ProcHouseConfig(hfov_deg=hfov, width=128, height=128, house=HouseConfig())
+    cfg = ProcHouseConfig(hfov_deg=hfov, camera_pitch_deg=pitch, width=128, height=128, house=HouseConfig())
     try:
         return prochouse.ProcHouseSimulator(cfg)
     except Exception as exc:  # pragma: no cover - no EGL
@@ -71,8 +71,17 @@ def test_sweep_free_space_is_inside_the_navgrid():
     assert min(precisions["seen"]) >= 0.94, precisions
 
 
-def test_planner_reaches_random_goals_in_houses():
-    sim = make_sim()
+@pytest.mark.parametrize(
+    ("hfov", "pitch", "min_clean"),
+    [
+        (79.0, 0.0, 7),
+        # the paper's 30° FOV with the camera pitched 30° down sees low furniture close ahead:
+        # 30/30 collision-free pairs in benchmarks/bench_navigation.py (15/30 with a level camera)
+        (30.0, -30.0, 9),
+    ],
+)
+def test_planner_reaches_random_goals_in_houses(hfov, pitch, min_clean):
+    sim = make_sim(hfov, pitch)
     rng = np.random.default_rng(0)
     successes, clean = 0, 0
     n = 10
@@ -100,7 +109,7 @@ def test_planner_reaches_random_goals_in_houses():
     # Every goal must be reached (stop within the 1 m success distance); collisions happen only
     # with low furniture first met inside the camera's blind zone, and are recovered from.
     assert successes >= 9, successes
-    assert clean >= 7, clean
+    assert clean >= min_clean, clean
 
 
 @pytest.mark.slow

@@ -170,3 +170,23 @@ def test_target_image_of_another_scene_keeps_the_running_scene(room, sim_config)
     obs = s.step(R)
     assert np.array_equal(obs.depth, first.depth) and np.array_equal(obs.instance_ids, first.instance_ids)
     s.close()
+
+
+def test_camera_pitch_tilts_the_camera_down(room, sim_config):
+    from procompnav.errors import ConfigError
+
+    assert sim_config.camera_pitch_deg == 0.0  # the paper's level camera is the default
+    with pytest.raises(ConfigError, match="sim.camera_pitch_deg"):
+        dataclasses.replace(sim_config, camera_pitch_deg=-90.0)
+    s = ProcHouseSimulator(dataclasses.replace(sim_config, camera_pitch_deg=-30.0))
+    s.add_house(room)
+    try:
+        obs = s.reset(_episode())
+        forward = obs.camera_to_world[:3, 2]  # OpenCV z axis = optical axis
+        assert forward[2] == pytest.approx(-math.sin(math.radians(30.0)))
+        # looking down, the centre pixel sees the floor at camera_height / sin(30°) along the axis
+        h, w = obs.depth.shape
+        z = float(obs.depth[h // 2, w // 2])
+        assert z * math.sin(math.radians(30.0)) == pytest.approx(sim_config.camera_height, abs=0.02)
+    finally:
+        s.close()

@@ -96,6 +96,9 @@ class ProcHouseConfig:
         hfov_deg: horizontal field of view (paper §3: a restricted 30° FOV).
         camera_height: camera height above the floor in metres (reference §3.11: CoIN's sensor
             height 1.31 m).
+        camera_pitch_deg: camera pitch in degrees, negative looks down. 0 = a level camera, as the
+            paper and the authors' runs (habitat's tilt actions are never used). A downward pitch
+            lets the agent see low furniture close ahead (see README "Exploration and navigation").
         agent_height: agent body height in metres for collisions (reference §3.11: 1.41 m).
         agent_radius: agent radius in metres (habitat objectnav / VLFM: 0.18 m; CoIN: 0.17 m).
         forward_step: ``move_forward`` distance in metres (habitat default 0.25 m).
@@ -126,6 +129,7 @@ class ProcHouseConfig:
     height: int = 256
     hfov_deg: float = 30.0
     camera_height: float = 1.31
+    camera_pitch_deg: float = 0.0
     agent_height: float = 1.41
     agent_radius: float = 0.18
     forward_step: float = 0.25
@@ -150,6 +154,7 @@ class ProcHouseConfig:
         check_range("sim.height", self.height, 8, 4096)
         check_range("sim.hfov_deg", self.hfov_deg, 5.0, 170.0)
         check_range("sim.camera_height", self.camera_height, 0.1, self.house.wall_height - 0.05)
+        check_range("sim.camera_pitch_deg", self.camera_pitch_deg, -60.0, 30.0)
         check_range("sim.agent_height", self.agent_height, 0.1, self.house.wall_height)
         check_range("sim.agent_radius", self.agent_radius, 0.05, 0.5)
         check_positive("sim.forward_step", self.forward_step)

@@ -276,7 +276,10 @@ class ProcHouseSimulator:
 
     def observe(self) -> Observation:
         """The observation at the current pose (no action)."""
-        c2w = camera_to_world((self._pos[0], self._pos[1], self.config.camera_height), self._yaw)
+        cfg = self.config
+        c2w = camera_to_world(
+            (self._pos[0], self._pos[1], cfg.camera_height), self._yaw, math.radians(cfg.camera_pitch_deg)
+        )
         rgb, depth, ids = self.render(c2w)
         return Observation(rgb, depth, self.pose, c2w, self.intrinsics, self._steps, self._collided, ids)
 
