@@ -184,8 +184,9 @@ def bench_timing(args, cfg):
     sim.close()
 
 
-def bench_coverage(args, cfg):
-    sim = ProcHouseSimulator(
+def make_sim(args):
+    """The simulator of the coverage and point-goal runs (image size, FOV and pitch from the flags)."""
+    return ProcHouseSimulator(
         ProcHouseConfig(
             width=args.size,
             height=args.size,
@@ -194,6 +195,10 @@ def bench_coverage(args, cfg):
             lp_num_threads=1,
         )
     )
+
+
+def bench_coverage(args, cfg):
+    sim = make_sim(args)
     rng = np.random.default_rng(1)
     rows = []
     for seed in range(1, args.houses + 1):
@@ -217,15 +222,7 @@ def bench_coverage(args, cfg):
 
 
 def bench_pairs(args, cfg):
-    sim = ProcHouseSimulator(
-        ProcHouseConfig(
-            width=args.size,
-            height=args.size,
-            hfov_deg=args.hfov,
-            camera_pitch_deg=args.pitch,
-            lp_num_threads=1,
-        )
-    )
+    sim = make_sim(args)
     rng = np.random.default_rng(0)
     succ = clean = 0
     steps = []

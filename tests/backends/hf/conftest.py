@@ -33,6 +33,22 @@ def save_word_tokenizer(path: Path, pair_template: bool = True) -> None:
     fast.save_pretrained(path)
 
 
+def tiny_text_vision_configs(vocab_size: int, max_positions: int) -> dict[str, dict[str, int]]:
+    """The ``text_config`` / ``vision_config`` of a one-layer CLIP-style model (CLIP, OWLv2)."""
+    layer = {"hidden_size": 16, "intermediate_size": 32, "num_hidden_layers": 1, "num_attention_heads": 2}
+    return {
+        "text_config": {
+            **layer,
+            "vocab_size": vocab_size,
+            "max_position_embeddings": max_positions,
+            "bos_token_id": 2,
+            "eos_token_id": 3,
+            "pad_token_id": 0,
+        },
+        "vision_config": {**layer, "image_size": 32, "patch_size": 8},
+    }
+
+
 @pytest.fixture
 def vocab_size() -> int:
     """Vocabulary size of the saved word tokenizer."""
@@ -45,3 +61,9 @@ def save_word_tokenizer_fixture():
     pytest.importorskip("tokenizers")
     pytest.importorskip("transformers")
     return save_word_tokenizer
+
+
+@pytest.fixture(name="tiny_text_vision_configs")
+def tiny_text_vision_configs_fixture():
+    """The :func:`tiny_text_vision_configs` helper."""
+    return tiny_text_vision_configs

@@ -14,30 +14,12 @@ def test_grounding_dino_caption_format():
 
 
 @pytest.fixture
-def tiny_owlv2(tmp_path, vocab_size, save_word_tokenizer):
+def tiny_owlv2(tmp_path, vocab_size, save_word_tokenizer, tiny_text_vision_configs):
     torch = pytest.importorskip("torch")
     from transformers import Owlv2Config, Owlv2ForObjectDetection, Owlv2ImageProcessorPil
 
     cfg = Owlv2Config(
-        text_config={
-            "vocab_size": vocab_size,
-            "hidden_size": 16,
-            "intermediate_size": 32,
-            "num_hidden_layers": 1,
-            "num_attention_heads": 2,
-            "max_position_embeddings": 16,
-            "bos_token_id": 2,
-            "eos_token_id": 3,
-            "pad_token_id": 0,
-        },
-        vision_config={
-            "hidden_size": 16,
-            "intermediate_size": 32,
-            "num_hidden_layers": 1,
-            "num_attention_heads": 2,
-            "image_size": 32,
-            "patch_size": 8,
-        },
+        **tiny_text_vision_configs(vocab_size, 16),
         projection_dim=16,
     )
     torch.manual_seed(0)

@@ -7,30 +7,12 @@ import pytest
 
 
 @pytest.fixture
-def tiny_clip(tmp_path, vocab_size, save_word_tokenizer):
+def tiny_clip(tmp_path, vocab_size, save_word_tokenizer, tiny_text_vision_configs):
     torch = pytest.importorskip("torch")
     from transformers import CLIPConfig, CLIPImageProcessor, CLIPModel
 
     cfg = CLIPConfig(
-        text_config={
-            "vocab_size": vocab_size,
-            "hidden_size": 16,
-            "intermediate_size": 32,
-            "num_hidden_layers": 1,
-            "num_attention_heads": 2,
-            "max_position_embeddings": 32,
-            "bos_token_id": 2,
-            "eos_token_id": 3,
-            "pad_token_id": 0,
-        },
-        vision_config={
-            "hidden_size": 16,
-            "intermediate_size": 32,
-            "num_hidden_layers": 1,
-            "num_attention_heads": 2,
-            "image_size": 32,
-            "patch_size": 8,
-        },
+        **tiny_text_vision_configs(vocab_size, 32),
         projection_dim=8,
     )
     torch.manual_seed(0)
