@@ -129,3 +129,69 @@ def test_a_dead_worker_exits_1_not_2(monkeypatch, capsys):
     monkeypatch.setitem(cli.COMMANDS, "doctor", crash)
     assert cli.main(["doctor"]) == 1
     assert "a worker process died" in capsys.readouterr().err
+
+
+def _fake_run(out, *overrides, n=4):
+    from procompnav.config import load_config
+    from procompnav.eval.fakes import FakeDataset, fake_build_models, fake_run_episode
+    from procompnav.eval.runner import evaluate
+
+    evaluate(
+        load_config(None, list(overrides)),
+        FakeDataset(n=n),
+        "procompnav",
+        out,
+        episode_fn=fake_run_episode,
+        models_fn=fake_build_models,
+        progress=False,
+    )
+
+
+@pytest.fixture
+def bin_widths(monkeypatch):
+    """The termination-histogram bin widths ``report`` plots with."""
+    from procompnav.eval import report
+
+    seen = []
+    real = report.plot_termination_histogram
+
+    def spy(runs, path, bin_width=100):
+        seen.append(bin_width)
+        return real(runs, path, bin_width)
+
+    monkeypatch.setattr(report, "plot_termination_histogram", spy)
+    return seen
+
+
+def test_report_defaults_come_from_each_runs_saved_eval_config(tmp_path, capsys, bin_widths, caplog):
+    _fake_run(tmp_path / "a", "eval.maps_limit=1", "eval.step_bin=50")
+    _fake_run(tmp_path / "b", "eval.maps_limit=3")
+    argv = ["report", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "rep")]
+    assert main([*argv, "--labels", "a", "b"]) == 0
+    assert len(list((tmp_path / "rep" / "maps" / "a").iterdir())) == 1  # a's eval.maps_limit
+    assert len(list((tmp_path / "rep" / "maps" / "b").iterdir())) == 3  # b's own
+    assert bin_widths == [50]  # the first run's eval.step_bin; b's (100) differs: a warning
+    assert any("eval.step_bin [50, 100]" in r.getMessage() for r in caplog.records)
+
+
+def test_report_flags_override_the_saved_config(tmp_path, capsys, bin_widths):
+    _fake_run(tmp_path / "a", "eval.maps_limit=1", "eval.step_bin=50")
+    run = ["report", str(tmp_path / "a"), "--labels", "a"]
+    assert main([*run, "--out", str(tmp_path / "rep"), "--maps", "2", "--step-bin", "25"]) == 0
+    assert len(list((tmp_path / "rep" / "maps" / "a").iterdir())) == 2 and bin_widths == [25]
+    assert main([*run, "--out", str(tmp_path / "r0"), "--maps", "0"]) == 0
+    assert not (tmp_path / "r0" / "maps").exists()
+    assert main([*run, "--out", str(tmp_path / "r1"), "--step-bin", "0"]) == 2
+    assert "step_bin" in capsys.readouterr().err
+
+
+def test_report_without_a_saved_config_uses_the_eval_defaults(tmp_path, capsys, bin_widths):
+    from procompnav.eval.config import EvalConfig
+    from procompnav.eval.records import RecordStore
+
+    with RecordStore(tmp_path / "run") as store:  # records only, no config.yaml
+        for i in range(EvalConfig().maps_limit + 2):
+            store.append({"episode_id": f"e{i}", "agent": "procompnav", "seed": 0, "steps": 10})
+    assert main(["report", str(tmp_path / "run"), "--out", str(tmp_path / "rep")]) == 0
+    assert len(list((tmp_path / "rep" / "maps" / "run").iterdir())) == EvalConfig().maps_limit
+    assert bin_widths == [EvalConfig().step_bin]

@@ -100,12 +100,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="run directory")
     _add_config_args(p)
 
-    p = sub.add_parser("report", help="tables, plots and maps from run directories (never re-runs)")
+    p = sub.add_parser(
+        "report",
+        help="tables, plots and maps from run directories (never re-runs)",
+        description="Tables, plots and per-episode maps from run directories; never re-runs an "
+        "episode. Settings not given as flags come from each run's saved config.yaml "
+        "(eval.maps_limit, eval.step_bin, sim.house), i.e. from the --preset/--set of its "
+        "`procompnav eval`.",
+    )
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
     p.add_argument("--out", required=True, help="report directory")
     p.add_argument("--labels", nargs="+", default=None, help="one label per RUN_DIR")
-    p.add_argument("--maps", type=int, default=20, help="per-episode maps per run (0: none)")
-    p.add_argument("--step-bin", type=int, default=100, help="termination histogram bin width")
+    p.add_argument(
+        "--maps",
+        type=int,
+        default=None,
+        help="per-episode maps per run (0: none; default: each run's eval.maps_limit, as saved in "
+        "its config.yaml by `procompnav eval`, 20 unless set)",
+    )
+    p.add_argument(
+        "--step-bin",
+        type=int,
+        default=None,
+        help="termination histogram bin width in steps (default: eval.step_bin saved with the "
+        "first RUN_DIR, 100 unless set)",
+    )
 
     p = sub.add_parser("dataset", help="generate, inspect and render episode datasets")
     dsub = p.add_subparsers(dest="dataset_command", metavar="ACTION")
@@ -228,7 +247,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from procompnav.eval.demo import run_demo
 
     # a person reads the demo: short questions, and the collages on disk when a human answers
-    defaults = ("rcj.question_style=human",)
+    defaults: tuple[str, ...] = ("rcj.question_style=human",)
     if args.user == "human":
         defaults += ("agent.write_collages=true",)
     cfg = _config(args, defaults)

@@ -253,7 +253,6 @@ def make_state(
         explorer=explorer or FakeExplorer(),
         pool=pool,
         timer=timer,
-        rng=np.random.default_rng(0),
         obs=sim.reset(ep),
     )
     box.append(state)

@@ -167,3 +167,40 @@ def test_textnav_agents_ask_nothing_and_use_the_text_goal(textnav):
             }
         else:  # AIUTA on TextNav: Stop or Skip only
             assert {rd["action"] for r in recs for rd in r.rounds} <= {"stop", "skip"}
+
+
+def test_user_seed_moves_only_the_user_stream(world):
+    from procompnav.agents.episode import _seeds
+
+    cfg, episodes, _, _ = world
+
+    def draws(c, seed):
+        return [g.random(16) for g in _seeds(c, episodes[0], seed)]
+
+    explorer_a, user_a = draws(cfg, 3)
+    explorer_b, user_b = draws(load_config(None, [*FAST, "user.seed=7"]), 3)
+    assert np.array_equal(explorer_a, explorer_b)  # exploration is unchanged
+    assert not np.array_equal(user_a, user_b)  # another simulated user
+    explorer_c, user_c = draws(cfg, 4)  # the episode seed still moves both
+    assert not np.array_equal(explorer_a, explorer_c) and not np.array_equal(user_a, user_c)
+
+
+def test_default_user_seed_keeps_the_streams_of_earlier_releases(world):
+    # the README's evidence was recorded with SeedSequence([seed, episode seed, key, 0]).spawn(2)
+    import zlib
+
+    from procompnav.agents.episode import _seeds
+
+    cfg, episodes, _, _ = world
+    ep = episodes[0]
+    key = zlib.crc32(f"{ep.scene_id}/{ep.episode_id}".encode())
+    old = np.random.SeedSequence([int(cfg.seed), 3, key, 0]).spawn(2)
+    for new, ref in zip(_seeds(cfg, ep, 3), old, strict=True):
+        assert np.array_equal(new.random(8), np.random.default_rng(ref).random(8))
+
+
+def test_a_truthful_user_with_another_seed_gives_the_same_record(world):
+    cfg, episodes, sim, models = world
+    a = run_episode(cfg, episodes[0], sim, models, seed=3)
+    b = run_episode(_cfg("procompnav", "user.seed=7"), episodes[0], sim, models, seed=3)
+    assert _strip(a) == _strip(b)

@@ -86,7 +86,8 @@ def test_timed_proxy_adds_time_under_its_component():
             return x + 1
 
     t = Timed(M(), timer, "nli")
-    assert t.f(1) == 2 and t.value == 3 and timer.calls["nli"] == 1
+    assert t.value == 3 and "nli" not in timer.seconds  # attribute reads are not timed
+    assert t.f(1) == 2 and set(timer.as_dict()) == {"nli"}
 
 
 def test_bundle_set_scene_reaches_scene_aware_members_once():

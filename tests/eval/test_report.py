@@ -172,3 +172,33 @@ def test_textnav_records_get_table4_and_stay_out_of_the_coin_tables():
     assert [c.key for c in tables["table2_main"].columns][2:] == ["val_seen_sr", "val_seen_spl"]
     only_tn = render_tables([Run("pcn", "procompnav", [tn])])
     assert "table2_main" not in only_tn and "table4_textnav" in only_tn
+
+
+# every LaTeX special character, and how it must come out as literal text
+NASTY_LABEL = r"a\b {c} ~d ^e #f $g %h &i _j"
+NASTY_TEX = r"a\textbackslash{}b \{c\} \textasciitilde{}d \textasciicircum{}e \#f \$g \%h \&i \_j"
+
+
+def test_latex_escapes_every_special_character_in_labels_headers_and_text_cells():
+    from procompnav.eval.tables import Column, Table
+
+    table = Table(
+        title="t",
+        label_header=NASTY_LABEL,
+        columns=[Column(NASTY_LABEL, NASTY_LABEL, "x", "text"), Column(NASTY_LABEL, "SR", "sr", "pct")],
+        rows=[(NASTY_LABEL, [NASTY_LABEL, 0.5])],
+    )
+    tex = table.to_latex()
+    assert tex.splitlines()[3] == rf"{NASTY_TEX} & \multicolumn{{2}}{{c}}{{{NASTY_TEX}}} \\"
+    assert tex.splitlines()[5] == rf" & {NASTY_TEX} & SR \\"
+    assert tex.splitlines()[7] == rf"{NASTY_TEX} & {NASTY_TEX} & 50.0 \\"
+    assert NASTY_LABEL not in tex  # nothing left unescaped
+
+
+def test_cost_table_escapes_run_labels_used_as_column_names(tmp_path):
+    with RecordStore(tmp_path / "r") as store:
+        store.append({**R(0, "procompnav", "val_seen", True, 0.5, 1, 2, 3), "timings": {"total": 1.0}})
+    from procompnav.eval.tables import table_cost
+
+    tex = table_cost(load_runs([tmp_path / "r"], labels=["tau_0.7 & 50%"])).to_latex()
+    assert r"tau\_0.7 \& 50\%" in tex and "tau_0.7" not in tex

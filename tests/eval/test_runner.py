@@ -195,3 +195,41 @@ def test_explicit_configured_user_resumes_a_run_started_without_it(tmp_path, run
     run_fake(tmp_path, n=2, user="oracle")  # the same run: no mismatch
     with pytest.raises(EvaluationError, match="user"):
         run_fake(tmp_path, n=2, user="vlm")
+
+
+def test_a_failing_map_warns_per_episode_and_the_run_goes_on(tmp_path, run_fake, cfg, caplog, monkeypatch):
+    import logging
+
+    from procompnav.eval import viz
+
+    def explode(*args, **kwargs):
+        raise RuntimeError("no pictures today")
+
+    monkeypatch.setattr(viz, "draw_episode_map", explode)
+    with caplog.at_level(logging.WARNING, logger="procompnav.eval.runner"):
+        summary = run_fake(tmp_path, n=2, cfg=override(cfg, ["eval.write_maps=true"]))
+    assert summary.episodes == 2 and summary.errors == 0
+    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    for ep in ("ep000", "ep001"):
+        assert any(ep in m and "no pictures today" in m for m in warned), warned
+
+
+def test_the_running_summary_equals_the_batch_aggregate_on_resume(tmp_path):
+    import math
+
+    from procompnav.eval.metrics import aggregate
+    from procompnav.eval.records import RecordStore, record_key
+    from procompnav.eval.runner import _consume
+
+    def rec(i, **kw):
+        return {"episode_id": f"e{i}", "agent": "a", "seed": 0, "success": i % 2 == 0, "spl": 0.1 * i,
+                "nq": i % 3, "rl": 2 * i, "steps": 10 * i, **kw}  # fmt: skip
+
+    with RecordStore(tmp_path) as store:
+        store.append(rec(0))
+        store.append(rec(99))  # recorded, but not part of this run's selection
+        new = [rec(1), rec(2, error="RuntimeError: x"), rec(1), rec(3, spl=math.nan), rec(4)]  # one repeat
+        wanted = {record_key(r) for r in [rec(i) for i in range(5)]}
+        running = _consume(iter(new), store, wanted, total=5, initial=1, show=True)
+        batch = aggregate(r for r in store if record_key(r) in wanted)
+    assert running == batch and running["episodes"] == 5 and running["errors"] == 1

@@ -83,3 +83,21 @@ def test_prochouse_background_is_regenerated_from_the_scene_id(tmp_path):
     assert x1 > x0 + 5 and y1 > y0 + 5  # a house is metres wide
     draw_episode_map(rec, tmp_path / "house.png", bg)
     write_episode_gif(rec, tmp_path / "house.gif", background=bg, max_frames=3)
+
+
+def test_a_failing_background_is_a_warning_naming_the_episode(monkeypatch, caplog, tmp_path):
+    import logging
+
+    from procompnav.eval import viz
+
+    def explode(*args, **kwargs):
+        raise RuntimeError("renderer exploded")
+
+    monkeypatch.setattr(viz, "prochouse_background", explode)
+    rec = {**_record(), "episode_id": "ep-42", "scene_id": "prochouse-s3"}
+    with caplog.at_level(logging.WARNING, logger="procompnav.eval.viz"):
+        assert viz.episode_background(rec) is None  # still no exception
+    (warning,) = [r for r in caplog.records if r.name == "procompnav.eval.viz"]
+    assert warning.levelno == logging.WARNING
+    assert "ep-42" in warning.getMessage() and "RuntimeError: renderer exploded" in warning.getMessage()
+    draw_episode_map(rec, tmp_path / "m.png", None)  # the map is still drawn, without a background

@@ -151,3 +151,18 @@ def test_make_user_vlm_renders_the_target_lazily_and_counts_server_tokens():
     answer = user.answer(_yn("red"))
     assert (answer.value, answer.tokens, answer.error) == (True, 2, None)
     assert sim.calls == [("e7", 48, 32)] and "PROPERTY: [red]" in client.prompts[0]
+
+
+class _Picky(_Knowledge):
+    """Knowledge that reads only colour words."""
+
+    def understands(self, attribute: str) -> bool:
+        return attribute in {"red", "blue"}
+
+
+def test_oracle_answers_an_unreadable_attribute_with_an_error_never_a_no():
+    user = OracleUser(_Picky(), np.random.default_rng(0), error_rate=1.0)
+    bad = user.answer(_yn("looks nice"))
+    assert bad.value is None and bad.tokens == 0 and "'looks nice'" in bad.error
+    assert user.flipped == 0  # nothing was answered, so nothing was flipped
+    assert user.answer(_yn("blue")).value is True  # readable: answered (and flipped, error_rate=1)

@@ -53,7 +53,6 @@ class EpisodeState:
     explorer: Any
     pool: Any
     timer: Timer
-    rng: np.random.Generator
     obs: Observation
     progress: ProgressFn | None = None
     step: int = 0

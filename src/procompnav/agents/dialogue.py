@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from typing import Any, TextIO
+from typing import Any
 
 from procompnav.agents.timing import Timer
 from procompnav.core.types import Answer, Candidate, Question
 from procompnav.errors import ProCompNavError
 
-__all__ = ["Dialogue", "ProgressFn", "text_progress"]
+__all__ = ["Dialogue", "ProgressFn"]
 
 log = logging.getLogger(__name__)
 
@@ -87,51 +87,3 @@ class Dialogue:
         self.entries.append(entry)
         self._emit("answer", dict(entry))
         return answer
-
-    @property
-    def valid_answers(self) -> int:
-        """How many questions were answered validly (NQ)."""
-        return self.nq
-
-
-def text_progress(stream: TextIO, dialogue: bool = True) -> ProgressFn:
-    r"""A progress callback that writes the live dialogue and decisions as text lines to ``stream``.
-
-    Args:
-        stream: where the lines go (e.g. ``sys.stdout``).
-        dialogue: also echo questions and answers (off when a :class:`HumanUser` shows them).
-
-    Example:
-        >>> import io
-        >>> buf = io.StringIO()
-        >>> text_progress(buf)("answer", {"step": 12, "answer": "Yes", "error": None})
-        >>> buf.getvalue()
-        '[step 12] user:  Yes\n'
-    """
-
-    def show(event: str, payload: dict[str, Any]) -> None:
-        step = payload.get("step", "")
-        if not dialogue and event in ("question", "answer"):
-            return
-        if event == "question":
-            line = f"[step {step}] robot: {payload.get('question', '')}"
-        elif event == "answer":
-            err = payload.get("error")
-            line = f"[step {step}] user:  {payload.get('answer', '')}" + (f"  (error: {err})" if err else "")
-        elif event == "rcj_start":
-            line = f"[step {step}] comparing candidates {payload.get('pool')}"
-        elif event == "decision":
-            line = (
-                f"[step {step}] going to candidate {payload.get('candidate')} ({payload.get('termination')})"
-            )
-        elif event == "re_explore":
-            line = f"[step {step}] the target seems missing from the pool: exploring for more candidates"
-        elif event == "episode_end":
-            ok = "success" if payload.get("success") else "failure"
-            line = f"episode {payload.get('episode_id')}: {ok} ({payload.get('termination')}), NQ {payload.get('nq')}"
-        else:
-            return
-        stream.write(line + "\n")
-        stream.flush()
-
-    return show

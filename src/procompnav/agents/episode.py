@@ -25,10 +25,19 @@ log = logging.getLogger(__name__)
 
 
 def _seeds(cfg: Any, episode: Episode, seed: int) -> list[np.random.Generator]:
-    """Independent generators (explorer, user) from the master seed, episode seed and episode id."""
+    """Independent generators (explorer, user) from the master seed, episode seed and episode id.
+
+    ``user.seed`` only selects the user's stream (a grandchild of the episode's sequence), so a
+    different simulated user leaves exploration and every other stream unchanged.
+    """
     key = zlib.crc32(f"{episode.scene_id}/{episode.episode_id}".encode())
-    ss = np.random.SeedSequence([int(cfg.seed), int(seed), key, int(cfg.user.seed)])
-    return [np.random.default_rng(s) for s in ss.spawn(2)]
+    entropy = [int(cfg.seed), int(seed), key]
+    # Children (0,) and (1,) of one sequence are independent streams. The explorer's entropy ends
+    # in a fixed 0, the user's in user.seed: with the default user.seed = 0 both equal the streams
+    # of earlier releases (whose evidence in the README stays reproducible).
+    explorer_ss = np.random.SeedSequence([*entropy, 0], spawn_key=(0,))
+    user_ss = np.random.SeedSequence([*entropy, int(cfg.user.seed)], spawn_key=(1,))
+    return [np.random.default_rng(explorer_ss), np.random.default_rng(user_ss)]
 
 
 def majority_instance(views: Any) -> int:
@@ -124,7 +133,6 @@ def run_episode(
             explorer=explorer,
             pool=pool,
             timer=timer,
-            rng=explorer_rng,
             obs=obs,
             progress=progress,
         )

@@ -16,7 +16,6 @@ class Timer:
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = defaultdict(float)
-        self.calls: dict[str, int] = defaultdict(int)
 
     @contextmanager
     def __call__(self, key: str) -> Iterator[None]:
@@ -25,7 +24,6 @@ class Timer:
             yield
         finally:
             self.seconds[key] += time.perf_counter() - t0
-            self.calls[key] += 1
 
     def as_dict(self) -> dict[str, float]:
         """Seconds by component, keys sorted (for the episode record)."""

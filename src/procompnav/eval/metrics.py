@@ -15,11 +15,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from fractions import Fraction
 from typing import Any
 
 from procompnav.core import metrics as cm
 
-__all__ = ["Metrics", "aggregate", "termination_histogram"]
+__all__ = ["Metrics", "RunningMetrics", "aggregate", "termination_histogram"]
 
 Metrics = dict[str, float]
 
@@ -54,10 +55,94 @@ def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:
         "nq_all": (sum(nq) / n) if n else math.nan,
         "rl": cm.mean_rl([int(_num(r.get("rl"))) for r in recs]),
         "distractor_sr": cm.distractor_success_rate(bool(r.get("distractor_success")) for r in recs),
-        "steps": (sum(_num(r.get("steps")) for r in recs) / n) if n else math.nan,
+        # fsum: exactly rounded, so RunningMetrics (exact running sums) reproduces it bit for bit
+        "steps": (math.fsum(_num(r.get("steps")) for r in recs) / n) if n else math.nan,
         "episodes": n,
         "errors": sum(1 for r in recs if r.get("error")),
     }
+
+
+class _ExactSum:
+    """A running sum of floats equal to ``math.fsum`` of them: exact for finite values."""
+
+    def __init__(self) -> None:
+        self.exact = Fraction(0)
+        self.special: float | None = None  # sum of NaN/inf values; they decide fsum's result
+
+    def add(self, value: float) -> None:
+        if math.isfinite(value):
+            self.exact += Fraction(value)
+        else:
+            self.special = value if self.special is None else self.special + value
+
+    def __float__(self) -> float:
+        # float(Fraction) is correctly rounded, as math.fsum is: the same float
+        return float(self.exact) if self.special is None else self.special
+
+
+class RunningMetrics:
+    """:func:`aggregate` kept up to date one record at a time, in O(1) per record.
+
+    Sums are exact (integers, and fractions for the float fields), so
+    :meth:`metrics` equals ``aggregate`` of the same records bit for bit, in any order; a run's
+    progress bar reads it after every episode without re-aggregating every record so far.
+
+    Example:
+        >>> running = RunningMetrics([{"success": True, "spl": 0.5, "nq": 2, "rl": 4}])
+        >>> running.add({"success": False, "spl": 0.0, "nq": 0, "rl": 0})
+        >>> running.metrics() == aggregate([{"success": True, "spl": 0.5, "nq": 2, "rl": 4},
+        ...                                 {"success": False, "spl": 0.0, "nq": 0, "rl": 0}])
+        True
+    """
+
+    def __init__(self, records: Iterable[dict[str, Any]] = ()) -> None:
+        self.episodes = 0
+        self.successes = 0
+        self.spl_sum = _ExactSum()
+        self.nq_sum = 0
+        # the paper's NQ averages over episodes with interaction only (core.metrics.mean_nq)
+        self.interacted = 0
+        self.interacted_nq_sum = 0
+        self.rl_sum = 0
+        self.distractor_successes = 0
+        self.steps_sum = _ExactSum()
+        self.errors = 0
+        for r in records:
+            self.add(r)
+
+    def add(self, record: dict[str, Any]) -> None:
+        """Count one more episode record."""
+        nq = int(_num(record.get("nq")))
+        self.episodes += 1
+        self.successes += bool(record.get("success"))
+        self.spl_sum.add(_num(record.get("spl")))
+        self.nq_sum += nq
+        if nq > 0:
+            self.interacted += 1
+            self.interacted_nq_sum += nq
+        self.rl_sum += int(_num(record.get("rl")))
+        self.distractor_successes += bool(record.get("distractor_success"))
+        self.steps_sum.add(_num(record.get("steps")))
+        self.errors += bool(record.get("error"))
+
+    def metrics(self) -> Metrics:
+        """The same dict as :func:`aggregate` of every record added so far."""
+        n = self.episodes
+
+        def mean(total: Any, count: int) -> float:
+            return float(total) / count if count else math.nan
+
+        return {
+            "sr": mean(self.successes, n),
+            "spl": mean(self.spl_sum, n),
+            "nq": mean(self.interacted_nq_sum, self.interacted),
+            "nq_all": (self.nq_sum / n) if n else math.nan,
+            "rl": mean(self.rl_sum, n),
+            "distractor_sr": mean(self.distractor_successes, n),
+            "steps": mean(self.steps_sum, n),
+            "episodes": n,
+            "errors": self.errors,
+        }
 
 
 def termination_histogram(

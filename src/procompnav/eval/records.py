@@ -232,6 +232,11 @@ class RecordStore:
         """All stored records, in file order."""
         return list(self._records)
 
+    @property
+    def last(self) -> dict[str, Any] | None:
+        """The last record in the store, as stored (after the strict-JSON round trip)."""
+        return self._records[-1] if self._records else None
+
     def append(self, record: dict[str, Any]) -> bool:
         """Write one record as a line, flush and (if enabled) fsync; skip a key already stored.
 

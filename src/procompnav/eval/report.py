@@ -15,17 +15,19 @@ Output directory layout::
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from procompnav.errors import EvaluationError, ProCompNavError
+from procompnav.errors import ConfigError, EvaluationError, ProCompNavError
+from procompnav.eval.config import EvalConfig
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
 from procompnav.eval.records import RECORDS_FILE, read_records
-from procompnav.eval.rundir import read_run_meta
+from procompnav.eval.rundir import CONFIG_FILE, read_run_meta
 from procompnav.eval.tables import (
     Run,
     Table,
@@ -38,7 +40,7 @@ from procompnav.eval.tables import (
     table_user_burden,
 )
 
-__all__ = ["load_runs", "render_tables", "write_report"]
+__all__ = ["load_runs", "render_tables", "run_eval_config", "write_report"]
 
 logger = logging.getLogger(__name__)
 
@@ -76,19 +78,55 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
     return list(runs.values())
 
 
-def _house_config(run: Run) -> Any:
-    """The run's ProcHouse house config (from its ``config.yaml``), to regenerate its houses."""
-    from procompnav.cfg import from_dict, load_yaml
-    from procompnav.sim.prochouse.config import HouseConfig
+def _saved_config(run: Run) -> tuple[Path | None, dict[str, Any]]:
+    """The run's saved ``config.yaml`` (the first of its dirs that has one) and its content."""
+    from procompnav.cfg import load_yaml
 
     for d in run.dirs:
-        path = Path(d) / "config.yaml"
+        path = Path(d) / CONFIG_FILE
         if path.exists():
             try:
-                return from_dict(HouseConfig, load_yaml(path).get("sim", {}).get("house", {}))
-            except ProCompNavError as exc:  # an older config: fall back to the defaults
-                logger.info("%s: cannot read sim.house (%s); using defaults", path, exc)
+                data = load_yaml(path)
+            except ProCompNavError as exc:  # unreadable: the report falls back to defaults
+                logger.warning("%s: cannot read it (%s); using default settings for this run", path, exc)
+                return path, {}
+            return path, data if isinstance(data, dict) else {}
+    return None, {}
+
+
+def _house_config(run: Run) -> Any:
+    """The run's ProcHouse house config (from its ``config.yaml``), to regenerate its houses."""
+    from procompnav.cfg import from_dict
+    from procompnav.sim.prochouse.config import HouseConfig
+
+    path, data = _saved_config(run)
+    if path is None:
+        return None
+    try:
+        return from_dict(HouseConfig, (data.get("sim") or {}).get("house", {}))
+    except ProCompNavError as exc:  # an older config: fall back to the defaults
+        logger.info("%s: cannot read sim.house (%s); using defaults", path, exc)
     return None
+
+
+def run_eval_config(run: Run) -> EvalConfig:
+    """The ``eval`` section the run was made with (its ``config.yaml``), else the defaults.
+
+    Only the fields this version knows are read, so a config written by another version still
+    gives its ``maps_limit`` and ``step_bin``; an invalid value falls back to the defaults.
+    """
+    from procompnav.cfg import from_dict
+
+    path, data = _saved_config(run)
+    section = data.get("eval") or {}
+    if not isinstance(section, dict):
+        section = {}
+    known = {f.name for f in dataclasses.fields(EvalConfig)}
+    try:
+        return from_dict(EvalConfig, {k: v for k, v in section.items() if k in known})
+    except ProCompNavError as exc:
+        logger.warning("%s: invalid eval section (%s); using the default eval settings", path, exc)
+        return EvalConfig()
 
 
 def render_tables(runs: Sequence[Run]) -> dict[str, Table]:
@@ -113,8 +151,8 @@ def write_report(
     run_dirs: Sequence[str | Path],
     out_dir: str | Path,
     labels: Sequence[str] | None = None,
-    maps: int = 20,
-    step_bin: int = 100,
+    maps: int | None = None,
+    step_bin: int | None = None,
     scenes_dir: str | Path | None = None,
 ) -> dict[str, Path]:
     """Write tables (Markdown, CSV, LaTeX), plots and up to ``maps`` per-episode maps per run.
@@ -123,15 +161,36 @@ def write_report(
         run_dirs: run directories written by :func:`procompnav.eval.runner.evaluate`.
         out_dir: where the report goes (created).
         labels: one display label per run dir (default: from each run's ``run.json``).
-        maps: per-episode maps to draw per run (0: none).
-        step_bin: termination histogram bin width in steps (paper Fig. 4: 100).
+        maps: per-episode maps to draw per run (0: none); ``None``: each run's own
+            ``eval.maps_limit`` from its saved ``config.yaml`` (default 20).
+        step_bin: termination histogram bin width in steps; ``None``: ``eval.step_bin`` of the
+            first run's saved config (default 100, paper Fig. 4). The histogram is shared, so
+            runs saved with different values get the first one's, with a warning.
         scenes_dir: where ProcHouse scene files are (map backgrounds); by default houses are
             regenerated from their scene id with each run's ``sim.house`` config.
 
     Returns:
         Written files by name.
+
+    Raises:
+        ConfigError: ``maps < 0`` or ``step_bin < 1``.
+        EvaluationError: see :func:`load_runs`.
     """
+    if maps is not None and maps < 0:
+        raise ConfigError(f"maps={maps} must be >= 0 (0: no per-episode maps)")
+    if step_bin is not None and step_bin < 1:
+        raise ConfigError(f"step_bin={step_bin} must be >= 1 step")
     runs = load_runs(run_dirs, labels)
+    saved = {run.label: run_eval_config(run) for run in runs}
+    if step_bin is None:
+        bins = {saved[run.label].step_bin for run in runs}
+        step_bin = saved[runs[0].label].step_bin if runs else EvalConfig().step_bin
+        if len(bins) > 1:
+            logger.warning(
+                "the runs were saved with different eval.step_bin %s; using %d (pass step_bin to choose)",
+                sorted(bins),
+                step_bin,
+            )
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
@@ -154,15 +213,18 @@ def write_report(
     files["tables.md"].write_text("\n".join(md), encoding="utf-8")
     files["termination_steps.png"] = plot_termination_histogram(runs, out / "termination_steps.png", step_bin)
     files["sr_vs_rl.png"] = plot_sr_vs_rl(runs, out / "sr_vs_rl.png")
-    if maps > 0:
+    limits = {run.label: saved[run.label].maps_limit if maps is None else maps for run in runs}
+    if any(limits.values()):
         from procompnav.eval.viz import draw_episode_map, episode_background
 
         backgrounds: dict[tuple[str, str], Any] = {}
         for run in runs:
+            if limits[run.label] <= 0:
+                continue
             folder = out / "maps" / _slug(run.label)
             folder.mkdir(parents=True, exist_ok=True)
             house_cfg = _house_config(run)
-            for rec in run.records[:maps]:
+            for rec in run.records[: limits[run.label]]:
                 key = (repr(house_cfg), str(rec.get("scene_id", "")))
                 if key not in backgrounds:
                     backgrounds[key] = episode_background(rec, house_cfg, scenes_dir)

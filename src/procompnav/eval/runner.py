@@ -25,7 +25,7 @@ from typing import Any
 
 from procompnav.cfg import override
 from procompnav.errors import ConfigError, WorkerCrashed
-from procompnav.eval.metrics import aggregate
+from procompnav.eval.metrics import Metrics, RunningMetrics, aggregate
 from procompnav.eval.records import RecordStore, jsonable_strict, record_key
 from procompnav.eval.rundir import check_run_dir, run_identity, versions, write_atomic
 from procompnav.eval.worker import (
@@ -301,24 +301,33 @@ def _consume(
     initial: int,
     show: bool,
     on_record: Callable[[dict[str, Any]], None] | None = None,
-) -> None:
-    """Write records as they arrive and keep the progress bar's running SR/NQ/RL current."""
+) -> Metrics:
+    """Write records as they arrive and keep the progress bar's running SR/NQ/RL current.
+
+    Returns:
+        The running metrics of this run's records in the store (equal to :func:`aggregate` of them).
+    """
     from tqdm.auto import tqdm
 
-    so_far = [r for r in store if record_key(r) in wanted]
+    # O(1) per episode: re-aggregating every record so far made a run quadratic in its episodes
+    running = RunningMetrics(r for r in store if record_key(r) in wanted)
     with tqdm(total=total, initial=initial, disable=not show, unit="ep", dynamic_ncols=True) as bar:
         for rec in records:
             if store.append(rec):
-                so_far.append(rec)
+                stored = store.last  # what the summary reads later (NaN already None, ...)
+                assert stored is not None
+                running.add(stored)
                 if on_record is not None:
                     on_record(rec)
             if rec.get("error"):
                 logger.warning("episode %s failed: %s", rec["episode_id"], str(rec["error"]).splitlines()[0])
-            m = aggregate(so_far)
-            bar.set_postfix(
-                SR=f"{100 * m['sr']:.1f}", NQ=f"{m['nq']:.2f}", RL=f"{m['rl']:.1f}", err=m["errors"]
-            )
+            if show:
+                m = running.metrics()
+                bar.set_postfix(
+                    SR=f"{100 * m['sr']:.1f}", NQ=f"{m['nq']:.2f}", RL=f"{m['rl']:.1f}", err=m["errors"]
+                )
             bar.update(1)
+    return running.metrics()
 
 
 def _map_writer(out: Path, cfg: Any) -> Callable[[dict[str, Any]], None]:

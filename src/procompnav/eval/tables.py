@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -93,7 +94,9 @@ class Table:
                 return r"\cmark" if value else r"\xmark"
             return "yes" if value else "no"
         if col.kind == "text":
-            return "--" if latex and value in (None, "") else ("-" if value in (None, "") else str(value))
+            if value in (None, ""):
+                return "--" if latex else "-"
+            return _latex_escape(str(value)) if latex else str(value)
         if value is None or (isinstance(value, float) and math.isnan(value)):
             return "--" if latex else "-"
         v = 100.0 * float(value) if col.kind == "pct" else float(value)
@@ -101,7 +104,7 @@ class Table:
 
     def _header(self, col: Column, latex: bool) -> str:
         arrow = {"up": (" ↑", r" $\uparrow$"), "down": (" ↓", r" $\downarrow$")}.get(col.better, ("", ""))
-        return col.name + (arrow[1] if latex else arrow[0])
+        return (_latex_escape(col.name) + arrow[1]) if latex else (col.name + arrow[0])
 
     # -- renderers -------------------------------------------------------------------------------
     def to_markdown(self) -> str:
@@ -172,17 +175,31 @@ class Table:
         return "\n".join(lines) + "\n"
 
 
+# LaTeX's ten special characters, replaced in one pass: the braces that a replacement adds (a
+# backslash becomes \textbackslash{}) must not be escaped again by a later replacement
+_LATEX_SPECIALS = {
+    "\\": r"\textbackslash{}",
+    "{": r"\{",
+    "}": r"\}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+}
+_LATEX_SPECIAL_RE = re.compile("|".join(re.escape(c) for c in _LATEX_SPECIALS))
+
+
 def _latex_escape(text: str) -> str:
-    for a, b in (
-        ("\\", r"\textbackslash{}"),
-        ("&", r"\&"),
-        ("%", r"\%"),
-        ("_", r"\_"),
-        ("#", r"\#"),
-        ("$", r"\$"),
-    ):
-        text = text.replace(a, b)
-    return text
+    r"""``text`` as literal LaTeX text: every special character escaped.
+
+    Example:
+        >>> print(_latex_escape(r"a_b & {c} ~ ^ \ 5% #1 $x$"))
+        a\_b \& \{c\} \textasciitilde{} \textasciicircum{} \textbackslash{} 5\% \#1 \$x\$
+    """
+    return _LATEX_SPECIAL_RE.sub(lambda m: _LATEX_SPECIALS[m.group(0)], text)
 
 
 def _splits(runs: Sequence[Run]) -> list[str]:

@@ -92,8 +92,14 @@ def episode_background(
     scene_id = str(record.get("scene_id", ""))
     try:
         return prochouse_background(scene_id, house_config, scenes_dir)
-    except Exception as exc:  # a missing background must not stop a report
-        logger.info("no top-down image for %s: %s", scene_id, exc)
+    except Exception as exc:  # a missing background must not stop a report or a run, but is visible
+        logger.warning(
+            "episode %s: no top-down image of scene %s (%s: %s); drawing its map without one",
+            record.get("episode_id"),
+            scene_id,
+            type(exc).__name__,
+            exc,
+        )
         return None
 
 

@@ -20,7 +20,8 @@ class OracleUser:
 
     Args:
         knowledge: what is true about the target (``procompnav.backends.offline.oracle``'s
-            ``OracleKnowledge`` or anything with ``holds(attribute)`` and ``answer_open(question)``).
+            ``OracleKnowledge`` or anything with ``holds(attribute)`` and ``answer_open(question)``;
+            an optional ``understands(attribute)`` returning ``False`` makes the answer an error).
         rng: the generator that decides which answers are flipped.
         error_rate: probability of flipping each yes/no answer (a careless user); open answers are
             always truthful.
@@ -39,6 +40,14 @@ class OracleUser:
         if question.kind == "yes_no":
             if not question.attribute:
                 return Answer(text="", error="yes/no question without an attribute cannot be answered")
+            # an attribute the oracle cannot read is an error, never a silent "No" (DESIGN "Errors")
+            understands = getattr(self.knowledge, "understands", None)
+            if callable(understands) and not understands(question.attribute):
+                return Answer(
+                    text="",
+                    error=f"oracle user cannot parse the attribute {question.attribute!r}: "
+                    "it names nothing in the scene vocabulary, so it has no true answer",
+                )
             value = bool(self.knowledge.holds(question.attribute))  # type: ignore[attr-defined]
             # draw for every answer (not only when error_rate > 0) so that the stream of
             # random numbers does not depend on the knob

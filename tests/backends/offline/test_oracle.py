@@ -77,3 +77,33 @@ def test_reasoner_reads_the_oracle_answers(scene):
     known = parse_description(facts, "cabinet")
     assert known.get("color") == "red" and len(known.nearby) == 3
     assert r.score(o.description(), facts, "cabinet") == 10.0
+
+
+@pytest.mark.parametrize(
+    "attribute,readable",
+    [("red", True), ("a box on top", True), ("blue", True), ("looks nice", False), ("zzz qqq", False)],
+)
+def test_understands_tells_unreadable_attributes_from_false_ones(scene, attribute, readable):
+    assert OracleKnowledge(scene, 1).understands(attribute) is readable
+
+
+def test_an_unparseable_attribute_is_a_recorded_user_error_not_a_no(scene):
+    import numpy as np
+
+    from procompnav.agents.dialogue import Dialogue
+    from procompnav.agents.timing import Timer
+    from procompnav.core.types import Question
+    from procompnav.users import OracleUser
+
+    user = OracleUser(OracleKnowledge(scene, 1), np.random.default_rng(0))
+    dialogue = Dialogue(user, Timer(), step=lambda: 12)
+    ask = [
+        Question(text=f"Is it {a}?", kind="yes_no", category="cabinet", attribute=a)
+        for a in ("blue", "looks nice")
+    ]
+    no, bad = dialogue.answer(ask[0]), dialogue.answer(ask[1])
+    assert (no.value, no.error) == (False, None)  # a readable, false attribute is a real "No"
+    assert bad.value is None and "'looks nice'" in bad.error
+    entry = dialogue.entries[1]  # what the episode record's dialogue shows
+    assert entry["attribute"] == "looks nice" and "cannot parse" in entry["error"] and entry["value"] is None
+    assert dialogue.nq == 1  # the failed answer is not counted

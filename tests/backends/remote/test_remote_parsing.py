@@ -91,3 +91,23 @@ def test_score_and_labelled_lines():
     assert parse_score("no idea") is None
     assert parse_labelled("SCORE: 3\nQuestion: Is it red?", "question") == "Is it red?"
     assert parse_labelled("nothing", "question") is None
+
+
+def test_attribute_lines_clean_with_the_core_rule(monkeypatch):
+    """Exclusion, de-duplication and the cap are ``core.attributes.clean_attributes``, not a copy."""
+    from procompnav.backends.remote import parsing
+    from procompnav.core import attributes
+
+    assert parsing.clean_attributes is attributes.clean_attributes
+    calls = []
+
+    def spy(attrs, exclude=(), max_attributes=10):
+        calls.append((list(attrs), list(exclude), max_attributes))
+        return attributes.clean_attributes(attrs, exclude, max_attributes)
+
+    monkeypatch.setattr(parsing, "clean_attributes", spy)
+    assert parse_attribute_lines("- Red\n- red.\n- Wooden\n- tall", exclude=[" Wooden "], max_items=3) == [
+        "red",
+        "tall",
+    ]
+    assert calls == [(["red", "red", "wooden", "tall"], ["wooden"], 3)]

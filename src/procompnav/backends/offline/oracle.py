@@ -45,10 +45,19 @@ class OracleKnowledge:
         self.category = category or obj.category
         self.facts: ObjectFacts = object_facts(scene, target_id, self.vocab, OWN_SLOTS)
 
+    def understands(self, attribute: str) -> bool:
+        """Whether the attribute phrase makes any claim in the vocabulary ("looks nice" makes none).
+
+        The oracle user asks this first: an attribute it cannot read gets an error answer, never a
+        silent "No" (DESIGN "Errors").
+        """
+        return bool(parse_claims(attribute, self.category, self.vocab))
+
     def holds(self, attribute: str) -> bool:
         """Whether the target has the attribute phrase ("red box nearby", "a tv on top", "wooden").
 
-        Every claim the phrase makes must be true; a phrase that cannot be parsed is ``False``.
+        Every claim the phrase makes must be true (closed world). A phrase that cannot be parsed
+        is ``False`` here; callers that answer a user's question check :meth:`understands` first.
         """
         claims = parse_claims(attribute, self.category, self.vocab)
         return bool(claims) and judge_all(claims, self.facts, closed_world=True) == ENTAILED

@@ -8,6 +8,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from procompnav.core.attributes import clean_attributes
+
 __all__ = [
     "MAX_ATTRIBUTES",
     "MAX_ATTRIBUTE_WORDS",
@@ -114,9 +116,7 @@ def parse_attribute_lines(
     Returns:
         Attribute phrases in reply order (deterministic), possibly empty.
     """
-    excluded = {normalize_attribute(e) for e in exclude}
-    out: list[str] = []
-    seen: set[str] = set()
+    phrases: list[str] = []
     for raw in strip_reasoning(text).splitlines():
         line = raw.strip()
         if not line or _HEADER.match(line):
@@ -124,15 +124,11 @@ def parse_attribute_lines(
         for _ in range(2):  # "1. - property1: red" peels in two passes
             line = _ECHO.sub("", _BULLET.sub("", line)).strip()
         attr = normalize_attribute(line)
-        if not attr or _HEADER.match(attr) or attr.endswith(":"):
+        if not attr or _HEADER.match(attr) or attr.endswith(":") or len(attr.split()) > max_words:
             continue
-        if len(attr.split()) > max_words or attr in excluded or attr in seen:
-            continue
-        seen.add(attr)
-        out.append(attr)
-        if len(out) >= max_items:
-            break
-    return out
+        phrases.append(attr)
+    # exclusion, de-duplication and the cap are the core's, as for every proposer
+    return clean_attributes(phrases, [normalize_attribute(e) for e in exclude], max_items)
 
 
 def parse_labelled(text: str, label: str) -> str | None:
