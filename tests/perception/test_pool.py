@@ -250,3 +250,40 @@ def test_retry_after_a_text_embedder_failure_embeds_without_recaptioning():
     (cand,) = pool.build_candidates(cap, text, image)
     assert cand.text_embedding is not None and cand.text_embedding.shape == (8,)
     assert len(cap.calls) == 1  # the caption was reused, only the embedding was redone
+
+
+def _assert_points_are_the_clouds(pool):
+    for cid in pool.ids:
+        cand, cloud = pool.get(cid), pool._clouds[cid]
+        assert cand.cloud is cloud
+        assert np.shares_memory(cand.points, cloud.points)  # a view, not a copy
+        assert cand.points.shape == cloud.points.shape and cand.points.dtype == np.float32
+        assert not cand.points.flags.writeable
+        # the centroid is the mean of exactly these points (what the old copy-based property gave)
+        np.testing.assert_array_equal(cand.centroid, cand.points.mean(axis=0, dtype=np.float64))
+
+
+def test_candidate_points_are_the_cloud_index_data_not_a_copy():
+    # one cabinet seen in three views: created, grown by merge_clouds, and (with
+    # merge_overlapping) absorbing a second candidate - the points must follow the index each time
+    front = (AgentPose(0.4, 0.0, 0.0), 0)
+    side = (AgentPose(3.0, -2.4, math.pi / 2), 1)
+    diag = (AgentPose(1.4, -1.6, math.atan2(1.6, 1.6)), 2)
+    pool = CandidatePool(PoolConfig(merge_overlapping=True), "cabinet")
+    sizes = []
+    for pose, step in (front, side, diag):
+        obs = observe([CABINET], pose, INTR, step=step, height=0.6, pitch=0.0)
+        pool.update(obs, gt_detections(obs, [1]))
+        _assert_points_are_the_clouds(pool)
+        sizes.append(sum(len(pool.get(c).points) for c in pool.ids))
+    assert len(pool) == 1 and sizes[0] < sizes[-1]  # the cloud grew and the candidate shows it
+    assert pool.stats()["points"] == sizes[-1]
+    cand = pool.get(1)
+    with pytest.raises(ValueError):
+        cand.points[0, 0] = 0.0  # read-only: the assignment rule's cloud cannot be edited by a caller
+    with pytest.raises(AttributeError):
+        cand.points = np.zeros((1, 3), np.float32)  # replacing it would bypass the index
+    # a sweep that keeps merging new points into one candidate
+    pool = CandidatePool(PoolConfig(), "cabinet")
+    _sweep(pool, [CABINET], list(_arc((3.0, 0.0), 2.5, (100, 260), 9)))
+    _assert_points_are_the_clouds(pool)

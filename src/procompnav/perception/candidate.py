@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from procompnav.backends.protocols import View
+from procompnav.perception.association import CloudIndex
 from procompnav.perception.views import ViewInfo
 
 __all__ = ["PoolCandidate"]
@@ -18,7 +19,8 @@ class PoolCandidate:
 
     Attributes:
         id: 1, 2, ... in creation order.
-        points: (M, 3) float32 world points (voxel-down-sampled, at most ``max_points``).
+        cloud: the accumulated point cloud P_i with its cached KD-tree, as the assignment rule
+            uses it; the pool replaces its points as detections merge in.
         views: stored views, chronological, at most ``PoolConfig.max_views`` (downscaled copies).
         first_seen_step: step of the first detection.
         detections: detections assigned so far.
@@ -34,7 +36,7 @@ class PoolCandidate:
     """
 
     id: int
-    points: np.ndarray
+    cloud: CloudIndex = field(repr=False)
     views: list[View]
     first_seen_step: int
     detections: int = 0
@@ -53,11 +55,20 @@ class PoolCandidate:
     )
 
     @property
+    def points(self) -> np.ndarray:
+        """(M, 3) float32 world points (voxel-down-sampled, at most ``max_points``), read-only.
+
+        A read-only view of ``cloud.points``: the candidate holds no copy of its own, so the
+        points the agent approaches are always the ones the assignment rule compares against.
+        """
+        view = self.cloud.points.view()
+        view.flags.writeable = False
+        return view
+
+    @property
     def centroid(self) -> np.ndarray:
-        """(3,) float64 mean of ``points`` (m)."""
-        if len(self.points) == 0:
-            return np.zeros(3)
-        return self.points.mean(axis=0, dtype=np.float64)
+        """(3,) float64 mean of ``points`` (m); zeros when there are none."""
+        return self.cloud.centroid.copy()
 
     @property
     def instance_id(self) -> int:

@@ -101,7 +101,6 @@ class CandidatePool:
                     target.set_points(
                         merge_clouds(target.points, cloud, result.matched, self.config, self._rng)
                     )
-                    self._candidates[cid].points = target.points
                     if self.config.merge_overlapping:
                         cid = self._merge_overlapping(cid, changed)
             t2 = time.perf_counter()
@@ -138,7 +137,6 @@ class CandidatePool:
         target = self._clouds[keep]
         _, matched = overlap_ratio(cloud_b, target, self.config.epsilon)
         target.set_points(merge_clouds(target.points, cloud_b.points, matched, self.config, self._rng))
-        a.points = target.points
         pairs = sorted(
             zip(a.views + b.views, a.view_info + b.view_info, strict=True), key=lambda p: p[0].step
         )
@@ -161,7 +159,7 @@ class CandidatePool:
             cloud = cloud[np.sort(self._rng.choice(len(cloud), self.config.max_points, replace=False))]
         index = CloudIndex(cloud)
         self._clouds[cid] = index
-        self._candidates[cid] = PoolCandidate(cid, index.points, [], int(step), last_seen_step=int(step))
+        self._candidates[cid] = PoolCandidate(cid, index, [], int(step), last_seen_step=int(step))
         self._counts["created"] += 1
         logger.debug("pool %s: new candidate %d at step %d (%d points)", self.category, cid, step, len(cloud))
         return cid
