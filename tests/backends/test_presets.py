@@ -25,6 +25,8 @@ def test_reference_preset_adds_the_authors_code_behaviour():
     cfg = load_config("paper_models_reference")
     base, reference = load_config("paper_models"), load_config("reference_code")
     assert cfg.rcj == reference.rcj and cfg.agent == reference.agent and cfg.pool == reference.pool
+    assert cfg.exploration == reference.exploration and cfg.exploration != base.exploration
+    assert cfg.sim.hfov_deg == 79.0  # reference §3.11, ProcHouse too
     assert cfg.rcj != base.rcj
     remote = cfg.models.remote
     assert remote.image_embedder.pooling == "patch_flatten"
@@ -40,7 +42,16 @@ def test_reference_preset_adds_the_authors_code_behaviour():
     )
     assert cfg.models == expected_models
     assert (
-        replace(cfg, rcj=base.rcj, agent=base.agent, pool=base.pool, models=base.models, sim=base.sim) == base
+        replace(
+            cfg,
+            rcj=base.rcj,
+            agent=base.agent,
+            pool=base.pool,
+            exploration=base.exploration,
+            models=base.models,
+            sim=base.sim,
+        )
+        == base
     )
 
 
@@ -49,3 +60,13 @@ def test_paper_models_preset_takes_overrides():
         "paper_models", ["models.remote.llm.base_url=http://gpu:8000/v1", "sim.habitat.hfov_deg=42"]
     )
     assert cfg.models.remote.llm.base_url == "http://gpu:8000/v1" and cfg.sim.habitat.hfov_deg == 42.0
+
+
+def test_reference_code_preset_drives_like_the_authors_code():
+    exp = load_config("reference_code").exploration
+    assert exp.blacklist_permanent and exp.loop_count_rule == "reference"  # reference §3.7
+    assert exp.rotation_strict and exp.rotation_occupancy == "non_navigable"  # reference §3.8
+    assert exp.approach_mode == "reference"  # reference §3.10
+    sim = load_config("reference_code").sim
+    assert sim.hfov_deg == 79.0 and sim.habitat.hfov_deg == 79.0  # reference §3.11
+    assert load_config("paper").sim.hfov_deg == 30.0  # the paper's 30° FOV stays the default

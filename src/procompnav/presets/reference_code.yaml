@@ -1,5 +1,5 @@
 # The authors' released code where it differs from the paper and the difference matters for their
-# numbers (reference-implementation.md §1.14, §1.26, §2.4, §2.7, §3.7, §3.8, §3.10).
+# numbers (reference-implementation.md §1.14, §1.26, §2.4, §2.7, §3.7, §3.8, §3.10, §3.11).
 extends: paper.yaml
 rcj:
   refinement_mode: reference
@@ -18,3 +18,13 @@ pool:
   min_distance: 0.5                 # reference §2.3
   largest_cluster: true             # reference §2.3 (DBSCAN stand-in)
   erosion_keep_pixels: 0            # reference §2.3: erode 5 iterations whatever remains
+exploration:
+  blacklist_permanent: true         # reference §3.7, §8.11: loop blacklist never expires
+  loop_count_rule: reference        # reference §3.7: same target cell, non-decreasing loop score
+  rotation_strict: true             # reference §3.8: openness > 0.1
+  rotation_occupancy: non_navigable # reference §3.8: openness from the dilated map
+  approach_mode: reference          # reference §3.10: centroid goal, STOP within 0.75 m or by stall
+sim:
+  hfov_deg: 79.0                    # reference §3.11: hfov not overridden, habitat-lab's 79 deg
+  habitat:
+    hfov_deg: 79.0
