@@ -14,10 +14,10 @@ prochouse = pytest.importorskip("procompnav.sim.prochouse.simulator")
 from procompnav.sim.prochouse.config import HouseConfig, ProcHouseConfig  # noqa: E402
 
 
-def make_sim(hfov=79.0, pitch=0.0):
+def make_sim(hfov=79.0, pitch=0.0, size=128):
     # The reference's effective 79° FOV (reference §3.11) separates planning from the blind zone
     # of the paper's 30° camera; benchmarks/bench_navigation.py reports both.
-    cfg = ProcHouseConfig(hfov_deg=hfov, camera_pitch_deg=pitch, width=128, height=128, house=HouseConfig())
+    cfg = ProcHouseConfig(hfov_deg=hfov, camera_pitch_deg=pitch, width=size, height=size, house=HouseConfig())
     try:
         return prochouse.ProcHouseSimulator(cfg)
     except Exception as exc:  # pragma: no cover - no EGL
@@ -71,20 +71,24 @@ def test_sweep_free_space_is_inside_the_navgrid():
     assert min(precisions["seen"]) >= 0.94, precisions
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
-    ("hfov", "pitch", "min_clean"),
+    ("hfov", "pitch"),
     [
-        (79.0, 0.0, 7),
-        # the paper's 30° FOV with the camera pitched 30° down sees low furniture close ahead:
-        # 30/30 collision-free pairs in benchmarks/bench_navigation.py (15/30 with a level camera)
-        (30.0, -30.0, 9),
+        (79.0, 0.0),  # the FOV of the authors' runs (reference §3.11), level camera
+        # the paper's 30° FOV with the camera pitched 30° down, which sees the floor ahead
+        (30.0, -30.0),
     ],
 )
-def test_planner_reaches_random_goals_in_houses(hfov, pitch, min_clean):
-    sim = make_sim(hfov, pitch)
+def test_planner_reaches_random_goals_in_houses_without_collisions(hfov, pitch):
+    # Issue 5's criterion: goals reached without any collision in >= 95 % of random pairs, for a
+    # camera that sees the floor it drives on. The paper's level 30° camera cannot see furniture
+    # lower than its lowest ray closer than ~1-5 m; benchmarks/bench_navigation.py reports that
+    # case (and why) separately.
+    sim = make_sim(hfov, pitch, size=256)  # the simulator's default image, as the benchmark
     rng = np.random.default_rng(0)
     successes, clean = 0, 0
-    n = 10
+    n = 20
     for k in range(n):
         scene, grid = load(sim, 1 + k // 2)
         while True:
@@ -106,10 +110,9 @@ def test_planner_reaches_random_goals_in_houses(hfov, pitch, min_clean):
         m = sim.measure()
         successes += m.success
         clean += m.success and collisions == 0
-    # Every goal must be reached (stop within the 1 m success distance); collisions happen only
-    # with low furniture first met inside the camera's blind zone, and are recovered from.
-    assert successes >= 9, successes
-    assert clean >= min_clean, clean
+    # On 100 pairs (the benchmark): 99 % reached / 96 % clean at 79°, 98 % / 95 % pitched.
+    assert successes >= 19, successes
+    assert clean >= 19, clean
 
 
 @pytest.mark.slow

@@ -34,6 +34,10 @@ class ExplorationConfig:
     obstacle_max_height: float = 1.50
     # Agent radius for obstacle dilation: 0.18 m (reference §3.3, VLFM).
     agent_radius: float = 0.18
+    # Extra clearance (m) beyond agent_radius kept from mapped obstacle cells, by the planner's
+    # dilation and by the forward-step check: half a 5 cm cell, as a mapped cell centre can be
+    # that far from the surface it stands for.
+    obstacle_margin: float = 0.025
     # Depth range used for mapping: habitat's depth sensor is 0-5 m (reference §3.11).
     max_depth: float = 5.0
     min_depth: float = 0.1  # returns closer than this are ignored (habitat's depth sensor min is 0)
@@ -147,6 +151,7 @@ class ExplorationConfig:
                 f"obstacle_min_height={self.obstacle_min_height}"
             )
         check_range("exploration.agent_radius", self.agent_radius, 0.0, 1.0)
+        check_range("exploration.obstacle_margin", self.obstacle_margin, 0.0, 0.5)
         check_positive("exploration.max_depth", self.max_depth)
         check_range("exploration.min_depth", self.min_depth, 0.0, self.max_depth)
         check_range("exploration.depth_stride", self.depth_stride, 1, 64)

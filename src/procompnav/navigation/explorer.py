@@ -9,21 +9,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from procompnav.backends.protocols import ValueScorer
+from procompnav.navigation import driving
+from procompnav.navigation.approach import StallRule, approach_target
 from procompnav.navigation.config import ExplorationConfig
+from procompnav.navigation.frontier_scores import frontier_scores
 from procompnav.navigation.frontiers import Frontiers, extract_frontiers
 from procompnav.navigation.heuristics import FrontierBlacklist, LoopDetector, RotationTrigger, openness
 from procompnav.navigation.maps import GridMap
 from procompnav.navigation.picture import draw_map
-from procompnav.navigation.planner import GridPlan, action_towards, approach_goal, plan_from, wrap_angle
-from procompnav.navigation.value import BLACKLIST_SCORE, FrontierSelector, ValueMap, information_gain
+from procompnav.navigation.planner import GridPlan, approach_goal, plan_from
+from procompnav.navigation.value import FrontierSelector, ValueMap
 from procompnav.sim.types import Action, AgentPose, Observation
 
 __all__ = ["ExplorationTrace", "Explorer"]
 
 logger = logging.getLogger(__name__)
-
-# approach(): at most this many of a candidate's points enter the nearest-point distances
-_APPROACH_POINTS = 2000
 
 
 @dataclass
@@ -80,11 +80,8 @@ class Explorer:
         self._target: np.ndarray | None = None
         self._plan_step = -(10**9)
         self._plan_version = -1
-        self._approach_key: tuple[float, ...] | None = None
-        self._approach_best = math.inf
-        self._approach_stall = 0
-        self._bumps: list[np.ndarray] = []  # cells marked by collisions (not seen by the camera)
-        self._blocked_moves: list[tuple[float, float, float]] = []  # (x, y, yaw) of failed forwards
+        self._stall = StallRule()
+        self._collisions = driving.CollisionMemory()
         self._collisions_at: dict[tuple[int, int], int] = {}  # collisions per frontier target cell
         self._driving = "explore"  # which of explore()/approach() was called last
         self._loop.reset()
@@ -163,15 +160,7 @@ class Explorer:
         """Blocked forward move: mark the cell just ahead as an obstacle, back off by turning."""
         assert self.map is not None
         cfg = self.config
-        ahead = cfg.agent_radius + cfg.map_resolution
-        pts = []
-        for da in (-0.35, 0.0, 0.35):  # a short arc covers a blocked corner too
-            pts.append((pose.x + ahead * math.cos(pose.yaw + da), pose.y + ahead * math.sin(pose.yaw + da)))
-        cells = self.map.world_to_cell(np.asarray(pts))
-        new = ~self.map.obstacle[cells[:, 0], cells[:, 1]]
-        self._bumps.append(cells[new])
-        self._blocked_moves.append((pose.x, pose.y, pose.yaw))
-        self.map.add_obstacles(cells[:, 0], cells[:, 1])
+        self._collisions.mark(self.map, cfg, pose)
         turn = Action.TURN_LEFT if self.rng.random() < 0.5 else Action.TURN_RIGHT
         self._queue = [(turn, "recover")] * cfg.recovery_turns + self._queue
         self._path = None
@@ -189,40 +178,14 @@ class Explorer:
 
     def _path_blocked(self) -> bool:
         assert self.map is not None
-        if self._path is None:
-            return True
-        cells = self.map.world_to_cell(self._path)
-        ok = self.map.in_bounds(cells)
-        return bool(self.map.inflated[cells[ok, 0], cells[ok, 1]].any())
-
-    def _trim_path(self, pose: AgentPose) -> None:
-        if self._path is None or len(self._path) < 2:
-            return
-        d = np.hypot(self._path[:, 0] - pose.x, self._path[:, 1] - pose.y)
-        self._path = self._path[int(np.argmin(d)) :]
+        return driving.path_blocked(self.map, self._path)
 
     def _frontier_scores(self, plan: GridPlan) -> tuple[np.ndarray, np.ndarray]:
-        assert self.map is not None and self._frontiers is not None
-        cfg = self.config
+        assert self._frontiers is not None
         xy = self._frontier_xy
         dist = plan.distances(xy)
-        if self.value_map is not None:
-            cells = self._frontiers.waypoints + np.array(self._crop)
-            values = self.value_map.frontier_values(cells, cfg.frontier_value_radius / cfg.map_resolution)
-        else:
-            # Offline utility: unexplored area (m²) near the frontier per metre of path.
-            gain = (
-                information_gain(
-                    self._frontiers.unexplored,
-                    self._frontiers.waypoints,
-                    cfg.utility_gain_radius / cfg.map_resolution,
-                )
-                * cfg.map_resolution**2
-            )
-            values = gain / (np.where(np.isfinite(dist), dist, 0.0) + cfg.utility_distance_offset)
         bad = self._blacklist.mask(xy, self._step) | self._visited.mask(xy, self._step)
-        values = np.where(bad, BLACKLIST_SCORE, values)
-        return values, dist
+        return frontier_scores(self._frontiers, self._crop, dist, self.value_map, bad, self.config), dist
 
     def _select_frontier(self) -> None:
         assert self.map is not None and self._pose is not None
@@ -242,15 +205,15 @@ class Explorer:
             self._selector.reset()
             return
         values, dist = self._frontier_scores(self._plan)
-        if not np.isfinite(dist).any() and self._bumps:
+        if not np.isfinite(dist).any() and self._collisions.bumps:
             # Collision marks can wall the agent in (e.g. between two tables whose tops it cannot
             # see): forget them once before declaring exploration exhausted.
             logger.debug(
-                "no reachable frontier at step %d: clearing %d collision marks", self._step, len(self._bumps)
+                "no reachable frontier at step %d: clearing %d collision marks",
+                self._step,
+                len(self._collisions.bumps),
             )
-            bumps = np.concatenate(self._bumps)
-            self._bumps = []
-            self.map.remove_obstacles(bumps[:, 0], bumps[:, 1])
+            self._collisions.forget(self.map)
             self._select_frontier()
             return
         i = self._selector.choose(self._frontier_xy, values, dist)
@@ -316,66 +279,29 @@ class Explorer:
         return self._drive(pose, "frontier")
 
     def _forward_clear(self, pose: AgentPose, heading: float) -> bool:
-        """Whether a forward step along ``heading`` keeps its clearance on the agent's own map.
-
-        A forward move that already collided from (about) this pose and heading is never retried,
-        even after its collision marks were cleared.
-        """
+        """Whether a forward step along ``heading`` (rad) is clear on the agent's own map (:func:`forward_clear`)."""
         assert self.map is not None
-        cfg = self.config
-        half = math.radians(cfg.turn_angle) / 2.0
-        for bx, by, byaw in self._blocked_moves:
-            if (
-                math.hypot(bx - pose.x, by - pose.y) < 0.5 * cfg.forward_step
-                and abs(wrap_angle(byaw - heading)) < half
-            ):
-                return False
-        t = np.arange(1, 6) / 5.0 * cfg.forward_step
-        pts = np.stack([pose.x + t * math.cos(heading), pose.y + t * math.sin(heading)], axis=1)
-        need = cfg.agent_radius + 0.5 * cfg.map_resolution
-        c0 = float(self.map.clearance(np.array([[pose.x, pose.y]]))[0])
-        return bool(np.all(self.map.clearance(pts) >= min(need, c0) - 1e-3))
+        return driving.forward_clear(self.map, self.config, self._collisions.blocked_moves, pose, heading)
 
     def _drive(self, pose: AgentPose, mode: str) -> Action:
         """Follow the current path; swerve to the nearest free heading if the step ahead is blocked."""
         assert self._path is not None
-        cfg = self.config
-        self._trim_path(pose)
-        action = action_towards(pose, self._path, cfg.lookahead, cfg.turn_angle)
-        if action != Action.MOVE_FORWARD or not cfg.safe_forward or self._forward_clear(pose, pose.yaw):
-            return self._act(action, mode, self._target)
-        d = np.hypot(self._path[:, 0] - pose.x, self._path[:, 1] - pose.y)
-        far = np.nonzero(d >= cfg.lookahead)[0]
-        goal = self._path[far[0]] if far.size else self._path[-1]
-        desired = math.atan2(goal[1] - pose.y, goal[0] - pose.x)
-        turn = math.radians(cfg.turn_angle)
-        best: tuple[float, int] | None = None
-        for k in (1, -1, 2, -2, 3, -3):
-            h = pose.yaw + k * turn
-            if self._forward_clear(pose, h):
-                cand = (abs(wrap_angle(h - desired)), k)
-                best = cand if best is None or cand < best else best
-        if best is None:
-            side = Action.TURN_LEFT if wrap_angle(desired - pose.yaw) >= 0 else Action.TURN_RIGHT
-            return self._act(side, "avoid", self._target)
-        k = best[1]
-        side = Action.TURN_LEFT if k > 0 else Action.TURN_RIGHT
-        self._queue = [(side, "avoid")] * (abs(k) - 1) + [(Action.MOVE_FORWARD, "avoid")] + self._queue
-        return self._act(side, "avoid", self._target)
+        self._path = driving.trim_path(self._path, pose)
+        assert self._path is not None
+        s = driving.steer(pose, self._path, self.config, lambda heading: self._forward_clear(pose, heading))
+        if not s.avoiding:
+            return self._act(s.action, mode, self._target)
+        self._queue = list(s.queued) + self._queue
+        return self._act(s.action, "avoid", self._target)
 
     def _pop_queue(self) -> Action | None:
         """Emit the next queued action (a queued forward step is dropped if it became blocked)."""
-        assert self._pose is not None
-        while self._queue:
-            action, mode = self._queue.pop(0)
-            if (
-                action == Action.MOVE_FORWARD
-                and self.config.safe_forward
-                and not self._forward_clear(self._pose, self._pose.yaw)
-            ):
-                continue
-            return self._emit(action, mode)
-        return None
+        pose = self._pose
+        assert pose is not None
+        queued = driving.next_queued(
+            self._queue, self.config, lambda h: self._forward_clear(pose, h), pose.yaw
+        )
+        return None if queued is None else self._emit(*queued)
 
     # ------------------------------------------------------------------ approach
     def approach(self, target_points: np.ndarray) -> Action:
@@ -396,43 +322,24 @@ class Explorer:
         cfg = self.config
         pose = self._pose
         self._driving = "approach"
-        pts = np.asarray(target_points, dtype=np.float64)
-        if pts.ndim != 2 or pts.shape[0] == 0 or pts.shape[1] not in (2, 3):
-            raise ValueError(f"target_points must have shape (N, 3) or (N, 2) with N > 0, got {pts.shape}")
-        pts = pts[:, :2]
-        # the target's identity comes from all its points, so that the stall counter and the plan
-        # survive from one call to the next (a fresh random sample changed the key every step)
-        key = (float(pts[:, 0].mean()), float(pts[:, 1].mean()), float(pts.shape[0]))
-        if pts.shape[0] > _APPROACH_POINTS:  # enough for nearest-point distances; deterministic
-            pts = pts[np.linspace(0, pts.shape[0] - 1, _APPROACH_POINTS).astype(np.int64)]
-        if cfg.approach_mode == "reference":
-            centre = pts.mean(axis=0)
-            dist = math.hypot(centre[0] - pose.x, centre[1] - pose.y)
-            radius = cfg.reference_stop_radius
-        else:
-            dist = float(np.min(np.hypot(pts[:, 0] - pose.x, pts[:, 1] - pose.y)))
-            radius = cfg.stop_radius
-        if key != self._approach_key:
-            self._approach_key, self._approach_best, self._approach_stall = key, math.inf, 0
+        target = approach_target(target_points, pose, cfg)
+        pts = target.points
+        if self._stall.retarget(target.key):
             self._path = None
-        if dist < radius:
+        if target.distance < target.radius:
             return self._act(Action.STOP, "approach")
         blocked = self.map.version != self._plan_version and self._path_blocked()
         if self._path is None or blocked or self._step - self._plan_step >= cfg.replan_period:
             self._plan_approach(pts)
             if blocked:  # a detour may be longer: progress is judged afresh
-                self._approach_best = math.inf
+                self._stall.restart()
         if self._path is None or self._target is None:
             return self._act(Action.STOP, "stuck")
         # Stall rule (reference §3.10). The paper mode measures progress along the planned path
         # (a detour around a wall moves away from the object); the reference mode by distance.
-        progress = dist if cfg.approach_mode == "reference" else self._remaining_path(pose)
-        if progress < self._approach_best - cfg.stall_epsilon:
-            self._approach_best, self._approach_stall = progress, 0
-        else:
-            self._approach_stall += 1
-            if self._approach_stall >= cfg.stall_steps:
-                return self._act(Action.STOP, "stuck")
+        progress = target.distance if cfg.approach_mode == "reference" else self._remaining_path(pose)
+        if self._stall.stalled(progress, cfg):
+            return self._act(Action.STOP, "stuck")
         if (
             math.hypot(self._target[0] - pose.x, self._target[1] - pose.y)
             <= cfg.map_resolution * cfg.planner_downsample
@@ -449,11 +356,9 @@ class Explorer:
 
     def _remaining_path(self, pose: AgentPose) -> float:
         """Length (m) of the rest of the current path from the agent."""
+        self._path = driving.trim_path(self._path, pose)
         assert self._path is not None
-        self._trim_path(pose)
-        p = self._path
-        seg = float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
-        return seg + math.hypot(p[0][0] - pose.x, p[0][1] - pose.y)
+        return driving.remaining_path(self._path, pose)
 
     def _plan_approach(self, pts: np.ndarray) -> None:
         assert self.map is not None and self._pose is not None
@@ -471,10 +376,8 @@ class Explorer:
         self._plan, self._plan_step, self._plan_version = plan, self._step, self.map.version
         self._path, self._target = None, None
         reach = np.isfinite(plan.dist)
-        if reach.sum() <= 1 and self._bumps:  # walled in by collision marks: forget them once
-            bumps = np.concatenate(self._bumps)
-            self._bumps = []
-            self.map.remove_obstacles(bumps[:, 0], bumps[:, 1])
+        if reach.sum() <= 1 and self._collisions.bumps:  # walled in by collision marks: forget them once
+            self._collisions.forget(self.map)
             self._plan_approach(pts)
             return
         goal = approach_goal(plan, pts, cfg)

@@ -62,7 +62,7 @@ class GridMap:
         self.seen = np.zeros((self.size, self.size), dtype=bool)
         # Cells within this distance of an obstacle centre are not navigable: agent radius plus
         # half a cell, because an obstacle cell's points may lie anywhere in it.
-        self._inflate_radius = config.agent_radius / self.resolution + 0.5
+        self._inflate_radius = (config.agent_radius + config.obstacle_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
