@@ -221,11 +221,41 @@ def bench_coverage(args, cfg):
     sim.close()
 
 
+def first_collision_kind(sim, ex, pose, seen_px):
+    """Why a forward move from ``pose`` was blocked (ground truth, for the report only).
+
+    "never in view": the furniture hit was in no frame before; "seen, part hit unmapped": it was
+    (>= 20 pixels) but the agent's map has no obstacle cell of it within 0.45 m of the agent;
+    "mapped": it has; "wall or door frame": no furniture within 0.2 m of the step.
+    """
+    ahead = np.array([pose.x + 0.25 * math.cos(pose.yaw), pose.y + 0.25 * math.sin(pose.yaw)])
+    best = (math.inf, None)
+    for o in sim.scene_graph.objects:
+        if not o.small:
+            dx = max(o.bbox_min[0] - ahead[0], 0.0, ahead[0] - o.bbox_max[0])
+            dy = max(o.bbox_min[1] - ahead[1], 0.0, ahead[1] - o.bbox_max[1])
+            best = min(best, (math.hypot(dx, dy), o), key=lambda t: t[0])
+    d, obj = best
+    if obj is None or d > 0.2:
+        return "wall or door frame"
+    if seen_px.get(obj.id, 0) < 20:
+        return "never in view"
+    corners = np.array([obj.bbox_min[:2], obj.bbox_max[:2]])
+    (r0, c0), (r1, c1) = np.clip(ex.map.world_to_cell(corners), 0, ex.map.size - 1)
+    rr, cc = np.nonzero(ex.map.obstacle[r0 : r1 + 1, c0 : c1 + 1])
+    if rr.size:
+        xy = ex.map.cell_to_world(np.stack([rr + r0, cc + c0], axis=1))
+        if np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y).min() < 0.45:
+            return "mapped"
+    return "seen, part hit unmapped"
+
+
 def bench_pairs(args, cfg):
     sim = make_sim(args)
     rng = np.random.default_rng(0)
     succ = clean = 0
     steps = []
+    kinds: dict[str, int] = defaultdict(int)
     for k in range(args.pairs):
         scene, grid = load(sim, 1 + k // 2)
         while True:
@@ -237,11 +267,18 @@ def bench_pairs(args, cfg):
         ex = Explorer(override(cfg, {"stop_radius": 0.5}))
         ex.reset("x")
         coll = 0
+        seen_px: dict[int, int] = defaultdict(int)
         for s in range(500):
             n_steps = s + 1
+            ids, counts = np.unique(obs.instance_ids, return_counts=True)
+            for i, c in zip(ids.tolist(), counts.tolist(), strict=True):
+                seen_px[i] = max(seen_px[i], c)
             ex.observe(obs)
             act = ex.approach(np.array([b]))
+            pose = sim.pose
             obs = sim.step(act)
+            if obs.collided and coll == 0:
+                kinds[first_collision_kind(sim, ex, pose, seen_px)] += 1
             coll += obs.collided
             if act == Action.STOP or sim.episode_over:
                 break
@@ -250,8 +287,13 @@ def bench_pairs(args, cfg):
         clean += m.success and coll == 0
         steps.append(n_steps)
     print(
-        f"point-goal pairs ({args.pairs}, hfov {args.hfov}°, 3-15 m geodesic): success {succ / args.pairs:.3f}, "
-        f"success without any collision {clean / args.pairs:.3f}, median steps {np.median(steps):.0f}"
+        f"point-goal pairs ({args.pairs}, hfov {args.hfov}°, pitch {args.pitch}°, 3-15 m geodesic): "
+        f"success {succ / args.pairs:.3f}, success without any collision {clean / args.pairs:.3f}, "
+        f"median steps {np.median(steps):.0f}"
+    )
+    print(
+        "  first collision of a pair, by what was hit: "
+        + (", ".join(f"{k} {v}" for k, v in sorted(kinds.items())) or "none")
     )
     sim.close()
 
