@@ -342,6 +342,43 @@ def test_answer_without_value_is_a_user_error():
     assert res.status == "user_error" and "no yes/no" in res.rounds[0].answer_error
 
 
+def test_unanswerable_attribute_is_set_aside_and_another_is_asked():
+    class CannotJudgeRedBoxes:
+        def __init__(self):
+            self.inner = TruthfulUser(FIG5_TRUTH[1])
+            self.asked = []
+
+        def answer(self, question):
+            self.asked.append(question.attribute)
+            if question.attribute == "red box nearby":
+                return Answer(text="", error="cannot judge 'red box nearby'", unanswerable=True)
+            return self.inner.answer(question)
+
+    proposer, nli = fig5_models()
+    user = CannotJudgeRedBoxes()
+    res = RecursiveComparativeJudgment(RCJConfig(), proposer, nli).run(fig5_candidates(), "dresser", user)
+    assert res.status == "target_found" and res.selected == 1
+    assert user.asked.count("red box nearby") == 1  # never asked again
+    first = res.rounds[0]
+    assert first.answer_error == "cannot judge 'red box nearby'" and first.answer_value is None
+    assert "set aside" in first.note
+    assert all(f.attribute != "red box nearby" for f in res.facts)  # no fact, no NQ
+    assert res.questions_asked == len(res.facts)
+
+
+def test_a_user_that_can_judge_nothing_ends_in_a_bounded_forced_choice():
+    class JudgesNothing:
+        def answer(self, question):
+            return Answer(text="", error="cannot judge", unanswerable=True)
+
+    proposer, nli = fig5_models()
+    res = RecursiveComparativeJudgment(RCJConfig(max_rounds=4), proposer, nli).run(
+        fig5_candidates(), "dresser", JudgesNothing()
+    )
+    assert res.status != "user_error" and res.questions_asked == 0 and res.facts == ()
+    assert 1 <= len(res.rounds) <= 4
+
+
 # --- ablations -----------------------------------------------------------------------------------
 def test_llm_da_mode_needs_no_entailment():
     proposer, _ = fig5_models()

@@ -32,3 +32,15 @@ def test_overridable_from_the_command_line_syntax():
 
 def test_execution_fields_exist():
     assert set(EXECUTION_FIELDS) <= set(EvalConfig.__dataclass_fields__)
+
+
+def test_report_only_fields_do_not_change_a_runs_identity():
+    from procompnav.eval.rundir import run_identity
+
+    def ident(*overrides):
+        return run_identity(
+            load_config(None, list(overrides)), "prochouse:val_seen", "procompnav", 0, None, None
+        )
+
+    assert ident("eval.step_bin=50", "eval.maps_limit=3", "eval.workers=2") == ident()
+    assert ident("rcj.tau=0.5") != ident()  # what a run computes still counts

@@ -166,3 +166,15 @@ def test_removing_obstacles_restores_the_exact_inflation():
     assert np.array_equal(m.inflated, before)
     full = ndimage.binary_dilation(m.obstacle, structure=disk(CFG.agent_radius / CFG.map_resolution + 0.5))
     assert np.array_equal(full, m.inflated)
+
+
+@pytest.mark.parametrize("resolution", [0.05, 0.1])
+def test_default_margin_is_half_a_cell_at_any_resolution(resolution):
+    cfg = ExplorationConfig(map_resolution=resolution)
+    assert cfg.clearance_margin == pytest.approx(0.5 * resolution)
+    m = GridMap(cfg, (0.0, 0.0))
+    assert m._inflate_radius == pytest.approx(cfg.agent_radius / resolution + 0.5)
+    fixed = ExplorationConfig(map_resolution=resolution, obstacle_margin=0.1)
+    assert GridMap(fixed, (0.0, 0.0))._inflate_radius == pytest.approx(
+        (fixed.agent_radius + 0.1) / resolution
+    )

@@ -164,5 +164,6 @@ def test_oracle_answers_an_unreadable_attribute_with_an_error_never_a_no():
     user = OracleUser(_Picky(), np.random.default_rng(0), error_rate=1.0)
     bad = user.answer(_yn("looks nice"))
     assert bad.value is None and bad.tokens == 0 and "'looks nice'" in bad.error
+    assert bad.unanswerable  # the question failed, not the user: RCJ asks another attribute
     assert user.flipped == 0  # nothing was answered, so nothing was flipped
     assert user.answer(_yn("blue")).value is True  # readable: answered (and flipped, error_rate=1)

@@ -27,8 +27,9 @@ log = logging.getLogger(__name__)
 def _seeds(cfg: Any, episode: Episode, seed: int) -> list[np.random.Generator]:
     """Independent generators (explorer, user) from the master seed, episode seed and episode id.
 
-    ``user.seed`` only selects the user's stream (a grandchild of the episode's sequence), so a
-    different simulated user leaves exploration and every other stream unchanged.
+    ``user.seed`` enters only the user's sequence (child 1 of the episode's entropy plus
+    ``user.seed``; the explorer's is child 0 of the entropy plus 0), so a different simulated user
+    leaves exploration and every other stream unchanged.
     """
     key = zlib.crc32(f"{episode.scene_id}/{episode.episode_id}".encode())
     entropy = [int(cfg.seed), int(seed), key]

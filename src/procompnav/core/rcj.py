@@ -16,6 +16,9 @@ open are made here and documented once:
 * A user answer with ``error`` set (or without a yes/no value) is recorded in its Round, is no
   fact, is not counted in NQ/RL (reference §4.3) and is never turned into Yes (unlike reference
   §1.20): the run stops with status ``"user_error"``; the user back-end did its retries already.
+  An answer marked ``unanswerable`` (the question, not the back-end, failed: an attribute the
+  user cannot judge) is recorded the same way, but the attribute is set aside for the rest of the
+  run and the round is asked again with another one (bounded by ``max_rounds``).
 * A No with an empty G_r: status ``"need_more_candidates"`` with the facts; the caller adds a
   candidate and calls :meth:`RecursiveComparativeJudgment.run` again with the whole pool, which
   is first pre-pruned with the facts (paper Sec. 4.3.4).
@@ -192,6 +195,7 @@ class RecursiveComparativeJudgment:
                 logger.info("pre-pruning removed every candidate; continuing with the unpruned pool")
         state.prepruned = prepruned
 
+        unanswerable: list[str] = []  # attributes the user could not judge (set aside)
         for _ in range(cfg.max_rounds):
             if len(pool) == 1:
                 return state.result("target_found", ids[pool[0]], pool, "one candidate left")
@@ -203,7 +207,7 @@ class RecursiveComparativeJudgment:
                 a
                 for a, n in Counter(f.attribute.strip().lower() for f in state.facts).items()
                 if n >= cfg.max_same_attribute
-            ]
+            ] + unanswerable
             planned = self._discriminate(cands, pool, core, category, exclude)
             if planned is None:
                 state.rounds.append(
@@ -219,6 +223,10 @@ class RecursiveComparativeJudgment:
             question = make_question(category, attribute, cfg.question_style)
             answer = user.answer(question)
             rnd = _with_answer(_replace(rnd, question=question.text), answer)
+            if answer.error is not None and answer.unanswerable:
+                state.rounds.append(_replace(rnd, note=f"unanswerable, set aside: {answer.error}"))
+                unanswerable.append(attribute.strip().lower())
+                continue
             if answer.error is not None or answer.value is None:
                 state.rounds.append(rnd)
                 return state.result(

@@ -66,12 +66,16 @@ class Answer:
         tokens: response length in tokens (for RL), counted by the user's documented tokenizer.
         error: set when the user back-end failed; such an answer carries no information and is
             recorded, never turned into a default "yes".
+        unanswerable: with ``error``, the failure belongs to this question, not to the back-end
+            (e.g. the attribute names nothing the user can judge): RCJ records it, sets the
+            attribute aside and asks another one instead of stopping.
     """
 
     text: str
     value: bool | None = None
     tokens: int = 0
     error: str | None = None
+    unanswerable: bool = False
 
 
 @dataclass(frozen=True)

@@ -9,9 +9,19 @@ from procompnav.errors import ConfigError
 
 __all__ = ["EXECUTION_FIELDS", "EvalConfig"]
 
-# Fields that change how a run executes but not what it computes; a run may be resumed with
-# different values of these (e.g. more workers) without tripping the config-mismatch check.
-EXECUTION_FIELDS = ("workers", "backend", "progress", "fsync", "gpus_per_worker", "write_maps", "maps_limit")
+# Fields that change how a run executes or is reported but not what it computes; a run may be
+# resumed with different values of these (e.g. more workers) without tripping the config-mismatch
+# check.
+EXECUTION_FIELDS = (
+    "workers",
+    "backend",
+    "progress",
+    "fsync",
+    "gpus_per_worker",
+    "write_maps",
+    "maps_limit",
+    "step_bin",
+)
 
 
 @dataclass(frozen=True)

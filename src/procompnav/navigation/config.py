@@ -35,9 +35,9 @@ class ExplorationConfig:
     # Agent radius for obstacle dilation: 0.18 m (reference §3.3, VLFM).
     agent_radius: float = 0.18
     # Extra clearance (m) beyond agent_radius kept from mapped obstacle cells, by the planner's
-    # dilation and by the forward-step check: half a 5 cm cell, as a mapped cell centre can be
-    # that far from the surface it stands for.
-    obstacle_margin: float = 0.025
+    # dilation and by the forward-step check. None = half a map cell (0.025 m at 0.05 m cells):
+    # a mapped cell centre can be that far from the surface it stands for.
+    obstacle_margin: float | None = None
     # Depth range used for mapping: habitat's depth sensor is 0-5 m (reference §3.11).
     max_depth: float = 5.0
     min_depth: float = 0.1  # returns closer than this are ignored (habitat's depth sensor min is 0)
@@ -140,6 +140,11 @@ class ExplorationConfig:
     turn_angle: float = 30.0
     forward_step: float = 0.25
 
+    @property
+    def clearance_margin(self) -> float:
+        """``obstacle_margin`` in metres, half a map cell when it is None."""
+        return 0.5 * self.map_resolution if self.obstacle_margin is None else self.obstacle_margin
+
     def __post_init__(self) -> None:
         check_range("exploration.map_resolution", self.map_resolution, 0.01, 0.5)
         check_range("exploration.map_extent", self.map_extent, 2.0, 500.0)
@@ -151,7 +156,8 @@ class ExplorationConfig:
                 f"obstacle_min_height={self.obstacle_min_height}"
             )
         check_range("exploration.agent_radius", self.agent_radius, 0.0, 1.0)
-        check_range("exploration.obstacle_margin", self.obstacle_margin, 0.0, 0.5)
+        if self.obstacle_margin is not None:
+            check_range("exploration.obstacle_margin", self.obstacle_margin, 0.0, 0.5)
         check_positive("exploration.max_depth", self.max_depth)
         check_range("exploration.min_depth", self.min_depth, 0.0, self.max_depth)
         check_range("exploration.depth_stride", self.depth_stride, 1, 64)

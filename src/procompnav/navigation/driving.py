@@ -90,7 +90,7 @@ def forward_clear(
 ) -> bool:
     """Whether a forward step along ``heading`` (rad) keeps its clearance on the agent's own map.
 
-    The step keeps ``agent_radius + obstacle_margin`` from mapped obstacles, or at least the
+    The step keeps ``agent_radius + clearance_margin`` from mapped obstacles, or at least the
     clearance the agent has now (so it can leave a tight spot). A forward move that already
     collided from (about) this pose and heading, one of ``blocked_moves`` (x, y, yaw), is never
     retried, even after its collision marks were cleared.
@@ -104,7 +104,7 @@ def forward_clear(
             return False
     t = np.arange(1, _FORWARD_SAMPLES + 1) / float(_FORWARD_SAMPLES) * config.forward_step
     pts = np.stack([pose.x + t * math.cos(heading), pose.y + t * math.sin(heading)], axis=1)
-    need = config.agent_radius + config.obstacle_margin
+    need = config.agent_radius + config.clearance_margin
     c0 = float(grid.clearance(np.array([[pose.x, pose.y]]))[0])
     return bool(np.all(grid.clearance(pts) >= min(need, c0) - 1e-3))
 

@@ -61,8 +61,9 @@ class GridMap:
         # Cells actually in view (beyond the near blind zone below the camera), a subset of explored.
         self.seen = np.zeros((self.size, self.size), dtype=bool)
         # Cells within this distance of an obstacle centre are not navigable: agent radius plus
-        # half a cell, because an obstacle cell's points may lie anywhere in it.
-        self._inflate_radius = (config.agent_radius + config.obstacle_margin) / self.resolution
+        # the margin (by default half a cell, because an obstacle cell's points may lie anywhere
+        # in it).
+        self._inflate_radius = (config.agent_radius + config.clearance_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}

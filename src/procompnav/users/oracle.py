@@ -47,6 +47,7 @@ class OracleUser:
                     text="",
                     error=f"oracle user cannot parse the attribute {question.attribute!r}: "
                     "it names nothing in the scene vocabulary, so it has no true answer",
+                    unanswerable=True,  # RCJ sets this attribute aside and asks another
                 )
             value = bool(self.knowledge.holds(question.attribute))  # type: ignore[attr-defined]
             # draw for every answer (not only when error_rate > 0) so that the stream of
