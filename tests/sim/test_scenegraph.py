@@ -36,3 +36,18 @@ def test_truncated_and_missing_field_name_file_and_field(tmp_path):
     p.write_text(json.dumps({"scene_id": "s", "objects": [{"id": 1, "category": "x"}]}))
     with pytest.raises(DatasetError, match=r"s.json: missing field 'objects\[0\].attributes'"):
         SceneGraph.load(p)
+
+
+def test_a_box_or_room_with_the_wrong_number_of_coordinates_names_the_field(tmp_path):
+    p = tmp_path / "s.json"
+    good = SceneGraph("s", (_obj(1),)).to_json()
+    bad_box = {**good, "objects": [{**good["objects"][0], "bbox_max": [1.0, 1.0]}]}
+    p.write_text(json.dumps(bad_box))
+    with pytest.raises(DatasetError, match=r"s.json: field 'objects\[0\].bbox_max' needs 3 numbers, got 2"):
+        SceneGraph.load(p)
+    bad_room = {**good, "rooms": [{"id": 0, "type": "kitchen", "bounds": [0, 0, 4]}]}
+    p.write_text(json.dumps(bad_room))
+    with pytest.raises(DatasetError, match=r"field 'rooms\[0\].bounds' needs 4 numbers, got 3"):
+        SceneGraph.load(p)
+    with pytest.raises(DatasetError, match=r"duplicate object ids \[1, 2\]"):
+        SceneGraph("s", (_obj(1), _obj(2), _obj(1), _obj(2), _obj(3)))

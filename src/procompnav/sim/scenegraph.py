@@ -8,6 +8,7 @@ per scene as JSON beside the GLB; a Habitat scene with semantic annotations can 
 from __future__ import annotations
 
 import json
+from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -85,8 +86,7 @@ class SceneGraph:
     def __post_init__(self) -> None:
         by_id = {o.id: o for o in self.objects}
         if len(by_id) != len(self.objects):
-            seen: set[int] = set()
-            dup = sorted({o.id for o in self.objects if o.id in seen or seen.add(o.id)})
+            dup = sorted(i for i, n in Counter(o.id for o in self.objects).items() if n > 1)
             raise DatasetError(f"scene {self.scene_id!r}: duplicate object ids {dup}")
         known = set(by_id)
         dangling = sorted({i for r in self.relations for i in (r.subject, r.object)} - known)
@@ -141,13 +141,19 @@ class SceneGraph:
                 raise DatasetError(f"{source}: missing field '{where}{key}'")
             return obj[key]
 
+        def numbers(obj: Mapping[str, Any], key: str, where: str, n: int) -> Any:
+            values = tuple(float(v) for v in need(obj, key, where))
+            if len(values) != n:
+                raise DatasetError(f"{source}: field '{where}{key}' needs {n} numbers, got {len(values)}")
+            return values
+
         try:
             rooms = tuple(
                 Room(
                     int(need(r, "id", f"rooms[{i}].")),
                     str(need(r, "type", f"rooms[{i}].")),
-                    tuple(float(v) for v in need(r, "bounds", f"rooms[{i}].")),
-                )  # type: ignore[arg-type]
+                    numbers(r, "bounds", f"rooms[{i}].", 4),
+                )
                 for i, r in enumerate(data.get("rooms", []))
             )
             objects = tuple(
@@ -156,8 +162,8 @@ class SceneGraph:
                     category=str(need(o, "category", f"objects[{i}].")),
                     attributes=dict(need(o, "attributes", f"objects[{i}].")),
                     room=int(o.get("room", -1)),
-                    bbox_min=tuple(float(v) for v in need(o, "bbox_min", f"objects[{i}].")),  # type: ignore[arg-type]
-                    bbox_max=tuple(float(v) for v in need(o, "bbox_max", f"objects[{i}].")),  # type: ignore[arg-type]
+                    bbox_min=numbers(o, "bbox_min", f"objects[{i}].", 3),
+                    bbox_max=numbers(o, "bbox_max", f"objects[{i}].", 3),
                     small=bool(o.get("small", False)),
                 )
                 for i, o in enumerate(need(data, "objects", ""))
