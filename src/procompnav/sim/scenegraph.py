@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from procompnav.errors import DatasetError
+from procompnav.sim.formats.common import read_json
 
 __all__ = ["RELATIONS", "Relation", "Room", "SceneGraph", "SceneObject"]
 
@@ -191,15 +192,7 @@ class SceneGraph:
         Raises:
             DatasetError: the file is missing, truncated or malformed.
         """
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise DatasetError(f"cannot read scene graph {path}: {exc.strerror}") from exc
-        except json.JSONDecodeError as exc:
-            raise DatasetError(
-                f"{path}: not valid JSON (truncated?) at line {exc.lineno}: {exc.msg}"
-            ) from exc
+        data = read_json(path, "scene graph")
         return cls.from_json(data, source=str(path))
 
 

@@ -12,7 +12,22 @@ from typing import Any
 
 from procompnav.errors import DatasetError
 
-__all__ = ["need", "need_vec", "read_json_gz", "write_json_gz"]
+__all__ = ["need", "need_vec", "read_json", "read_json_gz", "write_json_gz"]
+
+
+def read_json(path: str | Path, what: str) -> Any:
+    """Read a plain JSON file; ``what`` names it in errors ("scene graph", "house file").
+
+    Raises:
+        DatasetError: missing, truncated or malformed file; names the file (and the line).
+    """
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise DatasetError(f"cannot read {what} {path}: {exc.strerror}") from exc
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"{path}: not valid JSON (truncated?) at line {exc.lineno}: {exc.msg}") from exc
 
 
 def read_json_gz(path: str | Path) -> Any:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from procompnav.errors import DatasetError
+from procompnav.sim.formats.common import read_json
 from procompnav.sim.prochouse.layout import Door
 from procompnav.sim.scenegraph import Room, SceneGraph
 
@@ -139,13 +140,5 @@ class House:
         Raises:
             DatasetError: missing, truncated or malformed file.
         """
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise DatasetError(f"cannot read house file {path}: {exc.strerror}") from exc
-        except json.JSONDecodeError as exc:
-            raise DatasetError(
-                f"{path}: not valid JSON (truncated?) at line {exc.lineno}: {exc.msg}"
-            ) from exc
+        data = read_json(path, "house file")
         return cls.from_json(data, scene_graph, source=str(path))
