@@ -42,7 +42,7 @@ class AgentConfig:
 
     # one of AGENT_NAMES; ablation presets all run "procompnav" with rcj.*/pool.* changes
     name: str = "procompnav"
-    # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. G ablates 4 and 6)
+    # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. H ablates 4 and 6)
     n_min: int = 5
     # the paper gives no TextNav N_min; the authors' launcher uses 3 (reference §0.4)
     n_min_textnav: int = 3

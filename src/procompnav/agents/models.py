@@ -47,7 +47,7 @@ class ModelBundle:
     Attributes:
         detector: ``backends.protocols.Detector``.
         captioner: ``Captioner`` (multi-view description d_i).
-        proposer: ``AttributeProposer`` (shared-property extraction, paper App. H).
+        proposer: ``AttributeProposer`` (shared-property extraction, paper App. J).
         entailment: ``EntailmentModel`` (NLI, paper App. C).
         text_embedder, image_embedder: for S(i, j) and diverse view selection.
         value_scorer: ``ValueScorer`` for the frontier value map (VLFM).

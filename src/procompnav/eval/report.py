@@ -5,7 +5,7 @@ Output directory layout::
     tables.md                       all tables, Markdown
     table1_user_burden.{csv,tex}    paper Table 1 layout (SR, RL, NQ per split and strategy)
     table2_main.{csv,tex}           paper Table 2 layout (SR, SPL per split and method)
-    table3_ablation.{csv,tex}       paper Table 3 / App. F-G layout (SR, SPL, NQ, RL, steps)
+    table3_ablation.{csv,tex}       paper Table 3 / App. G-H layout (SR, SPL, NQ, RL, steps)
     table4_textnav.{csv,tex}        paper Table 4 layout (SR, SPL per method), when TextNav records exist
     table_cost.{csv,tex}            paper App. I layout: per-episode seconds by component
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes

@@ -257,7 +257,7 @@ def table_main(runs: Sequence[Run]) -> Table:
 
 
 def table_ablation(runs: Sequence[Run]) -> Table:
-    """Paper Table 3 (and App. F/G) layout: SR, SPL, NQ, RL and steps per variant, all records."""
+    """Paper Table 3 (and App. G/H) layout: SR, SPL, NQ, RL and steps per variant, all records."""
     cols = [
         Column("", "SR", "sr", "pct", "up"),
         Column("", "SPL", "spl", "pct", "up"),

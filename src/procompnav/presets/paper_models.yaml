@@ -5,14 +5,14 @@
 extends: paper.yaml
 models:
   detector: zero_shot        # Sec. 5.1: open-vocabulary detector (reference §0.2: GroundingDINO)
-  captioner: vlm             # Sec. 5.1 / App. H: Qwen3-VL-8B multi-view descriptions
-  proposer: llm              # Sec. 4.3.2 / App. H: shared-property extraction
+  captioner: vlm             # Sec. 5.1 / App. J: Qwen3-VL-8B multi-view descriptions
+  proposer: llm              # Sec. 4.3.2 / App. J: shared-property extraction
   entailment: nli            # App. C: DeBERTa-v3-large NLI
   text_embedder: minilm      # Sec. 4.3.1: all-MiniLM-L6-v2
   image_embedder: dinov2     # App. B: DINOv2-large
   value_scorer: itm          # App. E: BLIP-2 image-text matching value map
   reasoner: llm              # AIUTA-style baselines
-  verifier: llm              # App. H: TextNav text-goal matching
+  verifier: llm              # App. J: TextNav text-goal matching
 user:
   kind: vlm                  # Sec. 5.1: Qwen3-VL-8B user simulator looking at the target image
 sim:

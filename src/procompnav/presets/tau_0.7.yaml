@@ -1,4 +1,4 @@
-# App. F: refinement threshold tau = 0.7.
+# App. G: refinement threshold tau = 0.7.
 extends: paper.yaml
 rcj:
   tau: 0.7

@@ -1,4 +1,4 @@
-# App. F: refinement threshold tau = 0.9.
+# App. G: refinement threshold tau = 0.9.
 extends: paper.yaml
 rcj:
   tau: 0.9

@@ -20,7 +20,7 @@ from procompnav.sim.formats.common import read_json
 __all__ = ["RELATIONS", "Relation", "Room", "SceneGraph", "SceneObject"]
 
 RelationKind = Literal["on_top_of", "under", "next_to"]
-#: The spatial relations of the paper's description prompt (App. H): 'next to', 'on top of', 'under'.
+#: The spatial relations of the paper's description prompt (App. J): 'next to', 'on top of', 'under'.
 RELATIONS: tuple[str, ...] = ("on_top_of", "under", "next_to")
 
 
