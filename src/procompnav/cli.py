@@ -207,6 +207,13 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             f"{summary.errors} episode(s) errored; see 'error' in the records (or --retry-errors)",
             file=sys.stderr,
         )
+    user_failures = int(summary.data.get("user_failures", 0))
+    if user_failures:
+        print(
+            f"the user failed to answer in {user_failures} episode(s) (timeout or no yes/no after the "
+            "retries); those answers were never taken as yes: see 'error' in each record's dialogue",
+            file=sys.stderr,
+        )
     return 0 if summary.ok else 1
 
 

@@ -152,7 +152,7 @@ def doctor_report(egl_timeout_s: float = 60.0) -> list[Row]:
             'pip install "procompnav[models]"',
         ),
         _minilm_row,
-        lambda: _import_row("httpx (LLM/VLM client)", "httpx", "httpx", 'pip install "procompnav[models]"'),
+        lambda: _import_row("httpx (LLM/VLM client)", "httpx", "httpx", 'pip install "procompnav[llm]"'),
         lambda: _import_row("openai", "openai", "openai", "optional; the client uses httpx directly"),
         lambda: _import_row("ray", "ray", "ray", 'pip install "procompnav[ray]"'),
         lambda: _import_row("gymnasium", "gymnasium", "gymnasium", "pip install gymnasium"),

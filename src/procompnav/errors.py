@@ -31,6 +31,7 @@ __all__ = [
     "ProCompNavError",
     "SimulatorError",
     "WorkerCrashed",
+    "WorkerSetupFailed",
     "require_package",
 ]
 
@@ -77,6 +78,14 @@ class EvaluationError(ProCompNavError):
 
 class WorkerCrashed(EvaluationError):
     """A worker process died (a crash or out of memory); re-running the command resumes."""
+
+
+class WorkerSetupFailed(EvaluationError):
+    """A worker could not build the dataset, models or simulator, so no episode can run.
+
+    The run stops at once: episodes recorded before are kept, nothing is recorded for the rest,
+    and re-running the command after the fix resumes where it stopped.
+    """
 
 
 def require_package(module: str, extra: str, purpose: str = "") -> object:

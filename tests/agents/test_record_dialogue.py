@@ -64,16 +64,18 @@ def test_dialogue_counts_only_valid_answers_and_never_turns_errors_into_yes():
             BackendTimeout("no reply after 3 retries"),
             Answer("maybe", None, 3),  # a yes/no reply without a value
             Answer("It is red.", None, 4),
+            Answer("", None, 0, error="cannot judge 'looks nice'", unanswerable=True),
         ]
     )
     d = Dialogue(user, Timer(), step=lambda: 7, progress=lambda e, p: events.append(e))
-    answers = [d.answer(_q()) for _ in range(4)] + [d.answer(_q("open"))]
+    answers = [d.answer(_q()) for _ in range(4)] + [d.answer(_q("open")), d.answer(_q())]
     assert d.nq == 2 and d.rl == 5
     assert [a.value for a in answers[:4]] == [True, None, None, None]
-    assert [e["error"] is None for e in d.entries] == [True, False, False, False, True]
+    assert [e["error"] is None for e in d.entries] == [True, False, False, False, True, False]
+    assert [e["unanswerable"] for e in d.entries] == [False] * 5 + [True]
     assert "BackendTimeout" in d.entries[2]["error"]
     assert all(e["step"] == 7 for e in d.entries) and d.entries[3]["tokens"] == 0
-    assert events.count("question") == 5 and events.count("answer") == 5
+    assert events.count("question") == 6 and events.count("answer") == 6
 
 
 def test_timed_proxy_adds_time_under_its_component():

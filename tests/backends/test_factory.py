@@ -147,6 +147,17 @@ def test_an_arbitrary_module_class_string_plugs_in():
         load_class("surely_not_a_module_xyz:Thing")
 
 
+def test_a_module_in_the_working_directory_is_found_as_by_python_scripts(tmp_path, monkeypatch):
+    # the procompnav console script does not put the working directory on sys.path
+    (tmp_path / "my_models_for_test.py").write_text("class MyNLI:\n    pass\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", str(tmp_path))])
+    assert load_class("my_models_for_test:MyNLI").__name__ == "MyNLI"
+    assert sys.path[-1] == str(tmp_path)  # appended: it never shadows an installed package
+    with pytest.raises(ConfigError, match="cannot import"):
+        load_class("not_here_either_xyz:Thing")
+
+
 def test_a_missing_extra_fails_with_the_pip_hint(monkeypatch):
     # None in sys.modules makes "import torch" fail as if it were not installed (restored afterwards)
     for mod in ("torch", "transformers", "sentence_transformers", "httpx"):

@@ -16,13 +16,13 @@ def run_fake(cfg):
 
     def _run(out, n=6, fail_ids=(), agent="procompnav", **kw):
         kw.setdefault("progress", False)
+        kw.setdefault("models_fn", fake_build_models)
         return evaluate(
             kw.pop("cfg", cfg),
             FakeDataset(n=n, fail_ids=tuple(fail_ids)),
             agent,
             out,
             episode_fn=fake_run_episode,
-            models_fn=fake_build_models,
             **kw,
         )
 

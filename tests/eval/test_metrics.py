@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from procompnav.eval.metrics import RunningMetrics, aggregate
+from procompnav.eval.metrics import RunningMetrics, aggregate, user_failed
 
 
 def _same(a: dict, b: dict) -> bool:
@@ -56,3 +56,13 @@ def test_running_metrics_are_exact_where_a_plain_float_sum_is_not():
 def test_a_nan_spl_is_nan_as_in_the_batch_aggregate():
     records = [{"success": True, "spl": 0.5}, {"success": False, "spl": math.nan}]
     assert math.isnan(RunningMetrics(records).metrics()["spl"]) and math.isnan(aggregate(records)["spl"])
+
+
+def test_user_failures_count_episodes_whose_user_failed_not_unanswerable_attributes():
+    failed = {"dialogue": [{"error": None}, {"error": "BackendTimeout: no reply", "unanswerable": False}]}
+    cannot_judge = {"dialogue": [{"error": "cannot judge 'looks nice'", "unanswerable": True}]}
+    fine = {"dialogue": [{"error": None, "unanswerable": False}]}
+    records = [failed, cannot_judge, fine, {"success": True}]
+    assert [user_failed(r) for r in records] == [True, False, False, False]
+    assert aggregate(records)["user_failures"] == 1
+    assert RunningMetrics(records).metrics() == aggregate(records)

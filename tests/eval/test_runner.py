@@ -4,8 +4,8 @@ import os
 import pytest
 
 from procompnav.cfg import override
-from procompnav.errors import ConfigError, EvaluationError
-from procompnav.eval.fakes import FakeDataset
+from procompnav.errors import ConfigError, EvaluationError, WorkerSetupFailed
+from procompnav.eval.fakes import FakeDataset, failing_build_models
 from procompnav.eval.records import RECORDS_FILE, read_records
 from procompnav.eval.runner import parse_shard, select_episodes
 from procompnav.eval.worker import episode_seed
@@ -83,6 +83,19 @@ def test_failing_episode_is_recorded_and_run_continues(tmp_path, run_fake):
     assert "injected failure" in bad[0]["error"] and "Traceback" in bad[0]["error"]
     assert bad[0]["termination"] == "error"
     assert json.loads((tmp_path / "summary.json").read_text())["errored_episodes"] == ["ep001"]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_worker_that_cannot_be_set_up_stops_the_run_and_records_nothing_new(tmp_path, run_fake, workers):
+    run_fake(tmp_path, n=2)
+    with pytest.raises(WorkerSetupFailed) as err:
+        run_fake(tmp_path, n=5, workers=workers, models_fn=failing_build_models)
+    message = str(err.value)
+    assert "DependencyNotInstalled" in message and 'pip install "procompnav[x]"' in message
+    assert "re-run the same command to resume" in message
+    assert sorted(r["episode_id"] for r in read_records(tmp_path)) == ["ep000", "ep001"]
+    s = run_fake(tmp_path, n=5, workers=workers)  # fixed: the three missing episodes run
+    assert s.ok and s.episodes == 5 and len(read_records(tmp_path)) == 5
 
 
 def test_retry_errors_reruns_only_errored(tmp_path, run_fake):

@@ -20,7 +20,8 @@ ProgressFn = Callable[[str, dict[str, Any]], None]
 class Dialogue:
     """Wraps a :class:`~procompnav.core.protocols.User`; implements the same ``answer`` method.
 
-    Each call is recorded as ``{step, kind, question, attribute, answer, value, tokens, error}``.
+    Each call is recorded as ``{step, kind, question, attribute, answer, value, tokens, error,
+    unanswerable}``.
     NQ counts valid answers only (a yes/no answer needs a parsed value); RL sums their tokens
     (paper Sec. 5.1). A user that fails (an :class:`Answer` with ``error``, or a raised
     :class:`~procompnav.errors.ProCompNavError`) is recorded with its message and never counted,
@@ -83,6 +84,9 @@ class Dialogue:
             "value": answer.value,
             "tokens": int(answer.tokens) if valid else 0,
             "error": answer.error,
+            # True: the user cannot judge this attribute (the agent asks another); False with an
+            # error: the user itself failed (timeout, garbage after its retries)
+            "unanswerable": bool(answer.error is not None and answer.unanswerable),
         }
         self.entries.append(entry)
         self._emit("answer", dict(entry))

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
+import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from typing import Any
@@ -95,6 +97,24 @@ def resolve(seam: str, name: str) -> str:
     return name if ":" in name else IMPLEMENTATIONS[seam][name]
 
 
+def _import_module(name: str) -> Any:
+    """``importlib.import_module``, then once more with the current directory on the path.
+
+    ``python -m`` and scripts put the working directory on ``sys.path``; the ``procompnav``
+    console script does not, so ``my_models:MyNLI`` next to the user would not be found. The
+    directory is appended (it never shadows an installed package).
+    """
+    try:
+        return importlib.import_module(name)
+    except ModuleNotFoundError as exc:
+        cwd = os.getcwd()
+        top = name.split(".")[0]
+        if exc.name != top or cwd in sys.path or "" in sys.path:
+            raise
+        sys.path.append(cwd)
+        return importlib.import_module(name)
+
+
 def load_class(path: str) -> type:
     """Import ``"package.module:Class"`` and return the class.
 
@@ -107,7 +127,7 @@ def load_class(path: str) -> type:
     if not module_name or not attr:
         raise ConfigError(f"{path!r} is not a class path; write it as 'package.module:ClassName'")
     try:
-        module = importlib.import_module(module_name)
+        module = _import_module(module_name)
     except DependencyNotInstalled:
         raise
     except ImportError as exc:

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from procompnav.errors import DependencyNotInstalled
 from procompnav.sim.types import Episode, Goal
 
-__all__ = ["FakeDataset", "FakeSimulator", "fake_build_models", "fake_run_episode"]
+__all__ = ["FakeDataset", "FakeSimulator", "failing_build_models", "fake_build_models", "fake_run_episode"]
 
 SPLITS = ("val_seen", "val_seen_synonyms", "val_unseen")
 
@@ -83,6 +84,13 @@ class FakeDataset:
 def fake_build_models(cfg: Any) -> dict[str, Any]:
     """No models are needed by :func:`fake_run_episode`."""
     return {}
+
+
+def failing_build_models(cfg: Any) -> dict[str, Any]:
+    """Fails as a missing optional package would (a worker that cannot be set up)."""
+    raise DependencyNotInstalled(
+        'fake model needs the optional package "nothing"; pip install "procompnav[x]"'
+    )
 
 
 def fake_run_episode(

@@ -20,7 +20,7 @@ from typing import Any
 
 from procompnav.core import metrics as cm
 
-__all__ = ["Metrics", "RunningMetrics", "aggregate", "termination_histogram"]
+__all__ = ["Metrics", "RunningMetrics", "aggregate", "termination_histogram", "user_failed"]
 
 Metrics = dict[str, float]
 
@@ -31,11 +31,22 @@ def _num(value: Any, default: float = 0.0) -> float:
     return float(value)
 
 
+def user_failed(record: dict[str, Any]) -> bool:
+    """Whether the user failed on some question of the episode (timeout or garbage after retries).
+
+    Such an episode is not an error (the agent goes on, with a forced choice if RCJ needed that
+    answer), but a run with many of them measures a broken user server, not the method.
+    An attribute the user cannot judge (``unanswerable``) is not a failure.
+    """
+    return any(e.get("error") and not e.get("unanswerable") for e in record.get("dialogue") or ())
+
+
 def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:
     """SR, SPL, NQ, RL, distractor SR and counts of a set of records (via :mod:`procompnav.core.metrics`).
 
     Returns:
-        ``{"sr", "spl", "nq", "nq_all", "rl", "distractor_sr", "steps", "episodes", "errors"}``;
+        ``{"sr", "spl", "nq", "nq_all", "rl", "distractor_sr", "steps", "episodes", "errors",
+        "user_failures"}`` (episodes with a failed user answer, :func:`user_failed`);
         rates are fractions in [0, 1]; a mean over nothing is NaN (e.g. NQ when no episode asked
         a question), never a silent 0.
 
@@ -59,6 +70,7 @@ def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:
         "steps": (math.fsum(_num(r.get("steps")) for r in recs) / n) if n else math.nan,
         "episodes": n,
         "errors": sum(1 for r in recs if r.get("error")),
+        "user_failures": sum(1 for r in recs if user_failed(r)),
     }
 
 
@@ -107,6 +119,7 @@ class RunningMetrics:
         self.distractor_successes = 0
         self.steps_sum = _ExactSum()
         self.errors = 0
+        self.user_failures = 0
         for r in records:
             self.add(r)
 
@@ -124,6 +137,7 @@ class RunningMetrics:
         self.distractor_successes += bool(record.get("distractor_success"))
         self.steps_sum.add(_num(record.get("steps")))
         self.errors += bool(record.get("error"))
+        self.user_failures += user_failed(record)
 
     def metrics(self) -> Metrics:
         """The same dict as :func:`aggregate` of every record added so far."""
@@ -142,6 +156,7 @@ class RunningMetrics:
             "steps": mean(self.steps_sum, n),
             "episodes": n,
             "errors": self.errors,
+            "user_failures": self.user_failures,
         }
 
 

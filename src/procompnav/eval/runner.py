@@ -226,7 +226,9 @@ def evaluate(
 
     Raises:
         ConfigError: bad arguments. EvaluationError: config mismatch on resume, a locked run dir,
-        a worker process that died. DatasetError: the dataset cannot be loaded.
+        a worker process that died. WorkerSetupFailed: a worker could not build its models or
+        simulator (nothing is recorded for the episodes not run). DatasetError: the dataset
+        cannot be loaded.
     """
     started = time.perf_counter()
     if backend not in ("local", "ray"):
@@ -323,9 +325,11 @@ def _consume(
                 logger.warning("episode %s failed: %s", rec["episode_id"], str(rec["error"]).splitlines()[0])
             if show:
                 m = running.metrics()
-                bar.set_postfix(
-                    SR=f"{100 * m['sr']:.1f}", NQ=f"{m['nq']:.2f}", RL=f"{m['rl']:.1f}", err=m["errors"]
-                )
+                postfix = {"SR": f"{100 * m['sr']:.1f}", "NQ": f"{m['nq']:.2f}", "RL": f"{m['rl']:.1f}"}
+                postfix["err"] = str(m["errors"])
+                if m["user_failures"]:
+                    postfix["user_failed"] = str(m["user_failures"])
+                bar.set_postfix(postfix)
             bar.update(1)
     return running.metrics()
 

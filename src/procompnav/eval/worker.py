@@ -1,13 +1,17 @@
 """What one evaluation worker does: build models and a simulator once, then run episodes to records.
 
 Shared by the local process pool and the Ray back-end. A worker never raises for an episode: any
-exception (in the agent, a model, the simulator, or while setting the worker up) becomes an error
-record with its traceback, so the run continues and the failure is visible in ``episodes.jsonl``.
+exception in the agent, a model or the simulator becomes an error record with its traceback, so
+the run continues and the failure is visible in ``episodes.jsonl``. A worker that cannot be set up
+(a missing extra, weights not downloaded, a ``module:Class`` that does not import) raises
+:class:`~procompnav.errors.WorkerSetupFailed` instead: every episode would fail alike, so the run
+stops with that message and records nothing for the episodes it did not run.
 """
 
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import platform
 import resource
@@ -18,6 +22,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from procompnav.errors import WorkerSetupFailed
+
 __all__ = [
     "WORKER_ENV",
     "WorkerSpec",
@@ -27,6 +33,8 @@ __all__ = [
     "init_worker",
     "run_task",
 ]
+
+logger = logging.getLogger(__name__)
 
 # One thread per worker for llvmpipe (Mesa's CPU rasteriser) and OpenMP/BLAS: K workers on K cores
 # beat K workers fighting over K x threads (renderer-study).
@@ -162,8 +170,9 @@ def _setup(spec: WorkerSpec) -> None:
 
             _STATE.models = build_models(spec.cfg)
         _STATE.simulator = make_simulator(dataset, spec.cfg)
-    except Exception as exc:  # recorded on every episode of this worker; the run goes on
-        _STATE.error = f"worker setup failed: {type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+    except Exception as exc:  # every episode would fail alike: run_task stops the run instead
+        logger.debug("worker setup failed", exc_info=True)
+        _STATE.error = f"{type(exc).__name__}: {exc}"
 
 
 def max_rss_mb() -> float:
@@ -235,6 +244,9 @@ def run_task(episode: Any, seed: int) -> dict[str, Any]:
     The record is the agent's ``EpisodeRecord.to_dict()`` plus ``episode_info`` and ``runtime``
     (pid, host, wall seconds, peak RSS) — ``runtime`` and ``timings`` are the only fields that vary
     between identical runs.
+
+    Raises:
+        WorkerSetupFailed: this worker could not build its dataset, models or simulator.
     """
     spec = _STATE.spec
     assert spec is not None, "init_worker must be called before run_task"
@@ -243,7 +255,10 @@ def run_task(episode: Any, seed: int) -> dict[str, Any]:
     start = time.perf_counter()
     cpu0 = _cpu_seconds()
     if _STATE.error is not None:
-        record = error_record(episode, spec.agent, seed, _STATE.error)
+        raise WorkerSetupFailed(
+            f"worker setup failed ({platform.node()}, pid {os.getpid()}): {_STATE.error}\n"
+            "Episodes recorded before are kept; fix this and re-run the same command to resume."
+        )
     else:
         try:
             fn: Callable[..., Any]

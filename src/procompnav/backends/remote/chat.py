@@ -155,7 +155,7 @@ class ChatClient:
         sleep: Callable[[float], None] = time.sleep,
         environ: Mapping[str, str] | None = None,
     ) -> None:
-        httpx: Any = require_package("httpx", "models", "the OpenAI-compatible model client")
+        httpx: Any = require_package("httpx", "llm", "the OpenAI-compatible model client")
         self.config = config
         self._httpx = httpx
         env = os.environ if environ is None else environ
