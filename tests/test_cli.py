@@ -27,9 +27,12 @@ def test_config_show_resolves_preset_and_overrides(capsys):
     assert data["rcj"]["tau"] == 0.7 and data["agent"]["name"] == "procompnav"
 
 
-def test_config_presets(capsys):
+def test_config_presets_lists_each_with_what_it_sets(capsys):
     assert main(["config", "presets"]) == 0
-    assert "paper" in capsys.readouterr().out.split()
+    rows = dict(line.split(None, 1) for line in capsys.readouterr().out.splitlines())
+    assert rows["tau_0.7"] == "App. G: refinement threshold tau = 0.7."  # not cut at "App."
+    assert rows["paper"].startswith("The paper's default configuration (ProCompNav, Sec. 5.1")
+    assert all(text.strip() for text in rows.values())
 
 
 @pytest.mark.parametrize(

@@ -311,15 +311,17 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
-    from procompnav.config import available_presets
+    from procompnav.config import available_presets, preset_summary
 
     if args.config_command == "show":
         import yaml
 
         print(yaml.safe_dump(_config(args).to_dict(), sort_keys=False).rstrip())
     elif args.config_command == "presets":
-        for name in available_presets():
-            print(name)
+        names = available_presets()
+        width = max(len(n) for n in names)
+        for name in names:
+            print(f"{name:<{width}}  {preset_summary(name)}")
     else:
         print("usage: procompnav config {show,presets} ...", file=sys.stderr)
         return 2

@@ -6,6 +6,7 @@ then apply ``--set section.field=value`` overrides. It is saved with every evalu
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -22,7 +23,7 @@ from procompnav.perception.config import PoolConfig
 from procompnav.sim.prochouse.config import ProcHouseConfig
 from procompnav.users.config import UserConfig
 
-__all__ = ["Config", "available_presets", "load_config"]
+__all__ = ["Config", "available_presets", "load_config", "preset_summary"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,19 @@ def _preset_dir() -> Path:
 def available_presets() -> list[str]:
     """Names of the shipped presets (the paper's defaults and each ablation)."""
     return sorted(p.stem for p in _preset_dir().glob("*.yaml"))
+
+
+def preset_summary(name: str) -> str:
+    """The first sentence of a shipped preset's leading comment (what it sets and where the paper says so)."""
+    lines = []
+    for line in (_preset_dir() / f"{name}.yaml").read_text(encoding="utf-8").splitlines():
+        if not line.startswith("#"):
+            break
+        lines.append(line.lstrip("#").strip())
+    text = " ".join(lines)
+    # a sentence ends at ". " unless the dot closes an abbreviation (App. G, Sec. 5.1, Fig. 4)
+    end = re.search(r"(?<!\bApp)(?<!\bSec)(?<!\bFig)(?<!\be\.g)(?<!\bi\.e)\.\s", text)
+    return text if end is None else text[: end.start() + 1]
 
 
 def load_config(preset: str | Path | None = None, overrides: list[str] | None = None) -> Config:
