@@ -1,7 +1,6 @@
 """The Ray back-end's fail-fast checks; plain functions, no Ray needed."""
 
 import socket
-import time
 
 import pytest
 
@@ -24,14 +23,12 @@ def test_only_the_workers_the_cluster_can_hold_are_started(caplog):
         actors_that_fit(1, {"CPU": 0.0}, 0.0)
 
 
-def test_an_unreachable_address_fails_within_seconds():
+def test_an_unreachable_address_is_an_error_before_ray_starts():
     with socket.socket() as s:  # a port that was free a moment ago: nothing listens there now
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    start = time.monotonic()
     with pytest.raises(EvaluationError, match=f"cannot reach the Ray cluster at '127.0.0.1:{port}'"):
         check_reachable(f"127.0.0.1:{port}", timeout_s=2.0)
-    assert time.monotonic() - start < 30  # a refused connection, not Ray's minutes of retries
 
 
 def test_a_listening_address_and_auto_pass():

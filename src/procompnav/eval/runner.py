@@ -325,8 +325,12 @@ def _consume(
                 logger.warning("episode %s failed: %s", rec["episode_id"], str(rec["error"]).splitlines()[0])
             if show:
                 m = running.metrics()
-                postfix = {"SR": f"{100 * m['sr']:.1f}", "NQ": f"{m['nq']:.2f}", "RL": f"{m['rl']:.1f}"}
-                postfix["err"] = str(m["errors"])
+                postfix = {
+                    "SR": f"{100 * m['sr']:.1f}",
+                    "NQ": f"{m['nq']:.2f}",
+                    "RL": f"{m['rl']:.1f}",
+                    "err": str(m["errors"]),
+                }
                 if m["user_failures"]:
                     postfix["user_failed"] = str(m["user_failures"])
                 bar.set_postfix(postfix)

@@ -11,7 +11,6 @@ stops with that message and records nothing for the episodes it did not run.
 from __future__ import annotations
 
 import hashlib
-import logging
 import os
 import platform
 import resource
@@ -22,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from procompnav.errors import WorkerSetupFailed
+from procompnav.errors import ProCompNavError, WorkerSetupFailed
 
 __all__ = [
     "WORKER_ENV",
@@ -33,8 +32,6 @@ __all__ = [
     "init_worker",
     "run_task",
 ]
-
-logger = logging.getLogger(__name__)
 
 # One thread per worker for llvmpipe (Mesa's CPU rasteriser) and OpenMP/BLAS: K workers on K cores
 # beat K workers fighting over K x threads (renderer-study).
@@ -171,8 +168,9 @@ def _setup(spec: WorkerSpec) -> None:
             _STATE.models = build_models(spec.cfg)
         _STATE.simulator = make_simulator(dataset, spec.cfg)
     except Exception as exc:  # every episode would fail alike: run_task stops the run instead
-        logger.debug("worker setup failed", exc_info=True)
         _STATE.error = f"{type(exc).__name__}: {exc}"
+        if not isinstance(exc, ProCompNavError):  # not a typed, actionable error: keep where it was
+            _STATE.error += f"\n{traceback.format_exc()}"
 
 
 def max_rss_mb() -> float:
@@ -252,27 +250,26 @@ def run_task(episode: Any, seed: int) -> dict[str, Any]:
     assert spec is not None, "init_worker must be called before run_task"
     if not _STATE.ready:
         _setup(spec)
-    start = time.perf_counter()
-    cpu0 = _cpu_seconds()
     if _STATE.error is not None:
         raise WorkerSetupFailed(
             f"worker setup failed ({platform.node()}, pid {os.getpid()}): {_STATE.error}\n"
             "Episodes recorded before are kept; fix this and re-run the same command to resume."
         )
-    else:
-        try:
-            fn: Callable[..., Any]
-            if spec.episode_fn is not None:
-                fn = spec.episode_fn
-            else:
-                from procompnav.agents.episode import run_episode as fn
-            kwargs: dict[str, Any] = {"seed": seed}
-            if spec.user is not None:
-                kwargs["user"] = spec.user
-            record = _to_dict(fn(spec.cfg, episode, _STATE.simulator, _STATE.models, **kwargs))
-        except Exception as exc:
-            msg = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
-            record = error_record(episode, spec.agent, seed, msg)
+    start = time.perf_counter()
+    cpu0 = _cpu_seconds()
+    try:
+        fn: Callable[..., Any]
+        if spec.episode_fn is not None:
+            fn = spec.episode_fn
+        else:
+            from procompnav.agents.episode import run_episode as fn
+        kwargs: dict[str, Any] = {"seed": seed}
+        if spec.user is not None:
+            kwargs["user"] = spec.user
+        record = _to_dict(fn(spec.cfg, episode, _STATE.simulator, _STATE.models, **kwargs))
+    except Exception as exc:
+        msg = f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"
+        record = error_record(episode, spec.agent, seed, msg)
     # The runner's identity for resume, whatever the agent wrote.
     record["episode_id"] = str(episode.episode_id)
     record["agent"] = spec.agent
