@@ -8,6 +8,7 @@ change, each into its own run directory, then::
 Exit 0 when every episode's record is equal (ignoring ``timings``, ``runtime`` and any other field
 named with ``--ignore``), 1 with the first differing fields of each episode otherwise, 2 on a usage
 error. Records are matched by (episode_id, agent, seed), so worker count and order do not matter.
+``--subset`` accepts an AFTER run of only some of BEFORE's episodes (e.g. the first 20 of 100).
 """
 
 from __future__ import annotations
@@ -73,10 +74,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("before", type=Path)
     parser.add_argument("after", type=Path)
     parser.add_argument("--ignore", action="append", default=[], help="another field name to ignore")
+    parser.add_argument(
+        "--subset",
+        action="store_true",
+        help="AFTER may hold fewer episodes than BEFORE (a quick check on the first N of a long run)",
+    )
     args = parser.parse_args(argv)
     ignore = set(VOLATILE) | set(args.ignore)
     before, after = read_records(args.before), read_records(args.after)
-    missing = sorted(set(before) ^ set(after))
+    missing = sorted((set(after) - set(before)) if args.subset else (set(before) ^ set(after)))
     bad = 0
     for key in missing:
         print(f"{key}: only in {'before' if key in before else 'after'}")
