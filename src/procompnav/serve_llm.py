@@ -39,6 +39,12 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--n-ctx", type=int, default=1024, help="context length in tokens (default 1024)")
     p.add_argument("--threads", type=int, default=0, help="generation threads (default: half the cores)")
+    p.add_argument(
+        "--no-logprobs",
+        action="store_true",
+        help="load without all logits: prompts are read faster, but the yes/no roles (verifier, users) "
+        "need logprobs and get an error; for models.proposer=llm / models.reasoner=llm alone",
+    )
     p.add_argument("--python", default="", help="interpreter with llama_cpp installed (default: this one)")
     p.add_argument("--log", default=None, help="file for the server's output (default: a temp file)")
     p.add_argument("--max-tokens", type=int, default=None, help="generation cap to suggest (default 256)")
@@ -68,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         chat_format=args.chat_format,
         n_ctx=args.n_ctx,
         n_threads=args.threads,
+        logits_all=not args.no_logprobs,
         python=args.python,
         startup_timeout_s=args.startup_timeout,
     )

@@ -40,6 +40,8 @@ def test_command_names_gemmas_chat_format_and_all_logits():
         "--n_threads": "2",
     }
     assert "--n_threads" not in server_command(LlamaServerConfig(model_path="/m.gguf", port=1))
+    no_logits = server_command(LlamaServerConfig(model_path="/m.gguf", port=1, logits_all=False))
+    assert dict(zip(no_logits[3::2], no_logits[4::2]))["--logits_all"] == "false"
 
 
 def test_only_loopback_hosts_are_served():

@@ -82,6 +82,11 @@ class LlamaServerConfig:
             kept, llama-cpp-python holds and log-softmaxes ``n_ctx`` x 262144 (Gemma's vocabulary)
             floats on each logprobs request, so a longer context costs memory and time.
         n_threads: generation threads; 0 = llama-cpp-python's default (half the cores).
+        logits_all: keep every position's scores, which first-token logprobs need (the yes/no
+            roles: TextNav verifier, category check, users). Off, prompts are read several
+            times faster (only the last position's scores are computed) and a request that asks
+            for logprobs is refused by the server (an HTTP 500, a ``BackendError``): for the
+            attribute proposer and the AIUTA reasoner alone, which ask for none.
         python: interpreter that has ``llama_cpp`` installed; empty = this one.
         startup_timeout_s: how long to wait for the server to answer before giving up.
     """
@@ -93,6 +98,7 @@ class LlamaServerConfig:
     chat_format: str = "gemma"
     n_ctx: int = 1024
     n_threads: int = 0
+    logits_all: bool = True
     python: str = ""
     startup_timeout_s: float = 180.0
 
@@ -186,7 +192,8 @@ def server_command(cfg: LlamaServerConfig, python: str | None = None) -> list[st
         "--chat_format",
         cfg.chat_format,
         "--logits_all",
-        "true",  # first-token logprobs (yes/no decisions) need every position's logits
+        # first-token logprobs (yes/no decisions) need every position's logits
+        "true" if cfg.logits_all else "false",
         "--n_ctx",
         str(cfg.n_ctx),
     ]
