@@ -47,7 +47,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--python", default="", help="interpreter with llama_cpp installed (default: this one)")
     p.add_argument("--log", default=None, help="file for the server's output (default: a temp file)")
-    p.add_argument("--max-tokens", type=int, default=None, help="generation cap to suggest (default 256)")
+    p.add_argument("--max-tokens", type=int, default=None, help="generation cap to suggest (default 64)")
     p.add_argument("--startup-timeout", type=float, default=180.0, help="seconds to wait for the server")
     return p
 

@@ -118,3 +118,15 @@ def test_serve_llm_without_llama_cpp_says_how_to_install(capsys, tmp_path):
     model.write_bytes(b"GGUF")
     code = main(["serve-llm", "--model", str(model), "--python", str(tmp_path / "no-such-python")])
     assert code == 2 and 'pip install "procompnav[local-llm]"' in capsys.readouterr().err
+
+
+def test_serve_llm_no_logprobs_starts_the_server_without_all_logits(capsys, tmp_path):
+    python, model = _fake_python(
+        tmp_path, 'print("logits_all=" + args["--logits_all"], flush=True)\nsys.exit(3)\n'
+    )
+    code = main(["serve-llm", "--model", model, "--python", python, "--no-logprobs"])
+    captured = capsys.readouterr()
+    assert code != 0 and "logits_all=false" in captured.out + captured.err
+    code = main(["serve-llm", "--model", model, "--python", python])
+    captured = capsys.readouterr()
+    assert code != 0 and "logits_all=true" in captured.out + captured.err
