@@ -1,4 +1,4 @@
-"""pyproject.toml builds without setuptools deprecation warnings (issue 11.8)."""
+"""Packaging: pyproject.toml builds without setuptools deprecation warnings (issue 11.8); the local-llm build flags and CI (issue 17)."""
 
 import re
 from pathlib import Path
@@ -20,3 +20,22 @@ def test_license_is_an_spdx_string_and_setuptools_is_new_enough_to_read_it():
     assert version is not None and int(version.group(1)) >= 77
     # PEP 639: a license expression excludes the deprecated license classifiers
     assert not any(c.startswith("License ::") for c in data["project"].get("classifiers", []))
+
+
+def test_the_local_llm_build_flags_keep_avx512_out_and_common_off_and_ci_requires_the_build():
+    root = PYPROJECT.parent
+    setup = (root / "scripts" / "setup").read_text()
+    flags = re.search(r'LLAMA_CMAKE_ARGS="([^"]*)"', setup, re.S)
+    assert flags is not None
+    args = dict(a.removeprefix("-D").split("=", 1) for a in flags.group(1).replace("\\\n", " ").split())
+    # a -march=native build with AVX-512/AMX crashed on its first generation (issue 17)
+    assert args["GGML_NATIVE"] == "OFF" and args["GGML_AVX2"] == "ON"
+    assert args["GGML_AVX512"] == args["GGML_AMX_TILE"] == args["GGML_AMX_INT8"] == "OFF"
+    for target in ("LLAVA_BUILD", "LLAMA_BUILD_EXAMPLES", "LLAMA_BUILD_TESTS", "LLAMA_BUILD_TOOLS"):
+        assert args[target] == "OFF", target
+    include = args["CMAKE_PROJECT_llama.cpp_INCLUDE"].replace("$PWD", str(root))
+    assert "set(LLAMA_BUILD_COMMON OFF)" in Path(include).read_text()
+    assert "PIP_NO_CACHE_DIR=1" in setup
+    ci = (root / ".ci" / "run").read_text()
+    assert "PROCOMPNAV_REQUIRE_LLM=1" in ci
+    assert ci.index("scripts/setup local-llm") < ci.index("scripts/test")
