@@ -44,6 +44,7 @@ LAYER = {
     "core": 0,
     "cfg": 0,
     "errors": 0,
+    "plugins": 0,
     "sim": 1,
     "backends": 2,
     "users": 2,

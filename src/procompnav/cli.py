@@ -38,11 +38,34 @@ from pathlib import Path
 from typing import Any
 
 import procompnav
-from procompnav.errors import ProCompNavError, WorkerCrashed
+from procompnav import plugins
+from procompnav.errors import ProCompNavError, UnknownPlugin, WorkerCrashed
 
 __all__ = ["build_parser", "main"]
 
-AGENTS = ("procompnav", "aiuta", "pooled", "first-detection")
+
+def _plugin_flag(table: str, exclude: tuple[str, ...] = ()) -> tuple[Any, str]:
+    """An argparse ``type`` taking a name of the plug-in ``table`` or a ``package.module:Name``, and its help.
+
+    The names come from :mod:`procompnav.plugins` (the same tables the components are built
+    from); ``exclude`` leaves out names this command cannot run (e.g. a human user in ``eval``).
+    """
+    names = [n for n in plugins.choices(table) if n not in exclude]
+
+    def parse(value: str) -> str:
+        if value in exclude:
+            raise argparse.ArgumentTypeError(
+                f"{table} {value!r} cannot be used with this command; choose one of {names} "
+                "or write 'package.module:Name'"
+            )
+        try:
+            plugins.check(table, value)
+        except UnknownPlugin as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from exc
+        return value
+
+    parse.__name__ = table  # argparse names the type in its error message
+    return parse, f"{' | '.join(names)} | package.module:Name"
 
 
 def _add_config_args(p: argparse.ArgumentParser) -> None:
@@ -81,11 +104,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="One ProCompNav episode on ProcHouse, end to end: the dialogue printed live; "
         "target.png, map.png, episode.gif, record.json and collages/ written to --out.",
     )
+    user_type, user_names = _plugin_flag("user", exclude=("llm",))
     p.add_argument(
         "--user",
         default="oracle",
-        choices=("oracle", "human", "vlm"),
-        help="who answers the questions (default: oracle, the ground truth; human: you)",
+        type=user_type,
+        metavar="USER",
+        help=f"who answers the questions: {user_names} (default: oracle, the ground truth; human: you)",
     )
     p.add_argument("--seed", type=int, default=0, help="picks and seeds the episode (default: 0)")
     p.add_argument("--episode", default=None, help="episode id to play instead of the seed's")
@@ -109,16 +134,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
 
     p = sub.add_parser("eval", help="evaluate an agent on a dataset into a resumable run directory")
-    p.add_argument("--agent", required=True, choices=AGENTS)
-    p.add_argument("--dataset", required=True, help="prochouse:SPLIT | coin:SPLIT | textnav:val | DIR")
+    agent_type, agent_names = _plugin_flag("agent")
+    p.add_argument("--agent", required=True, type=agent_type, metavar="AGENT", help=agent_names)
+    p.add_argument(
+        "--dataset",
+        required=True,
+        help="prochouse:SPLIT | coin:SPLIT | textnav:val | DIR | package.module:loader:REST",
+    )
     p.add_argument("--episodes", type=int, default=0, help="first N episodes (0: all)")
     p.add_argument("--seed", type=int, default=0, help="run seed; episode seeds derive from it")
     p.add_argument("--workers", type=int, default=None, help="parallel workers (default: eval.workers, 1)")
+    user_type, user_names = _plugin_flag("user", exclude=("human",))
     p.add_argument(
         "--user",
         default=None,
-        choices=("oracle", "vlm", "llm"),
-        help="user simulator kind (llm: a text LLM reading the target's description)",
+        type=user_type,
+        metavar="USER",
+        help=f"user simulator kind: {user_names} (llm: a text LLM reading the target's description)",
     )
     p.add_argument("--backend", default=None, choices=("local", "ray"), help="default: eval.backend (local)")
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local Ray instance)")
@@ -247,7 +279,10 @@ def _add_benchmark_parser(sub: Any) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="run seed of every cell")
     p.add_argument("--workers", type=int, default=1, help="parallel workers per cell")
-    p.add_argument("--user", default=None, choices=("oracle", "vlm", "llm"), help="user simulator kind")
+    user_type, user_names = _plugin_flag("user", exclude=("human",))
+    p.add_argument(
+        "--user", default=None, type=user_type, metavar="USER", help=f"user simulator kind: {user_names}"
+    )
     p.add_argument("--backend", default="local", choices=("local", "ray"))
     p.add_argument("--ray-address", default=None, help="Ray cluster address")
     p.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")

@@ -8,6 +8,8 @@ fix it. ``assert`` is kept for internal invariants only.
 
     ProCompNavError
     ├── ConfigError                 a config value or preset is invalid
+    │   ├── UnknownPlugin           ... a name no plug-in table (procompnav.plugins) holds
+    │   └── PluginImportError       ... a plug-in's "module:Name" does not import
     ├── DependencyNotInstalled      an optional extra is missing (message holds the pip command)
     ├── DatasetError                an episode or scene file is missing, malformed or truncated
     ├── BackendError                a model back-end failed
@@ -28,8 +30,10 @@ __all__ = [
     "DependencyNotInstalled",
     "EvaluationError",
     "MalformedResponse",
+    "PluginImportError",
     "ProCompNavError",
     "SimulatorError",
+    "UnknownPlugin",
     "WorkerCrashed",
     "WorkerSetupFailed",
     "require_package",
@@ -42,6 +46,41 @@ class ProCompNavError(Exception):
 
 class ConfigError(ProCompNavError, ValueError):
     """A configuration value is invalid; the message names the field and the allowed values."""
+
+
+class UnknownPlugin(ConfigError):
+    """A name is in no plug-in table and is not a ``"package.module:Name"`` path.
+
+    Attributes:
+        table: the table asked (``"agent"``, ``"user"``, ``"dataset kind"``, ``"models.detector"``, ...).
+        name: the name given.
+        known: the table's names.
+    """
+
+    def __init__(
+        self, table: str, name: object, known: list[str], malformed: bool = False, field: str = ""
+    ) -> None:
+        self.table, self.name, self.known = table, name, list(known)
+        if malformed:
+            message = f"{table} {name!r} is not a class path; write it as 'package.module:Name'"
+        else:
+            message = f"unknown {table} {name!r}; choose one of {self.known} or write 'package.module:Name'"
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class PluginImportError(ConfigError):
+    """A plug-in's ``"package.module:Name"`` names a module that does not import, or no such attribute.
+
+    Attributes:
+        table: the table the path was given for.
+        path: the ``"module:Name"`` path.
+    """
+
+    def __init__(self, table: str, path: str, reason: str) -> None:
+        self.table, self.path = table, path
+        super().__init__(
+            f"{table} {path!r}: {reason} (is the module on PYTHONPATH or in the working directory?)"
+        )
 
 
 class DependencyNotInstalled(ProCompNavError, ImportError):

@@ -33,7 +33,7 @@ from procompnav.backends.protocols import (
     TextGoalVerifier,
 )
 from procompnav.cfg import from_dict, override, to_dict
-from procompnav.errors import ConfigError, DependencyNotInstalled
+from procompnav.errors import ConfigError, DependencyNotInstalled, UnknownPlugin
 from procompnav.sim.scenegraph import SceneGraph
 
 
@@ -132,7 +132,7 @@ def test_unknown_names_are_rejected_with_the_allowed_list():
         ModelsConfig(text_embedder="bert")
     with pytest.raises(ConfigError, match="class path"):
         ModelsConfig(proposer="my module:Thing")
-    with pytest.raises(ConfigError, match="seams"):
+    with pytest.raises(UnknownPlugin, match="unknown model seam 'tokenizer'; choose one of .'detector'"):
         resolve("tokenizer", "offline")
     with pytest.raises(ConfigError):
         ModelsConfig(noise=from_dict(type(ModelsConfig().noise), {"caption_omit_rate": 1.5}))

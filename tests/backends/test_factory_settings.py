@@ -21,8 +21,8 @@ class RecordingScorer:
 def recording_scorer(monkeypatch):
     real = factory.load_class
 
-    def load(path):
-        return RecordingScorer if path.endswith("hf.value:ITMValueScorer") else real(path)
+    def load(path, *seam):
+        return RecordingScorer if path.endswith("hf.value:ITMValueScorer") else real(path, *seam)
 
     monkeypatch.setattr(factory, "load_class", load)
 

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from procompnav.errors import DatasetError
-from procompnav.sim import datasets
-from procompnav.sim.datasets import dataset_stats, generate_dataset, load_dataset, register_dataset_kind
+from procompnav.errors import DatasetError, PluginImportError, UnknownPlugin
+from procompnav.sim.datasets import dataset_stats, generate_dataset, load_dataset
 from procompnav.sim.prochouse.config import HouseConfig, ProcHouseConfig
 
 CFG = ProcHouseConfig(
@@ -51,22 +50,26 @@ def test_generate_dataset_directory_and_stats(tmp_path):
 def test_bad_specs():
     with pytest.raises(DatasetError, match="unknown ProcHouse split"):
         load_dataset("prochouse:train")
-    with pytest.raises(DatasetError, match="unknown dataset kind"):
+    with pytest.raises(
+        UnknownPlugin, match=r"unknown dataset kind 'gibson'; choose one of \['prochouse', 'coin'"
+    ):
         load_dataset("gibson:val")
+    with pytest.raises(PluginImportError, match="cannot import module 'surely_not_a_module_xyz'"):
+        load_dataset("surely_not_a_module_xyz:load:val")
     with pytest.raises(DatasetError, match="episodes-dir"):
         load_dataset("coin:val_seen")
     with pytest.raises(DatasetError, match="n and seed"):
         load_dataset("prochouse:val_seen?n=many")
 
 
-def test_register_dataset_kind(monkeypatch):
-    monkeypatch.setattr(datasets, "_LOADERS", dict(datasets._LOADERS))
-    seen = {}
-
-    def loader(rest, episodes_dir, cache_dir):
-        seen.update(rest=rest, episodes_dir=episodes_dir)
-        return datasets.Dataset("x", [])
-
-    register_dataset_kind("coin", loader)
-    assert load_dataset("coin:val_seen", episodes_dir="/data/coin").name == "x"
-    assert seen == {"rest": "val_seen", "episodes_dir": __import__("pathlib").Path("/data/coin")}
+def test_a_dataset_kind_of_ones_own_is_a_module_loader_path(tmp_path, monkeypatch):
+    # "package.module:loader:<rest>": the loader is imported on use; nothing is registered
+    (tmp_path / "my_kind_for_test.py").write_text(
+        "from procompnav.sim.datasets import Dataset\n"
+        "def load(rest, *, episodes_dir, cache_dir, config):\n"
+        "    return Dataset(f'mine:{rest}', [], info={'dir': str(episodes_dir), 'config': config})\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    ds = load_dataset("my_kind_for_test:load:val?n=3", episodes_dir="/data/x", config="sim-section")
+    assert ds.name == "mine:val?n=3" and ds.info == {"dir": "/data/x", "config": "sim-section"}
+    assert ds.simulator == "prochouse"

@@ -93,15 +93,14 @@ def test_habitat_simulator_gets_the_sim_habitat_section(coin_files, monkeypatch)
             built.append((config, scenes_dir))
 
     monkeypatch.setattr(adapter, "HabitatSimulator", Recorder)
-    monkeypatch.setattr(datasets, "_LOADERS", dict(datasets._LOADERS))  # keep the registry clean
     root, scenes = coin_files
     ds = datasets.load_dataset("coin:val_seen", episodes_dir=root, cache_dir=scenes)
+    assert ds.simulator == "habitat"  # plugins.SIMULATORS, resolved when the simulator is built
     cfg = load_config("paper", ["sim.habitat.hfov_deg=79", "sim.habitat.success_distance=0.25"])
-    ds.make_simulator(cfg.sim)  # what the eval worker passes
-    ds.make_simulator(cfg)  # the top-level config is accepted too
+    ds.make_simulator(cfg.sim)  # what the eval worker passes: the sim section
     ds.make_simulator(None)
-    assert [c.hfov_deg for c, _ in built] == [79.0, 79.0, 30.0]
-    assert built[0][0].success_distance == 0.25 and built[2][0] == HabitatConfig()
+    assert [c.hfov_deg for c, _ in built] == [79.0, 30.0]
+    assert built[0][0].success_distance == 0.25 and built[1][0] == HabitatConfig()
     assert all(s == scenes for _, s in built)
 
 

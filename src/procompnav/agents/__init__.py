@@ -1,53 +1,40 @@
 """Agents: ProCompNav and the paper's baselines on one perception and navigation machinery.
 
-``AGENTS`` maps the names of ``agent.name`` to their classes; :func:`make_agent` builds one.
+``AGENTS`` maps the built-in names of ``agent.name`` to their classes; :func:`make_agent` builds
+one by name or ``"package.module:Class"`` through the plug-in table :data:`procompnav.plugins.AGENTS`.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from procompnav import plugins
 from procompnav.agents.config import AGENT_NAMES, AgentConfig
-from procompnav.errors import ConfigError
 
 if TYPE_CHECKING:
     from procompnav.agents.base import Agent
+    from procompnav.config import Config
 
 __all__ = ["AGENTS", "AgentConfig", "make_agent"]
 
 
-def _registry() -> dict[str, type[Agent]]:
-    from procompnav.agents.aiuta import AiutaAgent
-    from procompnav.agents.first_detection import FirstDetectionAgent
-    from procompnav.agents.pooled import PooledMatchingAgent
-    from procompnav.agents.procompnav import ProCompNavAgent
-
-    return {
-        ProCompNavAgent.name: ProCompNavAgent,
-        AiutaAgent.name: AiutaAgent,
-        PooledMatchingAgent.name: PooledMatchingAgent,
-        FirstDetectionAgent.name: FirstDetectionAgent,
-    }
-
-
 def __getattr__(name: str) -> Any:
-    # AGENTS is built on first use so that ``import procompnav.agents`` (e.g. for AgentConfig from
-    # procompnav.config) does not import the perception and navigation layers
+    # AGENTS (name -> class of the built-in agents) is built on first use so that
+    # ``import procompnav.agents`` (e.g. for AgentConfig) does not import perception and navigation
     if name == "AGENTS":
-        agents = _registry()
-        assert tuple(agents) == AGENT_NAMES, (tuple(agents), AGENT_NAMES)
+        agents = {n: plugins.load("agent", n) for n in AGENT_NAMES}
         globals()["AGENTS"] = agents
         return agents
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def make_agent(name: str, cfg: Any) -> Agent:
-    """Build the agent called ``name`` (one of ``AGENTS``) for the run configuration ``cfg``.
+def make_agent(name: str, cfg: Config) -> Agent:
+    """Build the agent ``name`` (a name of ``procompnav.plugins.AGENTS`` or ``"package.module:Class"``).
+
+    The class is imported here, in the process that runs the episode, and built as ``Class(cfg)``.
 
     Raises:
-        ConfigError: an unknown name; the message lists the known ones.
+        UnknownPlugin: an unknown name; the message lists the known ones.
+        PluginImportError: a ``"module:Class"`` that does not import.
     """
-    agents = __getattr__("AGENTS")
-    if name not in agents:
-        raise ConfigError(f"unknown agent {name!r}; choose one of {sorted(agents)}")
-    return agents[name](cfg)
+    return plugins.load("agent", name)(cfg)  # type: ignore[no-any-return]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from procompnav import plugins
 from procompnav.cfg import check_choice, check_range
 from procompnav.core.matching import AIUTA_MAX_QUESTIONS_PER_OBJECT
 from procompnav.errors import ConfigError
@@ -18,8 +19,9 @@ __all__ = [
     "AgentConfig",
 ]
 
-# the strategies of the paper's Table 2 / App. A, all on the same perception and navigation
-AGENT_NAMES = ("procompnav", "aiuta", "pooled", "first-detection")
+# the strategies of the paper's Table 2 / App. A, all on the same perception and navigation: the
+# names of the plug-in table procompnav.plugins.AGENTS (agent.name also takes "package.module:Class")
+AGENT_NAMES = tuple(plugins.AGENTS)
 # what the ProCompNav agent does when the RCJ trigger fires with an empty pool: the paper is silent;
 # "keep_exploring" goes on until a candidate appears or the steps run out, "stop" is the authors'
 # immediate STOP (authors' code §2.17, §8.10)
@@ -90,7 +92,8 @@ class AgentConfig:
     Defaults are the paper's; the authors' code behaviour is offered as options (reference doc §).
     """
 
-    # one of AGENT_NAMES; ablation presets all run "procompnav" with rcj.*/pool.* changes
+    # one of AGENT_NAMES or your own "package.module:Class" (README "Extending"); ablation presets
+    # all run "procompnav" with rcj.*/pool.* changes
     name: str = "procompnav"
     # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. H ablates 4 and 6)
     n_min: int = 5
@@ -123,7 +126,7 @@ class AgentConfig:
     collage_dir: str = "collages"
 
     def __post_init__(self) -> None:
-        check_choice("agent.name", self.name, AGENT_NAMES)
+        plugins.check("agent", self.name, "agent.name")
         _int("agent.n_min", self.n_min, 1, 100)
         _int("agent.n_min_textnav", self.n_min_textnav, 1, 100)
         _int("agent.trigger_step", self.trigger_step, 0, None)

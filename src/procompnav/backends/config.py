@@ -9,9 +9,9 @@ paper configuration (Sec. 5.1) is ``zero_shot`` / ``vlm`` / ``llm`` / ``nli`` / 
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 
+from procompnav import plugins
 from procompnav.backends.hf.config import (
     DetectorConfig,
     ImageEmbedderConfig,
@@ -23,68 +23,24 @@ from procompnav.backends.remote.config import ChatEndpointConfig
 from procompnav.backends.remote.llm import ProposerOptions
 from procompnav.cfg import check_choice, check_positive, check_range
 from procompnav.errors import ConfigError
+from procompnav.plugins import MODELS
 
 __all__ = ["IMPLEMENTATIONS", "SEAMS", "ModelsConfig", "OfflineNoise", "OfflineSettings", "RemoteSettings"]
 
-#: seam → name → "module:Class". A plain table: the factory imports the class only when asked for.
-IMPLEMENTATIONS: dict[str, dict[str, str]] = {
-    "detector": {
-        "ground_truth": "procompnav.backends.offline.detector:GroundTruthDetector",
-        "zero_shot": "procompnav.backends.hf.detector:ZeroShotDetector",
-    },
-    "captioner": {
-        "scene_graph": "procompnav.backends.offline.captioner:SceneGraphCaptioner",
-        "vlm": "procompnav.backends.remote.llm:VLMCaptioner",
-    },
-    "proposer": {
-        "offline": "procompnav.backends.offline.proposer:OfflineAttributeProposer",
-        "llm": "procompnav.backends.remote.llm:LLMAttributeProposer",
-    },
-    "entailment": {
-        "offline": "procompnav.backends.offline.entailment:FactEntailmentModel",
-        "nli": "procompnav.backends.hf.nli:TransformersNLI",
-    },
-    "text_embedder": {
-        "hashing": "procompnav.backends.offline.embedders:HashingTextEmbedder",
-        "wordllama": "procompnav.backends.offline.embedders:WordLlamaEmbedder",
-        "minilm": "procompnav.backends.hf.embedders:SentenceTransformerEmbedder",
-    },
-    "image_embedder": {
-        "color_layout": "procompnav.backends.offline.embedders:ColorLayoutImageEmbedder",
-        "dinov2": "procompnav.backends.hf.embedders:DinoV2Embedder",
-    },
-    "value_scorer": {
-        "none": "",  # no image-text matching: the explorer ranks frontiers without a value map
-        "itm": "procompnav.backends.hf.value:ITMValueScorer",  # BLIP-2 ITM (authors' code §3.2)
-        "clip": "procompnav.backends.hf.value:ITMValueScorer",  # same class, CLIP model (kind="clip")
-    },
-    "reasoner": {
-        "offline": "procompnav.backends.offline.reasoner:OfflineMatchingReasoner",
-        "llm": "procompnav.backends.remote.llm:LLMMatchingReasoner",
-    },
-    "verifier": {
-        "offline": "procompnav.backends.offline.verifier:OfflineTextGoalVerifier",
-        "llm": "procompnav.backends.remote.llm:LLMTextGoalVerifier",
-    },
-    # the optional pool candidate check (pool.verification.category_check; not in the paper)
-    "category_verifier": {
-        "offline": "procompnav.backends.offline.category:OfflineCategoryVerifier",
-        "vlm": "procompnav.backends.remote.llm:VLMCategoryVerifier",
-    },
-}
+#: seam → name → "module:Class": the ``models.<seam>`` tables of :mod:`procompnav.plugins`.
+IMPLEMENTATIONS: dict[str, dict[str, str]] = MODELS
 SEAMS: tuple[str, ...] = tuple(IMPLEMENTATIONS)
 
-_CLASS_PATH = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*:[A-Za-z_][\w]*(\.[A-Za-z_][\w]*)*$")
 _OWN_SLOTS = ("color", "shape", "material", "size", "room")
 
 
 def check_implementation(seam: str, value: str) -> None:
-    """Accept a name of :data:`IMPLEMENTATIONS` for ``seam`` or a ``"package.module:Class"`` path."""
-    if ":" in value:
-        if not _CLASS_PATH.match(value):
-            raise ConfigError(f"{seam}={value!r} is not a class path; write it as 'package.module:ClassName'")
-        return
-    check_choice(seam, value, list(IMPLEMENTATIONS[seam]) + ["<package.module:ClassName>"])
+    """Accept a name of :data:`IMPLEMENTATIONS` for ``seam`` or a ``"package.module:Class"`` path.
+
+    Raises:
+        UnknownPlugin: neither (a :class:`~procompnav.errors.ConfigError`).
+    """
+    plugins.check(f"models.{seam}", value, f"models.{seam}")
 
 
 @dataclass(frozen=True)

@@ -16,17 +16,15 @@ Example:
 
 from __future__ import annotations
 
-import importlib
 import logging
-import os
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from procompnav.backends.config import IMPLEMENTATIONS, SEAMS, ModelsConfig, check_implementation
+from procompnav import plugins
+from procompnav.backends.config import IMPLEMENTATIONS, SEAMS, ModelsConfig
 from procompnav.backends.protocols import (
     AttributeProposer,
     Captioner,
@@ -40,7 +38,7 @@ from procompnav.backends.protocols import (
     TextGoalVerifier,
     ValueScorer,
 )
-from procompnav.errors import ConfigError, DependencyNotInstalled
+from procompnav.errors import ConfigError, UnknownPlugin
 from procompnav.sim.scenegraph import SceneGraph
 
 __all__ = [
@@ -65,18 +63,6 @@ logger = logging.getLogger(__name__)
 
 Seed = int | np.random.Generator | None
 
-# extras that provide the third-party modules of the built-in implementations (for the pip hint)
-_EXTRA_OF_MODULE = {
-    "torch": "models",
-    "transformers": "models",
-    "sentence_transformers": "models",
-    "httpx": "llm",
-    "openai": "llm",
-    "wordllama": "wordllama",
-    "tokenizers": "wordllama",
-    "safetensors": "wordllama",
-}
-
 
 def to_seed(seed: Seed, default: int = 0) -> int:
     """An integer seed from an int, a generator (one draw) or ``None`` (``default``)."""
@@ -91,61 +77,24 @@ def resolve(seam: str, name: str) -> str:
     """The ``"module:Class"`` path of ``name`` for ``seam`` (a path is returned as it is).
 
     Raises:
-        ConfigError: an unknown seam, or a name that is neither listed nor a class path.
+        UnknownPlugin: an unknown seam, or a name that is neither listed nor a class path.
     """
     if seam not in IMPLEMENTATIONS:
-        raise ConfigError(f"unknown model seam {seam!r}; seams: {list(SEAMS)}")
-    check_implementation(seam, name)
-    return name if ":" in name else IMPLEMENTATIONS[seam][name]
+        raise UnknownPlugin(table="model seam", name=seam, known=list(SEAMS))
+    return plugins.resolve(f"models.{seam}", name)
 
 
-def _import_module(name: str) -> Any:
-    """``importlib.import_module``, then once more with the current directory on the path.
-
-    ``python -m`` and scripts put the working directory on ``sys.path``; the ``procompnav``
-    console script does not, so ``my_models:MyNLI`` next to the user would not be found. The
-    directory is appended (it never shadows an installed package).
-    """
-    try:
-        return importlib.import_module(name)
-    except ModuleNotFoundError as exc:
-        cwd = os.getcwd()
-        top = name.split(".")[0]
-        if exc.name != top or cwd in sys.path or "" in sys.path:
-            raise
-        sys.path.append(cwd)
-        return importlib.import_module(name)
-
-
-def load_class(path: str) -> type:
-    """Import ``"package.module:Class"`` and return the class.
+def load_class(path: str, seam: str | None = None) -> type:
+    """Import ``"package.module:Class"`` and return the class (``seam`` names it in errors).
 
     Raises:
         DependencyNotInstalled: the module (or a package it needs) is not installed; the message
             says which extra to install.
-        ConfigError: the path is malformed or the module has no such attribute.
+        UnknownPlugin: the path is malformed.
+        PluginImportError: the module does not import or has no such attribute.
+        ConfigError: the object is not a class.
     """
-    module_name, _, attr = path.partition(":")
-    if not module_name or not attr:
-        raise ConfigError(f"{path!r} is not a class path; write it as 'package.module:ClassName'")
-    try:
-        module = _import_module(module_name)
-    except DependencyNotInstalled:
-        raise
-    except ImportError as exc:
-        missing = (exc.name or module_name).split(".")[0]
-        if module_name.startswith("procompnav.") and missing != "procompnav":
-            extra = _EXTRA_OF_MODULE.get(missing, "models")
-            raise DependencyNotInstalled(
-                f"{path} needs the optional package '{missing}', which is not installed. "
-                f'Install it with: pip install "procompnav[{extra}]"'
-            ) from exc
-        raise ConfigError(f"cannot import module {module_name!r} of {path!r}: {exc}") from exc
-    obj: Any = module
-    for part in attr.split("."):
-        if not hasattr(obj, part):
-            raise ConfigError(f"module {module_name!r} has no attribute {attr!r} (from {path!r})")
-        obj = getattr(obj, part)
+    obj = plugins.load_path(path, f"models.{seam}" if seam else "model")
     if not isinstance(obj, type):
         raise ConfigError(f"{path!r} is not a class")
     return obj
@@ -210,7 +159,7 @@ def _build(seam: str, cfg: ModelsConfig, seed: Seed) -> Any:
     path = resolve(seam, name)
     if not path:
         return None
-    cls = load_class(path)
+    cls = load_class(path, seam)
     s = to_seed(seed, cfg.seed)
     if ":" in name:  # the user's own class
         factory = getattr(cls, "from_models_config", None)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from procompnav.agents.config import AGENT_NAMES
+from procompnav import plugins
 from procompnav.errors import ConfigError, EvaluationError
 from procompnav.eval.runner import Summary
 from procompnav.eval.tables import Intervals, Run
@@ -109,12 +109,12 @@ def matrix_cells(agents: Sequence[str], splits: Sequence[str], presets: Sequence
     """Every (agent, split, preset), presets outermost, then splits, then agents.
 
     Raises:
-        ConfigError: an empty list, a repeated entry or an unknown agent.
+        ConfigError: an empty list or a repeated entry.
+        UnknownPlugin: an agent that is neither a name of ``plugins.AGENTS`` nor ``module:Class``.
     """
     agents, splits, presets = _unique("agent", agents), _unique("split", splits), _unique("preset", presets)
-    unknown = [a for a in agents if a not in AGENT_NAMES]
-    if unknown:
-        raise ConfigError(f"benchmark: unknown agent(s) {unknown}; choose from {list(AGENT_NAMES)}")
+    for agent in agents:
+        plugins.check("agent", agent)
     return [MatrixCell(a, s, p) for p in presets for s in splits for a in agents]
 
 

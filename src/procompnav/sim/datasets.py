@@ -7,9 +7,12 @@ Specs:
   deterministically and cached on disk (``PROCOMPNAV_CACHE`` or ``~/.cache/procompnav``).
 * a directory written by :func:`generate_dataset`.
 * ``"coin:<split>"`` / ``"textnav:<split>"`` (habitat, paper Sec. 5.1): read from ``episodes_dir``
-  by :func:`procompnav.sim.habitat.datasets.kind_loader`, imported on first use (no habitat-sim
-  needed to read episodes; the dataset's simulator needs it). Other kinds can be added with
-  :func:`register_dataset_kind`.
+  by :mod:`procompnav.sim.habitat.datasets`, imported on first use (no habitat-sim needed to
+  read episodes; the dataset's simulator needs it).
+* ``"package.module:loader:<rest>"``: a dataset kind of your own (README "Extending").
+
+Each ``<kind>`` is a name of the plug-in table :data:`procompnav.plugins.DATASET_KINDS`, whose
+loader is imported only when a spec of that kind is loaded (in the worker process).
 """
 
 from __future__ import annotations
@@ -21,12 +24,12 @@ import logging
 import os
 import statistics
 from collections import Counter
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs
 
+from procompnav import plugins
 from procompnav.cfg import to_dict
 from procompnav.errors import ConfigError, DatasetError
 from procompnav.sim.types import Episode, Simulator
@@ -37,7 +40,7 @@ __all__ = [
     "default_cache_dir",
     "generate_dataset",
     "load_dataset",
-    "register_dataset_kind",
+    "load_prochouse",
 ]
 
 logger = logging.getLogger(__name__)
@@ -74,53 +77,27 @@ class Dataset:
         name: the spec or directory it came from.
         episodes: the episodes, in file order.
         scenes_dir: where the scene files live (ProcHouse), if anywhere.
-        simulator_factory: builds the simulator from a config; ``None`` = ProcHouse.
         info: manifest data (benchmark, split, seed, ...).
+        simulator: what plays the episodes: a name of the plug-in table
+            :data:`procompnav.plugins.SIMULATORS` or a ``"package.module:factory"``.
     """
 
     name: str
     episodes: list[Episode]
     scenes_dir: Path | None = None
-    simulator_factory: Callable[[Any], Simulator] | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    simulator: str = "prochouse"
 
     def make_simulator(self, config: Any = None) -> Simulator:
-        """A simulator for these episodes (``config``: a ``ProcHouseConfig`` for ProcHouse)."""
-        if self.simulator_factory is not None:
-            return self.simulator_factory(config)
-        from procompnav.sim.prochouse.simulator import ProcHouseSimulator
+        """A simulator for these episodes: ``factory(config, self)`` of :attr:`simulator`.
 
-        return ProcHouseSimulator(config, scenes_dir=self.scenes_dir)
+        Args:
+            config: the ``sim`` config section (``ProcHouseConfig``; ``None`` = its defaults).
 
-
-Loader = Callable[[str, "Path | None", "Path | None"], Dataset]
-
-
-def _habitat_kind(kind: str) -> Loader:
-    """A loader that imports the habitat adapter's loader on first use (a fresh worker never imports it).
-
-    Reading the episode files needs no habitat-sim; only the dataset's simulator does.
-    """
-
-    def load(rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Dataset:
-        try:
-            from procompnav.sim.habitat.datasets import kind_loader
-        except ImportError as exc:  # a broken install; the episode readers need nothing optional
-            raise DatasetError(
-                f"'{kind}:{rest}' is a habitat dataset but procompnav.sim.habitat cannot be imported ({exc}); "
-                "use prochouse:<split> for the embedded world"
-            ) from exc
-        return kind_loader(kind)(rest, episodes_dir, cache_dir)  # type: ignore[no-any-return]
-
-    return load
-
-
-_LOADERS: dict[str, Loader] = {"coin": _habitat_kind("coin"), "textnav": _habitat_kind("textnav")}
-
-
-def register_dataset_kind(prefix: str, loader: Loader) -> None:
-    """Make ``load_dataset("<prefix>:<rest>", episodes_dir, cache_dir)`` call ``loader(rest, episodes_dir, cache_dir)``."""
-    _LOADERS[prefix] = loader
+        Raises:
+            UnknownPlugin, PluginImportError: :attr:`simulator` names nothing that imports.
+        """
+        return plugins.load("simulator", self.simulator)(config, self)  # type: ignore[no-any-return]
 
 
 def default_cache_dir() -> Path:
@@ -213,7 +190,7 @@ def _load_dir(path: Path) -> Dataset:
     check_against_scenes(
         episodes, scenes, _episode_sources(path / split, episodes), gen["agent_radius"], gen["agent_height"]
     )
-    return Dataset(str(path), episodes, scenes, None, manifest)
+    return Dataset(str(path), episodes, scenes, info=manifest)
 
 
 def _episode_sources(split_dir: Path, episodes: list[Episode]) -> list[str]:
@@ -289,31 +266,48 @@ def load_dataset(
     """Load a dataset by spec (see the module docstring).
 
     Args:
-        spec: ``"prochouse:<split>[?n=N&seed=S]"``, a dataset directory, or a registered ``"<kind>:<rest>"``.
+        spec: ``"prochouse:<split>[?n=N&seed=S]"``, a dataset directory, ``"<kind>:<rest>"`` of
+            another kind of ``plugins.DATASET_KINDS``, or ``"package.module:loader:<rest>"``.
         episodes_dir: a directory written by :func:`generate_dataset` to use for ``prochouse:`` specs,
-            or the episode files for registered kinds.
+            or the episode files of other kinds.
         cache_dir: cache root for generated splits (default :func:`default_cache_dir`).
         config: ``ProcHouseConfig`` used to generate a missing split (default ``ProcHouseConfig()``).
 
     Raises:
-        DatasetError: unknown spec, missing files, malformed files.
+        DatasetError: a malformed spec, missing files, malformed files.
+        UnknownPlugin: an unknown kind; PluginImportError: a loader that does not import.
     """
     if Path(spec).is_dir():
         return _load_dir(Path(spec))
-    kind, sep, rest = spec.partition(":")
-    if not sep:
+    if ":" not in spec:
         raise DatasetError(
             f"dataset spec {spec!r} is neither a directory nor '<kind>:<split>' (e.g. prochouse:val_seen)"
         )
-    if kind != "prochouse":
-        loader = _LOADERS.get(kind)
-        if loader is None:
-            raise DatasetError(
-                f"unknown dataset kind {kind!r} in {spec!r}; known: {sorted(['prochouse', *_LOADERS])}"
-            )
-        return loader(
-            rest, Path(episodes_dir) if episodes_dir else None, Path(cache_dir) if cache_dir else None
-        )
+    kind, rest = plugins.split_dataset_spec(spec)
+    loader = plugins.load("dataset kind", kind)
+    return loader(  # type: ignore[no-any-return]
+        rest,
+        episodes_dir=Path(episodes_dir) if episodes_dir else None,
+        cache_dir=Path(cache_dir) if cache_dir else None,
+        config=config,
+    )
+
+
+def load_prochouse(
+    rest: str, *, episodes_dir: Path | None = None, cache_dir: Path | None = None, config: Any = None
+) -> Dataset:
+    """The ``prochouse`` dataset kind: ``"<split>[?n=N&seed=S]"``, generated on first use and cached.
+
+    Args:
+        rest: the spec after ``"prochouse:"``.
+        episodes_dir: a directory written by :func:`generate_dataset` to read instead.
+        cache_dir: cache root for generated splits (default :func:`default_cache_dir`).
+        config: ``ProcHouseConfig`` used to generate a missing split (default ``ProcHouseConfig()``).
+
+    Raises:
+        DatasetError: unknown split or parameter, missing or malformed files.
+    """
+    spec = f"prochouse:{rest}"
     name, _, query = rest.partition("?")
     if name not in _SPLIT_OF:
         raise DatasetError(f"unknown ProcHouse split {name!r} in {spec!r}; choose one of {sorted(_SPLIT_OF)}")

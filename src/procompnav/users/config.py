@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_choice, check_range
+from procompnav import plugins
+from procompnav.cfg import check_range
 from procompnav.errors import ConfigError
 
 __all__ = ["USER_KINDS", "UserConfig"]
@@ -12,13 +13,15 @@ __all__ = ["USER_KINDS", "UserConfig"]
 # "oracle": answers from the scene graph's ground truth (embedded world default); "vlm": an MLLM that
 # looks at the rendered target image (paper Sec. 5.1, authors' code §4.1); "human": a person at a terminal;
 # "llm": a text LLM that reads the target's ground-truth description instead of seeing its image
-USER_KINDS = ("oracle", "vlm", "human", "llm")
+# (the names of the plug-in table procompnav.plugins.USERS; user.kind also takes "package.module:name")
+USER_KINDS = tuple(plugins.USERS)
 
 
 @dataclass(frozen=True)
 class UserConfig:
     """The user who knows the target (owner: ``procompnav.users``)."""
 
+    # one of USER_KINDS or your own "package.module:factory" (README "Extending")
     kind: str = "oracle"
     # probability that the oracle flips a yes/no answer (robustness studies; 0 = truthful user)
     error_rate: float = 0.0
@@ -46,7 +49,7 @@ class UserConfig:
     yes_no_punctuated: bool = False
 
     def __post_init__(self) -> None:
-        check_choice("user.kind", self.kind, USER_KINDS)
+        plugins.check("user", self.kind, "user.kind")
         check_range("user.error_rate", self.error_rate, 0.0, 1.0)
         for name in (
             "color_error_rate",

@@ -136,17 +136,15 @@ def test_textnav_split(tmp_path):
     assert loaded.info["habitat"]["view_points"] == [[1.5, 2.9, -1.0]]
 
 
-def test_registered_kinds_load_through_sim_datasets(coin_dir, monkeypatch):
+def test_the_habitat_kinds_load_through_sim_datasets(coin_dir, monkeypatch):
     datasets = pytest.importorskip("procompnav.sim.datasets")
-    from procompnav.sim.habitat.datasets import SCENES_DIR_ENV, register
+    from procompnav.sim.habitat.datasets import SCENES_DIR_ENV
 
     root, scenes = coin_dir
-    monkeypatch.setattr(datasets, "_LOADERS", dict(datasets._LOADERS))  # keep the registry clean
-    assert register()
     monkeypatch.setenv(SCENES_DIR_ENV, str(scenes))
     ds = datasets.load_dataset("coin:val_seen", episodes_dir=root)
     assert ds.name == "coin:val_seen" and len(ds.episodes) == 1 and ds.scenes_dir == scenes
-    assert ds.simulator_factory is not None
+    assert ds.simulator == "habitat"
     with pytest.raises(DatasetError, match="episodes-dir"):
         datasets.load_dataset("textnav:val")
     monkeypatch.delenv(SCENES_DIR_ENV)

@@ -29,7 +29,13 @@ from procompnav.sim.types import (
     Observation,
 )
 
-__all__ = ["HABITAT_INSTALL_HINT", "HabitatSimulator", "import_habitat_sim", "target_camera"]
+__all__ = [
+    "HABITAT_INSTALL_HINT",
+    "HabitatSimulator",
+    "build_habitat_simulator",
+    "import_habitat_sim",
+    "target_camera",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -348,3 +354,19 @@ class HabitatSimulator:
             self._sim.close()
             self._sim = None
             self._scene = None
+
+
+def build_habitat_simulator(config: Any, dataset: Any) -> HabitatSimulator:
+    """The ``habitat`` simulator (``plugins.SIMULATORS``) for ``dataset``'s episodes.
+
+    Args:
+        config: the ``sim`` config section (its ``habitat`` block; ``None`` = defaults).
+        dataset: the dataset; its ``scenes_dir`` is habitat's ``data/scene_datasets``
+            (default ``data/scene_datasets``).
+    """
+    from procompnav.sim.habitat.datasets import DEFAULT_SCENES_DIR
+
+    habitat = config.habitat if config is not None else HabitatConfig()
+    return HabitatSimulator(
+        habitat, scenes_dir=getattr(dataset, "scenes_dir", None) or Path(DEFAULT_SCENES_DIR)
+    )

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import logging
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,10 +23,10 @@ from procompnav.sim.types import Episode
 __all__ = [
     "SCENES_DIR_ENV",
     "SPLITS",
-    "kind_loader",
+    "load_coin",
     "load_habitat_dataset",
+    "load_textnav",
     "parse_spec",
-    "register",
 ]
 
 logger = logging.getLogger(__name__)
@@ -99,71 +98,41 @@ def load_habitat_dataset(
     return episodes
 
 
-def _habitat_config(config: Any) -> Any:
-    """The :class:`HabitatConfig` inside ``config`` (itself, ``.habitat``, ``.sim.habitat``) or the default."""
-    from procompnav.sim.habitat.config import HabitatConfig
+def _load(kind: str, rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Any:
+    from procompnav.sim.datasets import Dataset
 
-    for candidate in (
-        config,
-        getattr(config, "habitat", None),
-        getattr(getattr(config, "sim", None), "habitat", None),
-    ):
-        if isinstance(candidate, HabitatConfig):
-            return candidate
-    return HabitatConfig()
+    spec = f"{kind}:{rest}"
+    if episodes_dir is None:
+        raise DatasetError(
+            f"{spec} needs --episodes-dir: the downloaded "
+            f"{'CoIN-Bench (ftaioli/CoIN-Bench)' if kind == 'coin' else 'TextNav (val_text.json.gz + IIN content)'} files"
+        )
+    # the runner passes --scenes-dir as load_dataset's cache_dir: for habitat kinds it is HM3D's root
+    scenes = str(cache_dir) if cache_dir is not None else os.environ.get(SCENES_DIR_ENV)
+    episodes = load_habitat_dataset(spec, episodes_dir, scenes)
+    return Dataset(
+        name=spec,
+        episodes=episodes,
+        scenes_dir=Path(scenes) if scenes else None,
+        info={"benchmark": kind, "split": rest, "simulator": "habitat"},
+        simulator="habitat",
+    )
 
 
-def kind_loader(kind: str) -> Callable[[str, Path | None, Path | None], Any]:
-    """A ``sim.datasets`` loader ``(rest, episodes_dir, cache_dir) -> Dataset`` for ``coin`` or ``textnav``.
+def load_coin(
+    rest: str, *, episodes_dir: Path | None = None, cache_dir: Path | None = None, config: Any = None
+) -> Any:
+    """The ``coin`` dataset kind (``plugins.DATASET_KINDS``): ``coin:<split>`` from ``episodes_dir``.
 
     ``cache_dir`` (the CLI's ``--scenes-dir``) or ``$PROCOMPNAV_SCENES_DIR`` is habitat's
-    ``data/scene_datasets``; the dataset's ``simulator_factory`` builds a :class:`HabitatSimulator`
-    from the ``HabitatConfig`` found in the config it is given (itself, ``.habitat``, ``.sim.habitat``).
+    ``data/scene_datasets``; the dataset's simulator is ``habitat``
+    (:func:`~procompnav.sim.habitat.adapter.build_habitat_simulator`). ``config`` is unused.
     """
-
-    def load(rest: str, episodes_dir: Path | None, cache_dir: Path | None) -> Any:
-        from procompnav.sim.datasets import Dataset
-
-        spec = f"{kind}:{rest}"
-        if episodes_dir is None:
-            raise DatasetError(
-                f"{spec} needs --episodes-dir: the downloaded "
-                f"{'CoIN-Bench (ftaioli/CoIN-Bench)' if kind == 'coin' else 'TextNav (val_text.json.gz + IIN content)'} files"
-            )
-        # the runner passes --scenes-dir as load_dataset's cache_dir: for habitat kinds it is HM3D's root
-        scenes = str(cache_dir) if cache_dir is not None else os.environ.get(SCENES_DIR_ENV)
-        episodes = load_habitat_dataset(spec, episodes_dir, scenes)
-        dataset = Dataset(
-            name=spec,
-            episodes=episodes,
-            scenes_dir=Path(scenes) if scenes else None,
-            info={"benchmark": kind, "split": rest, "simulator": "habitat"},
-        )
-
-        def make(config: Any) -> Any:
-            from procompnav.sim.habitat.adapter import HabitatSimulator
-
-            scenes_dir = dataset.scenes_dir or Path(DEFAULT_SCENES_DIR)
-            return HabitatSimulator(_habitat_config(config), scenes_dir=scenes_dir)
-
-        dataset.simulator_factory = make
-        return dataset
-
-    return load
+    return _load("coin", rest, episodes_dir, cache_dir)
 
 
-def register() -> bool:
-    """Register the ``coin`` and ``textnav`` kinds with :func:`procompnav.sim.datasets.register_dataset_kind`.
-
-    See :func:`kind_loader` for what the registered loaders do.
-
-    Returns:
-        Whether the registry was found.
-    """
-    try:
-        from procompnav.sim.datasets import register_dataset_kind
-    except ImportError:
-        return False
-    for prefix in SPLITS:
-        register_dataset_kind(prefix, kind_loader(prefix))
-    return True
+def load_textnav(
+    rest: str, *, episodes_dir: Path | None = None, cache_dir: Path | None = None, config: Any = None
+) -> Any:
+    """The ``textnav`` dataset kind: ``textnav:val`` from ``episodes_dir`` (see :func:`load_coin`)."""
+    return _load("textnav", rest, episodes_dir, cache_dir)

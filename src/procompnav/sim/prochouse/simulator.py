@@ -6,6 +6,7 @@ import logging
 import math
 from collections import OrderedDict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from procompnav.sim.prochouse.topdown import TopDownMap, topdown_map
 from procompnav.sim.scenegraph import SceneGraph
 from procompnav.sim.types import Action, AgentPose, CameraIntrinsics, Episode, NavigationMeasures, Observation
 
-__all__ = ["ProcHouseSimulator", "scene_basename"]
+__all__ = ["ProcHouseSimulator", "build_prochouse_simulator", "scene_basename"]
 
 logger = logging.getLogger(__name__)
 _SAMPLE = 0.05  # metres between collision samples along a forward move
@@ -315,3 +316,13 @@ class ProcHouseSimulator:
             scene.renderer.release()
         self._scenes.clear()
         self._scene = None
+
+
+def build_prochouse_simulator(config: ProcHouseConfig | None, dataset: Any) -> ProcHouseSimulator:
+    """The ``prochouse`` simulator (``plugins.SIMULATORS``) for ``dataset``'s episodes.
+
+    Args:
+        config: the ``sim`` config section (``None`` = defaults).
+        dataset: the dataset; its scenes are read from ``dataset.scenes_dir``.
+    """
+    return ProcHouseSimulator(config, scenes_dir=getattr(dataset, "scenes_dir", None))
