@@ -1,0 +1,1 @@
+"""Worked examples (README "Extending"); importable as ``examples.*`` from the repository root."""
