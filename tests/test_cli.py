@@ -1,3 +1,5 @@
+import json
+
 import pytest
 import yaml
 
@@ -263,3 +265,46 @@ def test_generating_a_split_is_said_without_verbose(tmp_path, caplog):
         load_dataset("prochouse:val_seen?n=2", cache_dir=tmp_path)  # cached: said once
     said = [r.getMessage() for r in caplog.records if "generating" in r.getMessage()]
     assert len(said) == 1 and "2 episodes" in said[0] and "first use" in said[0]
+
+
+def test_eval_flags_are_aliases_of_set_applied_once(monkeypatch):
+    from procompnav import cli
+    from procompnav.eval import runner
+
+    seen = {}
+
+    def fake_evaluate(cfg, dataset_spec, agent, out_dir, **kw):
+        seen.update(cfg=cfg, agent=agent, kw=kw)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(runner, "evaluate", fake_evaluate)
+    argv = ["eval", "--agent", "aiuta", "--dataset", "prochouse:val_seen", "--out", "o", "--workers", "3"]
+    with pytest.raises(SystemExit):
+        cli.main([*argv, "--user", "llm", "--backend", "ray", "--set", "eval.workers=4"])
+    cfg = seen["cfg"]
+    # the flags are in the config (a later --set wins); evaluate gets nothing else for them
+    assert (cfg.agent.name, cfg.user.kind, cfg.eval.workers, cfg.eval.backend) == ("aiuta", "llm", 4, "ray")
+    assert seen["agent"] is None and not {"workers", "backend", "user"} & set(seen["kw"])
+
+
+def test_evaluate_reads_workers_and_agent_from_the_config(tmp_path):
+    from procompnav.cfg import override
+    from procompnav.config import load_config
+    from procompnav.eval.fakes import FakeDataset, fake_build_models, fake_run_episode
+    from procompnav.eval.runner import evaluate
+
+    cfg = override(load_config(), {"agent.name": "pooled", "eval.workers": 2})
+    summary = evaluate(
+        cfg,
+        FakeDataset(n=2),
+        None,
+        tmp_path,
+        progress=False,
+        episode_fn=fake_run_episode,
+        models_fn=fake_build_models,
+    )
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert summary.episodes == 2 and run["identity"]["agent"] == "pooled"
+    assert {json.loads(line)["agent"] for line in (tmp_path / "episodes.jsonl").read_text().splitlines()} == {
+        "pooled"
+    }

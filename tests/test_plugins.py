@@ -174,10 +174,11 @@ def test_example_user_runs_and_stops_answering(tmp_path, cache):
         *("--dataset", "prochouse:val_seen?n=3", "--episodes", "3"),
     )
     turns = [d for r in records for d in r["dialogue"]]
+    print(json.dumps(turns))
     assert turns and all(r["nq"] <= PATIENCE for r in records)
     inner = type("Yes", (), {"answer": lambda self, q: Answer(text="Yes", value=True, tokens=1)})()
     user = TiredUser(inner, patience=1)
-    question = Question(kind="yes_no", text="Is it red?", attribute="red")
+    question = Question(text="Is it red?", kind="yes_no", category="chair", attribute="red")
     assert user.answer(question).value is True
     late = user.answer(question)
     assert late.value is None and "stopped answering" in (late.error or "")
@@ -209,9 +210,10 @@ def test_example_simulator_plays_prochouse_with_noisy_depth(tmp_path, cache, mon
     monkeypatch.setenv("PROCOMPNAV_CACHE", str(cache))
     dataset = load_dataset(spec)
     sim = dataset.make_simulator(None)
-    assert isinstance(sim, NoisyDepthSimulator) and sim.scene_graph is not None
+    assert isinstance(sim, NoisyDepthSimulator)
     episode = dataset.episodes[0]
     noisy, clean = sim.reset(episode, seed=1).depth, sim.inner.reset(episode, seed=1).depth
+    assert sim.scene_graph is sim.inner.scene_graph  # what the oracle user reads
     valid = clean > 0
     assert np.array_equal(noisy > 0, valid) and 0 < np.abs(noisy[valid] / clean[valid] - 1).mean() < 0.05
     records = _eval(tmp_path, cache, "--agent", "first-detection", "--dataset", spec, "--episodes", "1")

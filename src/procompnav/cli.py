@@ -135,7 +135,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("eval", help="evaluate an agent on a dataset into a resumable run directory")
     agent_type, agent_names = _plugin_flag("agent")
-    p.add_argument("--agent", required=True, type=agent_type, metavar="AGENT", help=agent_names)
+    p.add_argument(
+        "--agent",
+        required=True,
+        type=agent_type,
+        metavar="AGENT",
+        help=f"{agent_names} (--set agent.name=AGENT)",
+    )
     p.add_argument(
         "--dataset",
         required=True,
@@ -143,18 +149,28 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--episodes", type=int, default=0, help="first N episodes (0: all)")
     p.add_argument("--seed", type=int, default=0, help="run seed; episode seeds derive from it")
-    p.add_argument("--workers", type=int, default=None, help="parallel workers (default: eval.workers, 1)")
+    p.add_argument(
+        "--workers", type=int, default=None, help="parallel workers: --set eval.workers=N (default 1)"
+    )
     user_type, user_names = _plugin_flag("user", exclude=("human",))
     p.add_argument(
         "--user",
         default=None,
         type=user_type,
         metavar="USER",
-        help=f"user simulator kind: {user_names} (llm: a text LLM reading the target's description)",
+        help=f"user simulator kind: {user_names} (--set user.kind=USER; llm: a text LLM reading the "
+        "target's description)",
     )
-    p.add_argument("--backend", default=None, choices=("local", "ray"), help="default: eval.backend (local)")
+    p.add_argument(
+        "--backend", default=None, choices=("local", "ray"), help="--set eval.backend=B (default local)"
+    )
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local Ray instance)")
-    p.add_argument("--gpus-per-worker", type=float, default=None, help="GPUs per Ray worker")
+    p.add_argument(
+        "--gpus-per-worker",
+        type=float,
+        default=None,
+        help="GPUs per Ray worker: --set eval.gpus_per_worker=G",
+    )
     p.add_argument(
         "--shard", default=None, metavar="I/N", help="run only every N-th episode from I (0-based)"
     )
@@ -360,11 +376,32 @@ def _add_verbose(parser: argparse.ArgumentParser) -> None:
                 _add_verbose(sub)
 
 
+# flags that name a config field are aliases of `--set FIELD=VALUE` (eval's flags; demo and
+# benchmark pass their --user to the library, benchmark runs several agents)
+_FLAG_FIELDS = {
+    "eval": {
+        "agent": "agent.name",
+        "user": "user.kind",
+        "workers": "eval.workers",
+        "backend": "eval.backend",
+        "gpus_per_worker": "eval.gpus_per_worker",
+    },
+}
+
+
 def _config(args: argparse.Namespace, defaults: tuple[str, ...] = ()) -> Any:
-    """The run's config: preset, then the command's own ``defaults``, then the user's ``--set``."""
+    """The run's config: preset, the command's own ``defaults``, its flag aliases, then ``--set``.
+
+    The one place where flags become config fields: a flag of :data:`_FLAG_FIELDS` given on the
+    command line is the ``--set FIELD=VALUE`` it names, applied before the explicit ``--set``s.
+    """
     from procompnav.config import load_config
 
-    return load_config(args.preset, [*defaults, *(args.overrides or [])])
+    fields = _FLAG_FIELDS.get(getattr(args, "command", ""), {})
+    aliases = [
+        f"{field}={getattr(args, flag)}" for flag, field in fields.items() if getattr(args, flag) is not None
+    ]
+    return load_config(args.preset, [*defaults, *aliases, *(args.overrides or [])])
 
 
 def _label(args: argparse.Namespace) -> str:
@@ -402,22 +439,16 @@ def _print_eval_header(info: dict[str, Any]) -> None:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from procompnav.cfg import override
     from procompnav.eval.runner import evaluate
 
-    cfg = _config(args)
-    if args.gpus_per_worker is not None:
-        cfg = override(cfg, {"eval.gpus_per_worker": args.gpus_per_worker})
+    cfg = _config(args)  # --agent, --user, --workers, --backend, --gpus-per-worker are in it
     summary = evaluate(
         cfg,
         args.dataset,
-        args.agent,
+        None,
         args.out,
         episodes=args.episodes or None,
-        workers=args.workers if args.workers is not None else cfg.eval.workers,
         seed=args.seed,
-        user=args.user,
-        backend=args.backend or cfg.eval.backend,
         episodes_dir=args.episodes_dir,
         scenes_dir=args.scenes_dir,
         ray_address=args.ray_address,

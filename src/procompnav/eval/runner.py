@@ -117,18 +117,6 @@ def select_episodes(
     return eps
 
 
-def _set_choice(cfg: Any, section: str, value: str | None) -> Any:
-    """Put a name (agent, user kind) into ``cfg.<section>`` if that section has a name field."""
-    if value is None:
-        return cfg
-    sec = getattr(cfg, section)
-    for name in ("name", "kind"):
-        if hasattr(sec, name):
-            return override(cfg, {f"{section}.{name}": value})
-    logger.debug("config section %s has no name field; %r kept in the run metadata only", section, value)
-    return cfg
-
-
 @contextlib.contextmanager
 def worker_environment() -> Iterator[None]:
     """Set the single-thread variables while workers spawn (children inherit the environment)."""
@@ -184,13 +172,13 @@ def _run_local(spec: WorkerSpec, tasks: list[tuple[Any, int]], workers: int) -> 
 def evaluate(
     cfg: Any,
     dataset_spec: Any,
-    agent: str,
+    agent: str | None,
     out_dir: str | Path,
     episodes: int | Sequence[str] | None = None,
-    workers: int = 1,
+    workers: int | None = None,
     seed: int = 0,
     user: Any = None,
-    backend: str = "local",
+    backend: str | None = None,
     episodes_dir: str | Path | None = None,
     scenes_dir: str | Path | None = None,
     ray_address: str | None = None,
@@ -210,13 +198,15 @@ def evaluate(
         cfg: the run's :class:`procompnav.config.Config`.
         dataset_spec: ``"prochouse:val_seen"``, ``"coin:val_unseen"``, ``"textnav:val"``, a
             directory of episode files, or a dataset object (``.episodes``, ``.make_simulator``).
-        agent: ``procompnav``, ``aiuta``, ``pooled`` or ``first-detection``.
+        agent: a name of ``plugins.AGENTS`` or ``"package.module:Class"`` (``agent.name``;
+            ``None``: ``cfg.agent.name``).
         out_dir: the run directory.
         episodes: the first N episodes, or a list of episode ids (``None``/0: all).
-        workers: parallel workers (processes, or Ray actors with ``backend="ray"``).
+        workers: parallel workers (processes, or Ray actors with ``backend="ray"``) (``eval.workers``;
+            ``None``: ``cfg.eval.workers``).
         seed: run seed; each episode's seed derives from (seed, episode_id).
         user: a user kind name (``"oracle"``, ``"vlm"``), or a User object passed to the agent.
-        backend: ``"local"`` or ``"ray"``.
+        backend: ``"local"`` or ``"ray"`` (``eval.backend``; ``None``: ``cfg.eval.backend``).
         episodes_dir: episode files for ``coin:``/``textnav:`` datasets.
         scenes_dir: scene cache directory (``load_dataset``'s ``cache_dir``).
         ray_address: a Ray cluster address (``None``: a local Ray instance).
@@ -242,12 +232,14 @@ def evaluate(
         cannot be loaded.
     """
     started = time.perf_counter()
-    if backend not in ("local", "ray"):
+    # the arguments that name config fields go into cfg here, once; from here on cfg is read
+    if backend is not None and backend not in ("local", "ray"):
         raise ConfigError(f"backend={backend!r} is not allowed; choose one of ['local', 'ray']")
-    cfg = override(cfg, {"eval.workers": int(workers), "eval.backend": backend})
-    cfg = _set_choice(cfg, "agent", agent)
+    given = {"eval.workers": workers, "eval.backend": backend, "agent.name": agent}
     if isinstance(user, str):
-        cfg = _set_choice(cfg, "user", user)
+        given["user.kind"] = user
+    cfg = override(cfg, {path: value for path, value in given.items() if value is not None})
+    workers, backend, agent = int(cfg.eval.workers), str(cfg.eval.backend), str(cfg.agent.name)
     shard_t = parse_shard(shard)
     dataset = load_dataset_from_spec(
         dataset_spec,

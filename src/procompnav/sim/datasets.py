@@ -106,11 +106,17 @@ def default_cache_dir() -> Path:
 
 
 def _config(config: Any):
+    """The ``sim`` section given (``None``: the defaults); the run's whole ``Config`` is refused."""
     from procompnav.sim.prochouse.config import ProcHouseConfig
 
     if config is None:
         return ProcHouseConfig()
-    return getattr(config, "sim", config)  # accept the top-level Config too
+    if not isinstance(config, ProcHouseConfig):
+        raise ConfigError(
+            f"a ProcHouse dataset is generated from the sim section (a ProcHouseConfig), got "
+            f"{type(config).__name__}; pass cfg.sim"
+        )
+    return config
 
 
 def generate_dataset(
@@ -124,7 +130,7 @@ def generate_dataset(
         n_episodes: number of episodes.
         seed: dataset seed; houses are ``prochouse-s<seed*1000+k>``.
         out_dir: output directory (``scenes/``, ``<split>/``, ``dataset.json``).
-        config: ``ProcHouseConfig`` (or the top-level ``Config``).
+        config: the ``sim`` section (``ProcHouseConfig``; ``None`` = defaults).
 
     Returns:
         The dataset as read back from ``out_dir``.
