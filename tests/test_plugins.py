@@ -174,8 +174,10 @@ def test_example_user_runs_and_stops_answering(tmp_path, cache):
         *("--dataset", "prochouse:val_seen?n=3", "--episodes", "3"),
     )
     turns = [d for r in records for d in r["dialogue"]]
-    print(json.dumps(turns))
     assert turns and all(r["nq"] <= PATIENCE for r in records)
+    # the user's refusals are in the dialogue as errors, never as answers
+    refused = [d for d in turns if "stopped answering" in (d["error"] or "")]
+    assert refused and all(d["value"] is None for d in refused)
     inner = type("Yes", (), {"answer": lambda self, q: Answer(text="Yes", value=True, tokens=1)})()
     user = TiredUser(inner, patience=1)
     question = Question(text="Is it red?", kind="yes_no", category="chair", attribute="red")

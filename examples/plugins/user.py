@@ -28,7 +28,9 @@ class TiredUser:
     def answer(self, question: Question) -> Answer:
         self.asked += 1
         if self.asked > self.patience:
-            return Answer(text="", error=f"the user stopped answering after {self.patience} questions")
+            return Answer(
+                text="", error=f"the user stopped answering (patience: {self.patience} question(s))"
+            )
         return self.inner.answer(question)  # type: ignore[no-any-return]
 
 
