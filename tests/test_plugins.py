@@ -25,6 +25,13 @@ from procompnav.users import UserConfig, make_user
 REPO = Path(__file__).resolve().parents[1]
 
 
+def test_the_module_docstring_examples_run():
+    import doctest
+
+    failures, tried = doctest.testmod(plugins, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert tried > 0 and failures == 0
+
+
 def test_every_table_entry_imports_or_names_its_extra():
     for table, names in plugins.TABLES.items():
         for name, path in names.items():
