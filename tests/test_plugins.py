@@ -109,6 +109,7 @@ def test_the_cli_choices_come_from_the_tables(capsys):
         assert says in capsys.readouterr().err
     help_text = parser._subparsers._group_actions[0].choices["eval"].format_help()  # type: ignore[union-attr]
     assert " | ".join(plugins.AGENTS) in " ".join(help_text.split())
+    assert " | ".join(f"{kind}:SPLIT" for kind in plugins.DATASET_KINDS) in " ".join(help_text.split())
 
 
 def test_no_dataset_kind_is_registered_on_import():

@@ -145,7 +145,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--dataset",
         required=True,
-        help="prochouse:SPLIT | coin:SPLIT | textnav:val | DIR | package.module:loader:REST",
+        help=" | ".join(
+            [*(f"{kind}:SPLIT" for kind in plugins.DATASET_KINDS), "DIR", "package.module:loader:REST"]
+        ),
     )
     p.add_argument("--episodes", type=int, default=0, help="first N episodes (0: all)")
     p.add_argument("--seed", type=int, default=0, help="run seed; episode seeds derive from it")
