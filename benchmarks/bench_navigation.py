@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 import procompnav.navigation.explorer as explorer_mod  # noqa: E402
 from procompnav.cfg import override  # noqa: E402
+from procompnav.core.embodiment import Embodiment  # noqa: E402
 from procompnav.navigation.config import ExplorationConfig  # noqa: E402
 from procompnav.navigation.explorer import Explorer  # noqa: E402
 from procompnav.navigation.maps import GridMap  # noqa: E402
@@ -35,6 +36,8 @@ from procompnav.sim.prochouse.config import ProcHouseConfig  # noqa: E402
 from procompnav.sim.prochouse.generator import generate_house  # noqa: E402
 from procompnav.sim.prochouse.simulator import ProcHouseSimulator  # noqa: E402
 from procompnav.sim.types import Action, Episode, Goal  # noqa: E402
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 TIMERS: dict[str, list[float]] = defaultdict(list)
 
@@ -87,7 +90,7 @@ def explore_house(sim, cfg, seed, steps, rng, frames=None):
             cats[o.category].append(o.id)
     multi = {c: ids for c, ids in cats.items() if len(ids) >= 2}
     target = max(multi, key=lambda c: len(multi[c])) if multi else None
-    ex = Explorer(cfg, rng=np.random.default_rng(seed))
+    ex = Explorer(cfg, BODY, rng=np.random.default_rng(seed))
     ex.reset(target or "x")
     seen_px: dict[int, int] = defaultdict(int)
     per_step, wall, collisions, done = [], [], 0, steps
@@ -264,7 +267,7 @@ def bench_pairs(args, cfg):
             if 3.0 < d0 < 15.0:
                 break
         obs = sim.reset(episode(scene, a, float(rng.uniform(-math.pi, math.pi)), goal=b))
-        ex = Explorer(override(cfg, {"stop_radius": 0.5}))
+        ex = Explorer(override(cfg, {"stop_radius": 0.5}), BODY)
         ex.reset("x")
         coll = 0
         seen_px: dict[int, int] = defaultdict(int)

@@ -24,10 +24,13 @@ import time
 
 import numpy as np
 
+from procompnav.core.embodiment import Embodiment
 from procompnav.perception.association import CloudIndex, assign, merge_clouds
 from procompnav.perception.backproject import voxel_downsample
 from procompnav.perception.config import PoolConfig
 from procompnav.perception.pool import CandidatePool
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 
 def _box_surface(lo, hi, step=0.01):
@@ -128,7 +131,7 @@ def run_episodes(n_episodes, max_steps, split, seed):
     t_start = time.perf_counter()
     for ep in episodes:
         obs = sim.reset(ep)
-        explorer = Explorer(ExplorationConfig(), rng=np.random.default_rng(seed))
+        explorer = Explorer(ExplorationConfig(), BODY, rng=np.random.default_rng(seed))
         explorer.reset(ep.object_category)
         detector = GroundTruthDetector(seed=seed)
         detector.set_scene(sim.scene_graph)

@@ -30,6 +30,10 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from procompnav.core.embodiment import Embodiment  # noqa: E402
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
+
 INSTALL = r"""
 VLFM's ObstacleMap is not importable. Install it in a separate venv (not the project's), e.g.:
     python3 -m venv /tmp/vlfm_venv && . /tmp/vlfm_venv/bin/activate
@@ -94,11 +98,11 @@ def run_ours(
     res = cfg.map_resolution
     t_map, t_front, areas = [], [], []
     for k, (a, b) in enumerate([(eps[0][0], eps[0][0] + warmup), *eps]):
-        m = GridMap(cfg, (float(c2w[a, 0, 3]), float(c2w[a, 1, 3])))
+        m = GridMap(cfg, (float(c2w[a, 0, 3]), float(c2w[a, 1, 3])), BODY.agent_radius)
         for i in range(a, b):
             t0 = time.process_time()
             m.update(depth[i], intr, c2w[i])
-            m.mark_explored_disk((float(c2w[i, 0, 3]), float(c2w[i, 1, 3])), cfg.agent_radius)
+            m.mark_explored_disk((float(c2w[i, 0, 3]), float(c2w[i, 1, 3])), BODY.agent_radius)
             t1 = time.process_time()
             r0, r1, c0, c1 = m.crop(2)
             fr = extract_frontiers(
@@ -245,7 +249,7 @@ def main() -> None:
             size,
             ppm,
             tuple(args.vlfm_heights),
-            cfg.agent_radius,
+            BODY.agent_radius,
             args.vlfm_area_thresh,
             cfg.max_depth,
         )

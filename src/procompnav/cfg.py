@@ -1,22 +1,32 @@
 """Machinery for frozen, validated configuration dataclasses (stdlib only).
 
-Every config section in ProCompNav is a ``@dataclass(frozen=True)`` whose ``__post_init__`` calls
-the ``check_*`` helpers below, so a bad value fails on construction with a message naming the field
-and the allowed values. This module turns nested dicts (from YAML) into such dataclasses, applies
-``--set a.b.c=value`` overrides by dotted path, and turns configs back into plain dicts for records.
+Every config section in ProCompNav is a ``@dataclass(frozen=True)``. A field's allowed values are
+declared with it, as field metadata written by :func:`ranged`, :func:`positive` and :func:`one_of`;
+the section's ``__post_init__`` calls :func:`validate`, the one generic check, so a bad value fails on
+construction with a message naming the field path, the value and the allowed range or choices.
+Rules that relate several fields (``max_rooms >= min_rooms``) stay explicit code after it, using
+the ``check_*`` helpers. A field that moved to another section is listed in the class's ``MOVED``
+(old name -> new dotted path) and fails with a :class:`ConfigError` naming the new key.
+
+This module also turns nested dicts (from YAML) into such dataclasses, applies ``--set a.b.c=value``
+overrides by dotted path, and turns configs back into plain dicts for records.
 
 Example:
     >>> from dataclasses import dataclass
     >>> @dataclass(frozen=True)
     ... class Inner:
-    ...     tau: float = 0.9
+    ...     tau: float = ranged(0.9, 0.0, 1.0)
     ...     def __post_init__(self):
-    ...         check_range("tau", self.tau, 0.0, 1.0)
+    ...         validate(self, "inner")
     >>> @dataclass(frozen=True)
     ... class Outer:
     ...     inner: Inner = Inner()
     >>> override(Outer(), ["inner.tau=0.5"]).inner.tau
     0.5
+    >>> Inner(tau=1.5)
+    Traceback (most recent call last):
+    ...
+    procompnav.errors.ConfigError: inner.tau=1.5 is out of range; allowed: [0.0, 1.0]
 """
 
 from __future__ import annotations
@@ -32,6 +42,7 @@ from typing import Any, TypeVar
 from procompnav.errors import ConfigError
 
 __all__ = [
+    "allowed_values",
     "check_choice",
     "check_finite",
     "check_positive",
@@ -39,8 +50,12 @@ __all__ = [
     "from_dict",
     "load_yaml",
     "merge",
+    "one_of",
     "override",
+    "positive",
+    "ranged",
     "to_dict",
+    "validate",
 ]
 
 T = TypeVar("T")
@@ -80,6 +95,87 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> None:
     allowed = list(choices)
     if value not in allowed:
         raise ConfigError(f"{name}={value!r} is not allowed; choose one of {allowed}")
+
+
+# Field metadata keys read by :func:`validate`.
+_RANGE, _POSITIVE, _CHOICES = "range", "positive", "choices"
+
+
+def ranged(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
+    """A dataclass field with ``default`` whose value must lie in ``[lo, hi]`` (``None``: unbounded).
+
+    A ``None`` value passes (for ``float | None`` fields whose ``None`` means "derived").
+    """
+    return dataclasses.field(default=default, metadata={_RANGE: (lo, hi)})
+
+
+def positive(default: Any) -> Any:
+    """A dataclass field with ``default`` whose value must be a finite number ``> 0``."""
+    return dataclasses.field(default=default, metadata={_POSITIVE: True})
+
+
+def one_of(default: Any, choices: Iterable[object]) -> Any:
+    """A dataclass field with ``default`` whose value must be one of ``choices``."""
+    return dataclasses.field(default=default, metadata={_CHOICES: tuple(choices)})
+
+
+def allowed_values(f: dataclasses.Field[Any]) -> str:
+    """The allowed values a field declares, for help texts: ``"[0.0, 1.0]"``, ``"> 0"``, ``"one of [...]"``, or ``""``."""
+    meta = f.metadata
+    if _RANGE in meta:
+        lo, hi = meta[_RANGE]
+        return f"[{'-inf' if lo is None else repr(lo)}, {'inf' if hi is None else repr(hi)}]"
+    if _POSITIVE in meta:
+        return "> 0"
+    if _CHOICES in meta:
+        return f"one of {list(meta[_CHOICES])}"
+    return ""
+
+
+def _is_int_field(f: dataclasses.Field[Any]) -> bool:
+    return f.type in ("int", int)
+
+
+def validate(cfg: Any, section: str) -> None:
+    """Check every field of the dataclass ``cfg`` against the range, sign or choices it declares.
+
+    Call it first in ``__post_init__``. Fields annotated ``int`` with a declared range must hold an
+    integer (not a bool).
+
+    Args:
+        cfg: a config dataclass instance.
+        section: its dotted path in the run config (``"exploration"``, ``"sim.house"``), which
+            prefixes every field name in the messages.
+
+    Raises:
+        ConfigError: the first field whose value is not allowed, naming ``section.field``, the
+            value and what is allowed.
+    """
+    for f in dataclasses.fields(cfg):
+        meta = f.metadata
+        if not meta:
+            continue
+        name = f"{section}.{f.name}" if section else f.name
+        value = getattr(cfg, f.name)
+        if _CHOICES in meta:
+            check_choice(name, value, meta[_CHOICES])
+        elif value is None:
+            continue
+        elif _POSITIVE in meta:
+            check_positive(name, value)
+        elif _RANGE in meta:
+            if _is_int_field(f) and (isinstance(value, bool) or not isinstance(value, int)):
+                raise ConfigError(f"{name}={value!r} must be an integer")
+            check_range(name, value, *meta[_RANGE])
+
+
+def _moved(cls: type, key: str, path: str) -> str | None:
+    """The message for a key that moved to another section (``cls.MOVED``), or None."""
+    moved = getattr(cls, "MOVED", None) or {}
+    if key not in moved:
+        return None
+    where = f"{path}.{key}" if path else key
+    return f"{where} is no longer a field here; set {moved[key]} instead"
 
 
 def _convert(tp: Any, value: Any, path: str) -> Any:
@@ -152,6 +248,10 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
+    for key in unknown:
+        message = _moved(cls, key, _path)
+        if message is not None:
+            raise ConfigError(message)
     if unknown:
         where = _path or cls.__name__
         raise ConfigError(f"{where}: unknown field(s) {unknown}; known fields: {sorted(fields)}")

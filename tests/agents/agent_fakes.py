@@ -16,6 +16,7 @@ from procompnav.agents.dialogue import Dialogue
 from procompnav.agents.models import ModelBundle
 from procompnav.agents.timing import Timer
 from procompnav.config import Config
+from procompnav.core.embodiment import Embodiment
 from procompnav.core.types import Answer, Candidate, Question
 from procompnav.sim.types import (
     Action,
@@ -51,6 +52,8 @@ def _obs(step: int) -> Observation:
 
 
 class FakeSim:
+    embodiment = Embodiment()
+
     def __init__(self) -> None:
         self.step_count = 0
         self.stopped = False

@@ -12,10 +12,13 @@ from nav_synth import BoxSim, room_boxes  # noqa: E402
 
 from procompnav.agents.config import AdaptiveTriggerConfig, AgentConfig  # noqa: E402
 from procompnav.agents.trigger import AdaptiveTrigger  # noqa: E402
+from procompnav.core.embodiment import Embodiment
 from procompnav.errors import ConfigError  # noqa: E402
 from procompnav.navigation.config import ExplorationConfig  # noqa: E402
 from procompnav.navigation.explorer import Explorer  # noqa: E402
 from procompnav.sim.types import Action  # noqa: E402
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 MAX_STEPS = 500
 PAPER_TRIGGER_STEP = 400
@@ -24,10 +27,10 @@ PAPER_TRIGGER_STEP = 400
 def _explore(boxes, start, steps, candidate_from=10):
     """Explore a box world; feed the trigger one candidate from ``candidate_from`` on."""
     sim = BoxSim(boxes, width=48, height=48)  # small frames keep the test fast
-    explorer = Explorer(ExplorationConfig(depth_stride=2))
+    explorer = Explorer(ExplorationConfig(depth_stride=2), BODY)
     explorer.reset("chair")
     obs = sim.reset(*start)
-    trigger = AdaptiveTrigger(AdaptiveTriggerConfig())
+    trigger = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
     for step in range(steps):
         explorer.observe(obs)
         cover = explorer.coverage()
@@ -57,10 +60,10 @@ def test_never_fires_while_a_large_frontier_is_left():
     # while long frontiers remain
     boxes = room_boxes(20.0, 20.0)
     sim = BoxSim(boxes, width=48, height=48)  # small frames keep the test fast
-    explorer = Explorer(ExplorationConfig(depth_stride=2))
+    explorer = Explorer(ExplorationConfig(depth_stride=2), BODY)
     explorer.reset("chair")
     obs = sim.reset(10.0, 10.0, 0.0)
-    trigger = AdaptiveTrigger(AdaptiveTriggerConfig())
+    trigger = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
     # past stale_steps + gain_window, when a stalled map alone would fire
     for step in range(160):
         explorer.observe(obs)
@@ -77,26 +80,26 @@ def test_never_fires_while_a_large_frontier_is_left():
 
 def test_saturation_needs_a_stale_pool_and_short_frontiers_or_a_stalled_map():
     cfg = AdaptiveTriggerConfig(stale_steps=100, max_frontier_m=4.0, min_area_gain_m2=2.0, gain_window=50)
-    t = AdaptiveTrigger(cfg)
+    t = AdaptiveTrigger(cfg, BODY.forward_step)
     far = [(0.0, 0.0)]
     # the pool grows at step 50; short frontiers from the start: fires only 100 steps later
     fired = [s for s in range(0, 300) if t.reason(s, 10_000, 1 if s >= 50 else 0, 10.0, 1.0, (0, 0), far)]
     assert fired[0] == 150
     # long frontiers and a growing map: never
-    t = AdaptiveTrigger(cfg)
+    t = AdaptiveTrigger(cfg, BODY.forward_step)
     assert not any(t.reason(s, 10_000, 1, 10.0 + s, 30.0, (0, 0), far) for s in range(400))
     # a stalled map with medium frontiers: fires once stale and the window is full
-    t = AdaptiveTrigger(cfg)
+    t = AdaptiveTrigger(cfg, BODY.forward_step)
     fired = [s for s in range(400) if t.reason(s, 10_000, 1, 50.0, 10.0, (0, 0), far)]
     assert fired[0] == 100
     # no candidate at all: nothing to compare
-    t = AdaptiveTrigger(cfg)
+    t = AdaptiveTrigger(cfg, BODY.forward_step)
     assert not any(t.reason(s, 10_000, 0, 50.0, 0.0, (0, 0), []) for s in range(400))
 
 
 def test_budget_rule_leaves_steps_to_reach_the_farthest_candidate():
-    cfg = AdaptiveTriggerConfig(budget_margin_steps=30, detour_factor=1.5, forward_step_m=0.25)
-    t = AdaptiveTrigger(cfg)
+    cfg = AdaptiveTriggerConfig(budget_margin_steps=30, detour_factor=1.5)
+    t = AdaptiveTrigger(cfg, BODY.forward_step)
     # candidate 5 m away: 30 + 1.5 * 5 / 0.25 = 60 steps needed
     reasons = {s: t.reason(s, 500, 0, 10.0 + s, 30.0, (0.0, 0.0), [(3.0, 4.0)]) for s in range(500)}
     assert reasons[439] is None and reasons[440] == "budget"

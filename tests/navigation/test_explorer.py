@@ -5,9 +5,12 @@ import numpy as np
 import pytest
 from nav_synth import BoxSim, footprint_distance, room_boxes
 
+from procompnav.core.embodiment import Embodiment
 from procompnav.navigation.config import ExplorationConfig
 from procompnav.navigation.explorer import ExplorationTrace, Explorer
 from procompnav.sim.types import Action
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 # Two rooms (6 x 5 and 5 x 5) joined by a 1 m door, a low cabinet and a table-height box.
 EXTRA = [
@@ -44,7 +47,7 @@ def coverage(ex, boxes, w=11.0, d=5.0):
 
 def test_matches_the_contract():
     sig = inspect.signature(Explorer.__init__)
-    assert list(sig.parameters)[:4] == ["self", "config", "value_scorer", "rng"]
+    assert list(sig.parameters)[:5] == ["self", "config", "body", "value_scorer", "rng"]
     assert list(inspect.signature(Explorer.approach).parameters)[:2] == ["self", "target_points"]
     for name in ("reset", "observe", "explore", "approach", "map_image"):
         assert callable(getattr(Explorer, name))
@@ -57,7 +60,7 @@ def test_matches_the_contract():
 def test_explores_two_rooms_without_collisions_then_reports_exhausted():
     boxes = two_rooms()
     sim = BoxSim(boxes)
-    ex = Explorer(CFG)
+    ex = Explorer(CFG, BODY)
     ex.reset("chair")
     obs = sim.reset(1.0, 1.0, 0.3)
     obs, exhausted = run(ex, sim, obs)
@@ -79,7 +82,7 @@ def test_approach_stops_near_the_object(mode):
     boxes = two_rooms()
     sim = BoxSim(boxes)
     cfg = ExplorationConfig(depth_stride=2, approach_mode=mode)
-    ex = Explorer(cfg)
+    ex = Explorer(cfg, BODY)
     ex.reset("table")
     obs = sim.reset(1.0, 1.0, 0.0)
     obs, _ = run(ex, sim, obs, steps=60)
@@ -104,7 +107,7 @@ def test_approach_stops_near_the_object(mode):
 
 def test_approach_rejects_bad_points():
     sim = BoxSim(two_rooms())
-    ex = Explorer(CFG)
+    ex = Explorer(CFG, BODY)
     ex.reset("x")
     ex.observe(sim.reset(1.0, 1.0, 0.0))
     with pytest.raises(ValueError, match="target_points"):
@@ -115,7 +118,7 @@ def test_stall_rule_stops_when_the_goal_is_walled_off():
     boxes = room_boxes(5.0, 5.0)
     sim = BoxSim(boxes)
     cfg = ExplorationConfig(depth_stride=2, stall_steps=20)
-    ex = Explorer(cfg)
+    ex = Explorer(cfg, BODY)
     ex.reset("x")
     obs = sim.reset(2.5, 2.5, 0.0)
     for _ in range(300):
@@ -133,7 +136,7 @@ def test_invisible_low_obstacle_is_learnt_from_collisions():
     kerb = (2.0, 0.0, 0.0, 2.3, 3.5, 0.04)
     boxes = room_boxes(6.0, 5.0, extra=[kerb])
     sim = BoxSim(boxes)
-    ex = Explorer(CFG, rng=np.random.default_rng(1))
+    ex = Explorer(CFG, BODY, rng=np.random.default_rng(1))
     ex.reset("x")
     obs = sim.reset(1.0, 1.0, 0.0)
     goal = np.array([[4.5, 1.0]])  # straight across the kerb
@@ -165,7 +168,7 @@ def test_value_scorer_steers_the_frontier_choice():
             return 1.0 if math.cos(sim.yaw) > 0.5 else 0.0
 
     for scorer, east in ((FacingEast(), True),):
-        ex = Explorer(CFG, value_scorer=scorer)
+        ex = Explorer(CFG, BODY, value_scorer=scorer)
         ex.reset("sofa")
         obs = sim.reset(7.0, 1.5, math.pi / 2)
         for _ in range(13):
@@ -182,7 +185,7 @@ def test_loop_blacklist_redirects_exploration():
     boxes = two_rooms()
     sim = BoxSim(boxes)
     cfg = ExplorationConfig(depth_stride=2, loop_threshold=0.0, loop_count=3, blacklist_steps=1000)
-    ex = Explorer(cfg)
+    ex = Explorer(cfg, BODY)
     ex.reset("x")
     obs = sim.reset(1.0, 1.0, 0.3)
     checked = 0
@@ -207,7 +210,7 @@ def test_loop_blacklist_redirects_exploration():
 
 def test_map_image_geometry():
     sim = BoxSim(two_rooms())
-    ex = Explorer(CFG)
+    ex = Explorer(CFG, BODY)
     ex.reset("x")
     obs = sim.reset(1.0, 1.0, 0.0)
     run(ex, sim, obs, steps=20)
@@ -222,7 +225,7 @@ def test_map_image_geometry():
 
 def test_reset_clears_everything():
     sim = BoxSim(two_rooms())
-    ex = Explorer(CFG)
+    ex = Explorer(CFG, BODY)
     ex.reset("x")
     obs = sim.reset(1.0, 1.0, 0.0)
     run(ex, sim, obs, steps=30)
@@ -234,7 +237,7 @@ def test_reset_clears_everything():
 
 def test_collision_marks_the_cell_ahead_and_is_not_retried():
     sim = BoxSim(room_boxes(6.0, 5.0))
-    ex = Explorer(CFG, rng=np.random.default_rng(0))
+    ex = Explorer(CFG, BODY, rng=np.random.default_rng(0))
     ex.reset("x")
     obs = sim.reset(3.0, 2.5, 0.0)
     ex.observe(obs)
@@ -243,7 +246,7 @@ def test_collision_marks_the_cell_ahead_and_is_not_retried():
     from dataclasses import replace
 
     ex.observe(replace(obs, collided=True), last_action=Action.MOVE_FORWARD)
-    ahead = ex.map.world_to_cell(np.array([3.0 + CFG.agent_radius + CFG.map_resolution, 2.5]))
+    ahead = ex.map.world_to_cell(np.array([3.0 + BODY.agent_radius + CFG.map_resolution, 2.5]))
     assert ex.map.obstacle[ahead[0], ahead[1]]
     assert not ex._forward_clear(ex.pose, 0.0)
     assert ex._forward_clear(ex.pose, math.pi)  # backing off the other way is fine
@@ -257,7 +260,7 @@ def test_approach_keeps_its_plan_for_candidates_with_many_points():
     # counter) must not change from one call to the next, so replanning follows replan_period
     sim = BoxSim(room_boxes(8.0, 5.0))
     cfg = ExplorationConfig(depth_stride=2, replan_period=4)
-    ex = Explorer(cfg, rng=np.random.default_rng(0))
+    ex = Explorer(cfg, BODY, rng=np.random.default_rng(0))
     ex.reset("x")
     obs = sim.reset(1.0, 2.5, 0.0)
     rng = np.random.default_rng(1)

@@ -5,9 +5,12 @@ import pytest
 from nav_synth import BoxSim, camera_to_world, footprint_distance, render_depth, room_boxes
 from scipy import ndimage
 
+from procompnav.core.embodiment import Embodiment
 from procompnav.navigation.config import ExplorationConfig
 from procompnav.navigation.maps import GridMap, disk
 from procompnav.sim.types import Action, CameraIntrinsics
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 CFG = ExplorationConfig(depth_stride=2)
 BOX = (3.6, 3.0, 0.0, 4.6, 3.8, 0.8)  # a low cabinet the camera looks over
@@ -16,7 +19,7 @@ BOX = (3.6, 3.0, 0.0, 4.6, 3.8, 0.8)  # a low cabinet the camera looks over
 def sweep(boxes, x, y, cfg=CFG, width=96):
     sim = BoxSim(boxes, width=width, height=width)
     obs = sim.reset(x, y, 0.0)
-    m = GridMap(cfg, (x, y))
+    m = GridMap(cfg, (x, y), BODY.agent_radius)
     for _ in range(12):
         m.update(obs.depth, obs.intrinsics, obs.camera_to_world)
         obs = sim.step(Action.TURN_LEFT)
@@ -43,7 +46,7 @@ def test_sweep_matches_ground_truth_free_space():
     r0, r1, c0, c1 = m.crop(6)
     pts = cell_centres(m)[r0:r1, c0:c1].reshape(-1, 2)
     inside = (pts[:, 0] > 0) & (pts[:, 0] < 6) & (pts[:, 1] > 0) & (pts[:, 1] < 5)
-    gt_free = inside & (footprint_distance(boxes, pts) >= CFG.agent_radius)
+    gt_free = inside & (footprint_distance(boxes, pts) >= BODY.agent_radius)
     gt = gt_free & visible_from(boxes, np.array([2.0, 2.0]), pts, CFG.max_depth)
     ours = (m.explored & ~m.inflated)[r0:r1, c0:c1].ravel()
     iou = (gt & ours).sum() / (gt | ours).sum()
@@ -84,7 +87,7 @@ def test_height_band_ignores_rugs_and_high_shelves():
 def test_no_return_pixels_are_free_to_max_depth_or_ignored():
     intr = CameraIntrinsics.from_hfov(64, 64, 79.0)
     zeros = np.zeros((64, 64), np.float32)
-    m = GridMap(CFG, (0.0, 0.0))
+    m = GridMap(CFG, (0.0, 0.0), BODY.agent_radius)
     m.update(zeros, intr, camera_to_world(0, 0, 0, 1.31))
     assert not m.obstacle.any()
     rr, cc = np.nonzero(m.explored)
@@ -95,7 +98,7 @@ def test_no_return_pixels_are_free_to_max_depth_or_ignored():
     assert pts[:, 0].min() >= -m.resolution
     ang = np.degrees(np.arctan2(pts[:, 1], pts[:, 0]))[reach > 1.0]
     assert abs(ang.max() - 79.0 / 2) < 2.5 and abs(ang.min() + 79.0 / 2) < 2.5
-    m2 = GridMap(ExplorationConfig(depth_stride=2, no_return_as_free=False), (0.0, 0.0))
+    m2 = GridMap(ExplorationConfig(depth_stride=2, no_return_as_free=False), (0.0, 0.0), BODY.agent_radius)
     m2.update(zeros, intr, camera_to_world(0, 0, 0, 1.31))
     assert not m2.obstacle.any() and not m2.explored.any()
 
@@ -106,7 +109,7 @@ def test_far_wall_beyond_sensor_range_leaves_a_frontier_at_max_depth():
     intr = CameraIntrinsics.from_hfov(96, 96, 30.0)  # the paper's narrow FOV
     c2w = camera_to_world(0.5, 1.0, 0.0, 1.31)
     depth = render_depth(boxes, c2w, intr, far=5.0)
-    m = GridMap(CFG, (0.5, 1.0))
+    m = GridMap(CFG, (0.5, 1.0), BODY.agent_radius)
     m.update(depth, intr, c2w)
     rr, cc = np.nonzero(m.explored)
     xs = m.cell_to_world(np.stack([rr, cc], axis=1))[:, 0]
@@ -116,7 +119,7 @@ def test_far_wall_beyond_sensor_range_leaves_a_frontier_at_max_depth():
 def test_incremental_inflation_equals_full_dilation():
     boxes = room_boxes(6.0, 5.0, extra=[BOX])
     m = sweep(boxes, 2.0, 2.0)
-    full = ndimage.binary_dilation(m.obstacle, structure=disk(CFG.agent_radius / CFG.map_resolution + 0.5))
+    full = ndimage.binary_dilation(m.obstacle, structure=disk(BODY.agent_radius / CFG.map_resolution + 0.5))
     assert np.array_equal(full, m.inflated)
 
 
@@ -132,7 +135,7 @@ def test_pitched_camera_maps_the_same_walls():
     """A camera tilted down 20° still puts obstacles on the walls and none on the floor."""
     boxes = room_boxes(5.0, 4.0)
     intr = CameraIntrinsics.from_hfov(96, 96, 79.0)
-    m = GridMap(CFG, (2.0, 2.0))
+    m = GridMap(CFG, (2.0, 2.0), BODY.agent_radius)
     pitch = math.radians(20)
     for k in range(12):
         c2w = camera_to_world(2.0, 2.0, k * math.pi / 6, 1.31)
@@ -149,7 +152,7 @@ def test_pitched_camera_maps_the_same_walls():
 
 @pytest.mark.parametrize("res", [0.05, 0.1])
 def test_world_cell_round_trip(res):
-    m = GridMap(ExplorationConfig(map_resolution=res), (1.0, -2.0))
+    m = GridMap(ExplorationConfig(map_resolution=res), (1.0, -2.0), BODY.agent_radius)
     xy = np.array([[1.01, -1.97], [3.3, 0.2]])
     back = m.cell_to_world(m.world_to_cell(xy))
     assert np.all(np.abs(back - xy) <= res / 2 + 1e-9)
@@ -164,7 +167,7 @@ def test_removing_obstacles_restores_the_exact_inflation():
     assert m.inflated.sum() > before.sum()
     m.remove_obstacles(bump[:, 0], bump[:, 1])
     assert np.array_equal(m.inflated, before)
-    full = ndimage.binary_dilation(m.obstacle, structure=disk(CFG.agent_radius / CFG.map_resolution + 0.5))
+    full = ndimage.binary_dilation(m.obstacle, structure=disk(BODY.agent_radius / CFG.map_resolution + 0.5))
     assert np.array_equal(full, m.inflated)
 
 
@@ -172,9 +175,9 @@ def test_removing_obstacles_restores_the_exact_inflation():
 def test_default_margin_is_half_a_cell_at_any_resolution(resolution):
     cfg = ExplorationConfig(map_resolution=resolution)
     assert cfg.clearance_margin == pytest.approx(0.5 * resolution)
-    m = GridMap(cfg, (0.0, 0.0))
-    assert m._inflate_radius == pytest.approx(cfg.agent_radius / resolution + 0.5)
+    m = GridMap(cfg, (0.0, 0.0), BODY.agent_radius)
+    assert m._inflate_radius == pytest.approx(BODY.agent_radius / resolution + 0.5)
     fixed = ExplorationConfig(map_resolution=resolution, obstacle_margin=0.1)
-    assert GridMap(fixed, (0.0, 0.0))._inflate_radius == pytest.approx(
-        (fixed.agent_radius + 0.1) / resolution
+    assert GridMap(fixed, (0.0, 0.0), BODY.agent_radius)._inflate_radius == pytest.approx(
+        (BODY.agent_radius + 0.1) / resolution
     )

@@ -2,16 +2,19 @@ import math
 
 import numpy as np
 
+from procompnav.core.embodiment import Embodiment
 from procompnav.navigation.config import ExplorationConfig
 from procompnav.navigation.maps import GridMap
 from procompnav.navigation.planner import action_towards, approach_goal, plan_from
 from procompnav.sim.types import Action, AgentPose
 
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
+
 
 def walled_map(gap=True):
     """A 6 m x 4 m explored area at 0.05 m with a wall at x = 3 m, optionally with a 1 m gap."""
     cfg = ExplorationConfig()
-    m = GridMap(cfg, (3.0, 2.0))
+    m = GridMap(cfg, (3.0, 2.0), BODY.agent_radius)
     rr, cc = np.mgrid[0 : m.size, 0 : m.size]
     xy = m.cell_to_world(np.stack([rr, cc], axis=-1))
     inside = (xy[..., 0] > 0) & (xy[..., 0] < 6) & (xy[..., 1] > 0) & (xy[..., 1] < 4)
@@ -58,7 +61,7 @@ def test_enclosed_goal_is_unreachable_without_the_gap():
 
 def test_unknown_cells_optimistic_or_not():
     cfg = ExplorationConfig()
-    m = GridMap(cfg, (0.0, 0.0))
+    m = GridMap(cfg, (0.0, 0.0), BODY.agent_radius)
     m.mark_explored_disk((0.0, 0.0), 0.5)
     m.mark_explored_disk((3.0, 0.0), 0.5)
     opt = plan_from(m, (0.0, 0.0), unknown_traversable=True)

@@ -11,7 +11,10 @@ from procompnav.navigation.maps import GridMap
 from procompnav.sim.types import Action, Episode, Goal
 
 prochouse = pytest.importorskip("procompnav.sim.prochouse.simulator")
+from procompnav.core.embodiment import Embodiment  # noqa: E402
 from procompnav.sim.prochouse.config import HouseConfig, ProcHouseConfig  # noqa: E402
+
+BODY = Embodiment()  # the default (ProcHouse) embodiment the explorer drives
 
 
 def make_sim(hfov=79.0, pitch=0.0, size=128):
@@ -53,7 +56,7 @@ def test_sweep_free_space_is_inside_the_navgrid():
         start = random_free(grid, rng, 1)[0]
         obs = sim.reset(episode(scene, start))
         cfg = ExplorationConfig(depth_stride=2)
-        m = GridMap(cfg, tuple(start))
+        m = GridMap(cfg, tuple(start), BODY.agent_radius)
         for _ in range(12):
             m.update(obs.depth, obs.intrinsics, obs.camera_to_world)
             obs = sim.step(Action.TURN_LEFT)
@@ -97,7 +100,7 @@ def test_planner_reaches_random_goals_in_houses_without_collisions(hfov, pitch):
             if 3.0 < d0 < 15.0:
                 break
         obs = sim.reset(episode(scene, a, float(rng.uniform(-math.pi, math.pi)), goal=b))
-        ex = Explorer(ExplorationConfig(stop_radius=0.5))
+        ex = Explorer(ExplorationConfig(stop_radius=0.5), BODY)
         ex.reset("x")
         collisions = 0
         for _ in range(500):
@@ -122,7 +125,7 @@ def test_exploration_covers_most_of_a_house():
     rng = np.random.default_rng(1)
     start = random_free(grid, rng, 1)[0]
     obs = sim.reset(episode(scene, start))
-    ex = Explorer(ExplorationConfig())
+    ex = Explorer(ExplorationConfig(), BODY)
     ex.reset("x")
     for _ in range(499):
         ex.observe(obs)

@@ -189,7 +189,7 @@ class Agent:
         if state.adaptive is None and self.cfg.agent.trigger == "adaptive":
             from procompnav.agents.trigger import AdaptiveTrigger
 
-            state.adaptive = AdaptiveTrigger(self.cfg.agent.adaptive)
+            state.adaptive = AdaptiveTrigger(self.cfg.agent.adaptive, state.simulator.embodiment.forward_step)
 
     # --- helpers for strategies ---------------------------------------------------------------
     def explore(self, state: EpisodeState) -> Action:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from procompnav.cfg import check_choice, check_range
 from procompnav.core.matching import AIUTA_MAX_QUESTIONS_PER_OBJECT
@@ -66,10 +67,15 @@ class AdaptiveTriggerConfig:
     large_frontier_m: float = 15.0
     # step-budget rule: compare once the steps left are no more than what comparing and reaching the
     # farthest counted candidate needs: budget_margin_steps + detour_factor * straight-line distance /
-    # forward_step_m (questions take no steps, paper Sec. 3)
+    # the embodiment's forward step (sim.forward_step; questions take no steps, paper Sec. 3)
     budget_margin_steps: int = 30
     detour_factor: float = 1.5  # path length over straight line in a house with walls (assumption)
-    forward_step_m: float = 0.25  # paper App. E / habitat move_forward
+
+    #: Fields that moved (old name -> where to set it now).
+    MOVED: ClassVar[dict[str, str]] = {
+        "forward_step_m": "sim.forward_step (ProcHouse) or sim.habitat.forward_step (habitat): the "
+        "trigger reads the simulator's embodiment"
+    }
 
     def __post_init__(self) -> None:
         _int("agent.adaptive.min_candidates", self.min_candidates, 1, 100)
@@ -80,7 +86,6 @@ class AdaptiveTriggerConfig:
         check_range("agent.adaptive.large_frontier_m", self.large_frontier_m, 0.0, None)
         _int("agent.adaptive.budget_margin_steps", self.budget_margin_steps, 0, None)
         check_range("agent.adaptive.detour_factor", self.detour_factor, 1.0, 10.0)
-        check_range("agent.adaptive.forward_step_m", self.forward_step_m, 0.01, 5.0)
 
 
 @dataclass(frozen=True)

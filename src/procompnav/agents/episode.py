@@ -18,6 +18,7 @@ from procompnav.agents.dialogue import Dialogue, ProgressFn
 from procompnav.agents.models import ModelBundle
 from procompnav.agents.record import EpisodeRecord, jsonable
 from procompnav.agents.timing import Timer
+from procompnav.core import metrics
 from procompnav.errors import DatasetError
 from procompnav.sim.types import Episode, Simulator
 
@@ -200,7 +201,8 @@ def run_episode(
         if the_user is None:
             the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
         timed = models.timed(timer)
-        explorer = Explorer(cfg.exploration, timed.value_scorer, rng=explorer_rng)
+        # one embodiment for both: the explorer drives the body the simulator moves and judges
+        explorer = Explorer(cfg.exploration, simulator.embodiment, timed.value_scorer, rng=explorer_rng)
         explorer.reset(episode.object_category)
         pool = CandidatePool(cfg.pool, episode.object_category)
         box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
@@ -267,10 +269,13 @@ def _fill(
     """Copy metrics, dialogue, rounds and candidates into ``record`` (robust to partial state)."""
     try:
         m = simulator.measure()
-        record.success = bool(m.success) and record.error is None
-        record.spl = float(m.spl) if record.success else 0.0
+        kept = metrics.scored(m.success, m.spl, m.distractor_success, failed=record.error is not None)
+        record.success, record.spl, record.distractor_success = (
+            kept.success,
+            kept.spl,
+            kept.distractor_success,
+        )
         record.distance_to_goal = float(m.distance_to_goal)
-        record.distractor_success = bool(m.distractor_success) and record.error is None
         record.steps = int(m.steps)
         record.extra["path_length"] = float(m.path_length)
         record.extra["shortest_path"] = float(m.shortest_path)

@@ -11,7 +11,7 @@ rule and adds two, read from the agent's own map and pool only (never ground tru
   the frontiers are not long (``large_frontier_m``).
 * **budget**: the steps left are only enough to compare and drive to the farthest candidate not
   rejected by ``pool.verification`` (``budget_margin_steps`` + ``detour_factor`` x straight-line
-  distance / ``forward_step_m``), so the episode never runs out without having compared.
+  distance / the embodiment's ``forward_step``), so the episode never runs out without having compared.
 
 "Counted" candidates are the ones that count towards N_min: mature (``pool.maturity_steps``) and,
 with ``pool.verification``, accepted. Rooms the agent has not entered would be a further signal,
@@ -34,10 +34,12 @@ class AdaptiveTrigger:
 
     Args:
         config: ``agent.adaptive``.
+        forward_step: metres per ``move_forward`` (the simulator's embodiment).
     """
 
-    def __init__(self, config: AdaptiveTriggerConfig) -> None:
+    def __init__(self, config: AdaptiveTriggerConfig, forward_step: float) -> None:
         self.config = config
+        self.forward_step = forward_step
         self._best = 0
         self._grew_at = 0
         self._areas: deque[tuple[int, float]] = deque()
@@ -94,5 +96,5 @@ class AdaptiveTrigger:
             return False
         cfg = self.config
         far = max(math.hypot(x - agent_xy[0], y - agent_xy[1]) for x, y in candidate_xy)
-        need = cfg.budget_margin_steps + math.ceil(cfg.detour_factor * far / cfg.forward_step_m)
+        need = cfg.budget_margin_steps + math.ceil(cfg.detour_factor * far / self.forward_step)
         return max_steps - step <= need

@@ -17,11 +17,13 @@ from dataclasses import dataclass
 __all__ = [
     "DISTRACTOR_MARGIN_M",
     "EpisodeResult",
+    "Outcome",
     "distractor_success",
     "distractor_success_rate",
     "mean_nq",
     "mean_rl",
     "mean_spl",
+    "outcome",
     "spl",
     "success",
     "success_rate",
@@ -67,9 +69,24 @@ def success(distance: float, stop_called: bool, radius: float) -> bool:
     return bool(stop_called) and distance < radius
 
 
-def distractor_success(distance_to_distractor: float, stop_called: bool, radius: float) -> bool:
-    """Stopped within ``radius + 0.1`` m of a distractor's position (CoIN, authors' code §6.4)."""
-    return bool(stop_called) and distance_to_distractor < radius + DISTRACTOR_MARGIN_M
+def distractor_success(
+    distance_to_distractor: float, stop_called: bool, radius: float, margin: float = DISTRACTOR_MARGIN_M
+) -> bool:
+    """Stopped within ``radius + margin`` of a distractor (CoIN, authors' code §6.4: margin 0.1 m).
+
+    Args:
+        distance_to_distractor: geodesic distance (m) to the nearest distractor at the end.
+        stop_called: whether the agent executed ``stop``.
+        radius: the success distance r (m).
+        margin: added to ``radius``: CoIN's 0.1 m, because objects on walls are out of reach.
+
+    Example:
+        >>> distractor_success(1.05, True, 1.0), distractor_success(1.1, True, 1.0)
+        (True, False)
+        >>> distractor_success(0.5, False, 1.0)
+        False
+    """
+    return bool(stop_called) and distance_to_distractor < radius + margin
 
 
 def spl(success: bool, shortest: float, path_length: float) -> float:
@@ -93,6 +110,60 @@ def spl(success: bool, shortest: float, path_length: float) -> float:
         return 0.0
     denom = max(shortest, path_length)
     return 1.0 if denom == 0 else shortest / denom
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """Success, SPL and distractor success of one episode (the definitions every caller uses)."""
+
+    success: bool
+    spl: float
+    distractor_success: bool
+
+
+def outcome(
+    distance_to_goal: float,
+    distance_to_distractor: float,
+    stop_called: bool,
+    shortest: float,
+    path_length: float,
+    success_distance: float,
+    distractor_margin: float = DISTRACTOR_MARGIN_M,
+) -> Outcome:
+    """Judge one episode: :func:`success`, :func:`spl` and :func:`distractor_success` together.
+
+    Args:
+        distance_to_goal: geodesic distance (m) to the nearest goal view point at the end.
+        distance_to_distractor: geodesic distance (m) to the nearest distractor (``inf``: none).
+        stop_called: whether the agent executed ``stop``.
+        shortest: geodesic distance ℓ (m) from the start to the nearest goal view point.
+        path_length: length p (m) of the path taken.
+        success_distance: the success radius (paper Sec. 5.1: 1.0 m).
+        distractor_margin: added to it for distractor success (CoIN: 0.1 m).
+
+    Example:
+        >>> outcome(0.5, 3.0, True, 4.0, 8.0, 1.0)
+        Outcome(success=True, spl=0.5, distractor_success=False)
+        >>> outcome(2.0, 1.05, True, 4.0, 8.0, 1.0)
+        Outcome(success=False, spl=0.0, distractor_success=True)
+    """
+    ok = success(distance_to_goal, stop_called, success_distance)
+    return Outcome(
+        ok,
+        spl(ok, shortest, path_length),
+        distractor_success(distance_to_distractor, stop_called, success_distance, distractor_margin),
+    )
+
+
+def scored(success: bool, spl: float, distractor_success: bool, failed: bool) -> Outcome:
+    """What an episode record keeps: an episode that failed with an error scores nothing.
+
+    Example:
+        >>> scored(True, 0.7, False, failed=True)
+        Outcome(success=False, spl=0.0, distractor_success=False)
+    """
+    ok = bool(success) and not failed
+    return Outcome(ok, float(spl) if ok else 0.0, bool(distractor_success) and not failed)
 
 
 def _mean(values: Iterable[float]) -> float:

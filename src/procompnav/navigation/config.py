@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from procompnav.cfg import check_choice, check_positive, check_range
 from procompnav.errors import ConfigError
@@ -32,9 +33,10 @@ class ExplorationConfig:
     # above the agent (shelves, lamps) do not block.
     obstacle_min_height: float = 0.05
     obstacle_max_height: float = 1.50
-    # Agent radius for obstacle dilation: 0.18 m (authors' code §3.3, VLFM).
-    agent_radius: float = 0.18
-    # Extra clearance (m) beyond agent_radius kept from mapped obstacle cells, by the planner's
+    # The agent's radius (obstacle dilation), forward step and turn angle are not set here: the
+    # explorer reads them from the simulator's embodiment (``sim.agent_radius``, ...), so the two
+    # always agree (see MOVED below).
+    # Extra clearance (m) beyond the agent radius kept from mapped obstacle cells, by the planner's
     # dilation and by the forward-step check. None = half a map cell (0.025 m at 0.05 m cells):
     # a mapped cell centre can be that far from the surface it stands for.
     obstacle_margin: float | None = None
@@ -136,9 +138,16 @@ class ExplorationConfig:
     stall_steps: int = 20  # authors' code §3.10
     stall_epsilon: float = 0.02  # authors' code §3.10
 
-    # --- actions: must match the simulator (authors' code §3.11) ---
-    turn_angle: float = 30.0
-    forward_step: float = 0.25
+    #: Fields that moved to the simulator's embodiment (old name -> where to set it now).
+    MOVED: ClassVar[dict[str, str]] = {
+        name: f"sim.{name} (ProcHouse) or sim.habitat.{hab} (habitat): the explorer reads the "
+        "simulator's embodiment; for more clearance from obstacles set exploration.obstacle_margin"
+        for name, hab in (
+            ("agent_radius", "agent_radius"),
+            ("forward_step", "forward_step"),
+            ("turn_angle", "turn_angle_deg"),
+        )
+    }
 
     @property
     def clearance_margin(self) -> float:
@@ -155,7 +164,6 @@ class ExplorationConfig:
                 f"exploration.obstacle_max_height={self.obstacle_max_height} must exceed "
                 f"obstacle_min_height={self.obstacle_min_height}"
             )
-        check_range("exploration.agent_radius", self.agent_radius, 0.0, 1.0)
         if self.obstacle_margin is not None:
             check_range("exploration.obstacle_margin", self.obstacle_margin, 0.0, 0.5)
         check_positive("exploration.max_depth", self.max_depth)
@@ -203,8 +211,6 @@ class ExplorationConfig:
         check_positive("exploration.reference_stop_radius", self.reference_stop_radius)
         check_range("exploration.stall_steps", self.stall_steps, 1, None)
         check_range("exploration.stall_epsilon", self.stall_epsilon, 0.0, None)
-        check_range("exploration.turn_angle", self.turn_angle, 1.0, 180.0)
-        check_positive("exploration.forward_step", self.forward_step)
         for name in (
             "depth_stride",
             "loop_count",

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from procompnav.core.embodiment import Embodiment
 from procompnav.navigation.config import ExplorationConfig
 from procompnav.navigation.maps import GridMap
 from procompnav.navigation.planner import action_towards, wrap_angle
@@ -71,9 +72,9 @@ def remaining_path(path: np.ndarray, pose: AgentPose) -> float:
     return seg + math.hypot(path[0][0] - pose.x, path[0][1] - pose.y)
 
 
-def collision_cells(grid: GridMap, config: ExplorationConfig, pose: AgentPose) -> np.ndarray:
+def collision_cells(grid: GridMap, body: Embodiment, pose: AgentPose) -> np.ndarray:
     """Cells (3, 2) (row, col) just ahead of a blocked forward move, on a short arc around the heading."""
-    ahead = config.agent_radius + config.map_resolution
+    ahead = body.agent_radius + grid.resolution
     pts = [
         (pose.x + ahead * math.cos(pose.yaw + da), pose.y + ahead * math.sin(pose.yaw + da))
         for da in _BUMP_ARC
@@ -84,6 +85,7 @@ def collision_cells(grid: GridMap, config: ExplorationConfig, pose: AgentPose) -
 def forward_clear(
     grid: GridMap,
     config: ExplorationConfig,
+    body: Embodiment,
     blocked_moves: Sequence[tuple[float, float, float]],
     pose: AgentPose,
     heading: float,
@@ -95,16 +97,16 @@ def forward_clear(
     collided from (about) this pose and heading, one of ``blocked_moves`` (x, y, yaw), is never
     retried, even after its collision marks were cleared.
     """
-    half = math.radians(config.turn_angle) / 2.0
+    half = math.radians(body.turn_angle) / 2.0
     for bx, by, byaw in blocked_moves:
         if (
-            math.hypot(bx - pose.x, by - pose.y) < 0.5 * config.forward_step
+            math.hypot(bx - pose.x, by - pose.y) < 0.5 * body.forward_step
             and abs(wrap_angle(byaw - heading)) < half
         ):
             return False
-    t = np.arange(1, _FORWARD_SAMPLES + 1) / float(_FORWARD_SAMPLES) * config.forward_step
+    t = np.arange(1, _FORWARD_SAMPLES + 1) / float(_FORWARD_SAMPLES) * body.forward_step
     pts = np.stack([pose.x + t * math.cos(heading), pose.y + t * math.sin(heading)], axis=1)
-    need = config.agent_radius + config.clearance_margin
+    need = body.agent_radius + config.clearance_margin
     c0 = float(grid.clearance(np.array([[pose.x, pose.y]]))[0])
     return bool(np.all(grid.clearance(pts) >= min(need, c0) - 1e-3))
 
@@ -135,9 +137,9 @@ class CollisionMemory:
         self.bumps: list[np.ndarray] = []  # cells (K, 2) marked by collisions (not seen by the camera)
         self.blocked_moves: list[tuple[float, float, float]] = []  # (x, y, yaw) of failed forwards
 
-    def mark(self, grid: GridMap, config: ExplorationConfig, pose: AgentPose) -> None:
+    def mark(self, grid: GridMap, body: Embodiment, pose: AgentPose) -> None:
         """A forward move from ``pose`` was blocked: mark the cells just ahead as obstacles."""
-        cells = collision_cells(grid, config, pose)
+        cells = collision_cells(grid, body, pose)
         new = ~grid.obstacle[cells[:, 0], cells[:, 1]]
         self.bumps.append(cells[new])
         self.blocked_moves.append((pose.x, pose.y, pose.yaw))
@@ -154,6 +156,7 @@ def steer(
     pose: AgentPose,
     path: np.ndarray,
     config: ExplorationConfig,
+    body: Embodiment,
     clear: Callable[[float], bool],
 ) -> Steering:
     """Follow ``path`` (N, 2) in metres; swerve to the free heading nearest the path if the step ahead is blocked.
@@ -161,7 +164,8 @@ def steer(
     Args:
         pose: the agent's pose.
         path: the (trimmed) path to follow.
-        config: look-ahead, turn angle and ``safe_forward``.
+        config: look-ahead and ``safe_forward``.
+        body: the turn angle.
         clear: whether a forward step along a heading (rad) is clear (:func:`forward_clear`).
 
     Returns:
@@ -169,14 +173,14 @@ def steer(
         best clear heading within three turns with the rest of the turns and one forward step
         queued (a plain turn towards the path when no heading is clear).
     """
-    action = action_towards(pose, path, config.lookahead, config.turn_angle)
+    action = action_towards(pose, path, config.lookahead, body.turn_angle)
     if action != Action.MOVE_FORWARD or not config.safe_forward or clear(pose.yaw):
         return Steering(action)
     d = np.hypot(path[:, 0] - pose.x, path[:, 1] - pose.y)
     far = np.nonzero(d >= config.lookahead)[0]
     goal = path[far[0]] if far.size else path[-1]
     desired = math.atan2(goal[1] - pose.y, goal[0] - pose.x)
-    turn = math.radians(config.turn_angle)
+    turn = math.radians(body.turn_angle)
     best: tuple[float, int] | None = None
     for k in _SWERVE_TURNS:
         h = pose.yaw + k * turn

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from procompnav.backends.protocols import ValueScorer
+from procompnav.core.embodiment import Embodiment
 from procompnav.navigation import driving
 from procompnav.navigation.approach import StallRule, approach_target
 from procompnav.navigation.config import ExplorationConfig
@@ -59,15 +60,24 @@ class Explorer:
     Uses only the RGB-D frame, pose, intrinsics and ``camera_to_world`` of each observation (never
     instance ids or a simulator's map). Call :meth:`observe` once per step first, then
     :meth:`explore` or :meth:`approach` for the action.
+
+    Args:
+        config: the exploration section.
+        body: the embodiment of the simulator it drives (``simulator.embodiment``): its agent
+            radius (map inflation, collision marks), forward step and turn angle.
+        value_scorer: image-text scorer for the value map, or None for the offline utility.
+        rng: for the recovery turns' direction.
     """
 
     def __init__(
         self,
         config: ExplorationConfig,
+        body: Embodiment,
         value_scorer: ValueScorer | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
         self.config = config
+        self.body = body
         self.value_scorer = value_scorer
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self._loop = LoopDetector(config)
@@ -140,7 +150,7 @@ class Explorer:
         cfg = self.config
         pose = observation.pose
         if self.map is None:
-            self.map = GridMap(cfg, (pose.x, pose.y))
+            self.map = GridMap(cfg, (pose.x, pose.y), self.body.agent_radius)
             self._rotation.reset((pose.x, pose.y))
             self._loop.reset(pose.xy)
             if self.value_scorer is not None:
@@ -159,7 +169,7 @@ class Explorer:
                     self._collisions_at[cell] = 0
                     self._target = None
         self.map.update(observation.depth, observation.intrinsics, observation.camera_to_world)
-        self.map.mark_explored_disk((pose.x, pose.y), cfg.agent_radius)
+        self.map.mark_explored_disk((pose.x, pose.y), self.body.agent_radius)
         if self.value_map is not None and self.value_scorer is not None:
             score = float(self.value_scorer.score(observation.rgb, self.category))
             rows, cols, ang = self.map.last_visible
@@ -184,7 +194,7 @@ class Explorer:
         """Blocked forward move: mark the cell just ahead as an obstacle, back off by turning."""
         assert self.map is not None
         cfg = self.config
-        self._collisions.mark(self.map, cfg, pose)
+        self._collisions.mark(self.map, self.body, pose)
         turn = Action.TURN_LEFT if self.rng.random() < 0.5 else Action.TURN_RIGHT
         self._queue = [(turn, "recover")] * cfg.recovery_turns + self._queue
         self._path = None
@@ -305,14 +315,18 @@ class Explorer:
     def _forward_clear(self, pose: AgentPose, heading: float) -> bool:
         """Whether a forward step along ``heading`` (rad) is clear on the agent's own map (:func:`forward_clear`)."""
         assert self.map is not None
-        return driving.forward_clear(self.map, self.config, self._collisions.blocked_moves, pose, heading)
+        return driving.forward_clear(
+            self.map, self.config, self.body, self._collisions.blocked_moves, pose, heading
+        )
 
     def _drive(self, pose: AgentPose, mode: str) -> Action:
         """Follow the current path; swerve to the nearest free heading if the step ahead is blocked."""
         assert self._path is not None
         self._path = driving.trim_path(self._path, pose)
         assert self._path is not None
-        s = driving.steer(pose, self._path, self.config, lambda heading: self._forward_clear(pose, heading))
+        s = driving.steer(
+            pose, self._path, self.config, self.body, lambda heading: self._forward_clear(pose, heading)
+        )
         if not s.avoiding:
             return self._act(s.action, mode, self._target)
         self._queue = list(s.queued) + self._queue

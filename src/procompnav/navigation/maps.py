@@ -49,8 +49,11 @@ class GridMap:
         explored: (size, size) bool, cells revealed by the fog-of-war ray cast.
     """
 
-    def __init__(self, config: ExplorationConfig, center_xy: tuple[float, float]) -> None:
+    def __init__(
+        self, config: ExplorationConfig, center_xy: tuple[float, float], agent_radius: float
+    ) -> None:
         self.config = config
+        self.agent_radius = agent_radius  # the simulator's embodiment's (Explorer passes it)
         self.resolution = config.map_resolution
         self.size = int(math.ceil(config.map_extent / self.resolution))
         half = self.size * self.resolution / 2.0
@@ -63,7 +66,7 @@ class GridMap:
         # Cells within this distance of an obstacle centre are not navigable: agent radius plus
         # the margin (by default half a cell, because an obstacle cell's points may lie anywhere
         # in it).
-        self._inflate_radius = (config.agent_radius + config.clearance_margin) / self.resolution
+        self._inflate_radius = (agent_radius + config.clearance_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}

@@ -20,6 +20,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from procompnav.core.embodiment import Embodiment
+
 __all__ = [
     "Action",
     "AgentPose",
@@ -209,7 +211,8 @@ class NavigationMeasures:
         distance_to_goal: geodesic distance from the agent to the nearest goal view point (m).
         success: STOP was called within ``success_distance`` of a view point.
         spl: success x d0 / max(d0, path_length) (Anderson et al. 2018).
-        distractor_success: STOP within ``success_distance + 0.1`` m (geodesic) of a distractor.
+        distractor_success: STOP within ``success_distance + distractor_margin`` (geodesic) of a
+            distractor (:func:`procompnav.core.metrics.outcome` judges all three).
         path_length: summed Euclidean displacement of the agent (m).
         shortest_path: d0, geodesic start to nearest view point (m).
         steps: actions taken.
@@ -228,7 +231,13 @@ class NavigationMeasures:
 
 @runtime_checkable
 class Simulator(Protocol):
-    """A world an agent can be reset into and stepped through (ProcHouse, habitat-sim, a robot)."""
+    """A world an agent can be reset into and stepped through (ProcHouse, habitat-sim, a robot).
+
+    ``embodiment`` is the agent, camera and task the simulator moves, renders and judges with;
+    the explorer that drives the agent takes its radius, step and turn angle from this object.
+    """
+
+    embodiment: Embodiment
 
     def reset(self, episode: Episode, seed: int | None = None) -> Observation:
         """Place the agent at the episode start and return the first observation.

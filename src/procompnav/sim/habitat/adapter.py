@@ -96,14 +96,14 @@ class HabitatSimulator:
     def __init__(self, config: HabitatConfig | None = None, scenes_dir: str | Path = ".") -> None:
         self.hs = import_habitat_sim()
         self.config = config or HabitatConfig()
+        self.embodiment = self.config.embodiment  # what the explorer driving this agent reads too
         self.scenes_dir = Path(scenes_dir)
         self._sim: Any = None
         self._scene: str | None = None
         self._target_sensors: set[str] = set()
         self._episode: Episode | None = None
-        self._intrinsics = CameraIntrinsics.from_hfov(
-            self.config.width, self.config.height, self.config.hfov_deg
-        )
+        body = self.embodiment
+        self._intrinsics = CameraIntrinsics.from_hfov(body.width, body.height, body.hfov_deg)
 
     # ----------------------------------------------------------------------------------- setup
     def _scene_path(self, scene_id: str) -> str:
@@ -117,35 +117,33 @@ class HabitatSimulator:
         return str(path)
 
     def _configuration(self, scene_path: str) -> Any:
-        hs, cfg = self.hs, self.config
+        hs, cfg, body = self.hs, self.config, self.embodiment
         sim_cfg = hs.SimulatorConfiguration()
         sim_cfg.scene_id = scene_path
         sim_cfg.scene_dataset_config_file = cfg.scene_dataset_config
         sim_cfg.gpu_device_id = cfg.gpu_device_id
         sim_cfg.enable_physics = False
-        sim_cfg.allow_sliding = cfg.allow_sliding
+        sim_cfg.allow_sliding = body.allow_sliding
         sensors = []
         for uuid, kind in (("rgb", hs.SensorType.COLOR), ("depth", hs.SensorType.DEPTH)):
             spec = hs.CameraSensorSpec()
             spec.uuid = uuid
             spec.sensor_type = kind
             spec.sensor_subtype = hs.SensorSubType.PINHOLE
-            spec.resolution = [cfg.height, cfg.width]
-            spec.hfov = float(cfg.hfov_deg)
-            spec.position = [0.0, cfg.camera_height, 0.0]
+            spec.resolution = [body.height, body.width]
+            spec.hfov = float(body.hfov_deg)
+            spec.position = [0.0, body.camera_height, 0.0]
             sensors.append(spec)
         agent_cfg = hs.agent.AgentConfiguration()
-        agent_cfg.height = cfg.agent_height
-        agent_cfg.radius = cfg.agent_radius
+        agent_cfg.height = body.agent_height
+        agent_cfg.radius = body.agent_radius
         agent_cfg.sensor_specifications = sensors
         agent_cfg.action_space = {
             "move_forward": hs.agent.ActionSpec(
-                "move_forward", hs.agent.ActuationSpec(amount=cfg.forward_step)
+                "move_forward", hs.agent.ActuationSpec(amount=body.forward_step)
             ),
-            "turn_left": hs.agent.ActionSpec("turn_left", hs.agent.ActuationSpec(amount=cfg.turn_angle_deg)),
-            "turn_right": hs.agent.ActionSpec(
-                "turn_right", hs.agent.ActuationSpec(amount=cfg.turn_angle_deg)
-            ),
+            "turn_left": hs.agent.ActionSpec("turn_left", hs.agent.ActuationSpec(amount=body.turn_angle)),
+            "turn_right": hs.agent.ActionSpec("turn_right", hs.agent.ActuationSpec(amount=body.turn_angle)),
         }
         return hs.Configuration(sim_cfg, [agent_cfg])
 
@@ -168,8 +166,8 @@ class HabitatSimulator:
     def _recompute_navmesh(self) -> None:
         ns = self.hs.NavMeshSettings()
         ns.set_defaults()
-        ns.agent_radius = self.config.agent_radius
-        ns.agent_height = self.config.agent_height
+        ns.agent_radius = self.embodiment.agent_radius
+        ns.agent_height = self.embodiment.agent_height
         if hasattr(ns, "include_static_objects"):  # habitat-sim >= 0.3
             ns.include_static_objects = True
             ok = self._sim.recompute_navmesh(self._sim.pathfinder, ns)
@@ -268,16 +266,22 @@ class HabitatSimulator:
         if self._episode is None:
             raise SimulatorError("measure() called before reset()")
         dist = self._geodesic(self._position, self._view_points)
-        success = metrics.success(dist, self._stop_called, self.config.success_distance)
         d0 = self._d0 if math.isfinite(self._d0) else 0.0
-        spl = metrics.spl(success, d0, self._path_length)
-        radius = self.config.success_distance + self.config.distractor_margin
-        distractor = self._stop_called and self._geodesic(self._position, self._distractors) < radius
+        body = self.embodiment
+        judged = metrics.outcome(
+            dist,
+            self._geodesic(self._position, self._distractors),
+            self._stop_called,
+            d0,
+            self._path_length,
+            body.success_distance,
+            body.distractor_margin,
+        )
         return NavigationMeasures(
             distance_to_goal=dist,
-            success=bool(success),
-            spl=float(spl),
-            distractor_success=bool(distractor),
+            success=judged.success,
+            spl=judged.spl,
+            distractor_success=judged.distractor_success,
             path_length=self._path_length,
             shortest_path=self._d0,
             steps=self._steps,
@@ -285,10 +289,12 @@ class HabitatSimulator:
         )
 
     def _observe(self, obs: dict[str, Any], collided: bool) -> Observation:
-        cfg = self.config
         rgb = np.ascontiguousarray(np.asarray(obs["rgb"])[..., :3], dtype=np.uint8)
-        depth = np.asarray(obs["depth"], np.float32).reshape(cfg.height, cfg.width).copy()
-        depth[(depth > cfg.depth_max) | (depth < cfg.depth_min) | ~np.isfinite(depth)] = 0.0  # 0 = no return
+        body = self.embodiment
+        depth = np.asarray(obs["depth"], np.float32).reshape(body.height, body.width).copy()
+        depth[(depth > body.depth_max) | (depth < body.depth_min) | ~np.isfinite(depth)] = (
+            0.0  # 0 = no return
+        )
         state = self._sim.get_agent(0).get_state()
         coeffs = self.hs.utils.common.quat_to_coeffs(state.rotation)
         world = habitat_to_world(state.position)

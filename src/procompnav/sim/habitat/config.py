@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from procompnav.cfg import check_positive, check_range
+from procompnav.core.embodiment import Embodiment
 
 __all__ = ["HabitatConfig"]
 
@@ -69,3 +71,27 @@ class HabitatConfig:
         check_range("outlier_hfov_deg", self.outlier_hfov_deg, 1.0, 179.0)
         check_range("outlier_pitch_deg", self.outlier_pitch_deg, -90.0, 90.0)
         check_range("gpu_device_id", self.gpu_device_id, 0, None)
+
+    @cached_property
+    def embodiment(self) -> Embodiment:
+        """The agent, camera and task of the habitat-sim agent, as one spec (the explorer reads the same one).
+
+        Step limits are not set here: habitat episodes carry their own (``info.max_steps``,
+        CoIN 500, TextNav 1000), which the defaults match.
+        """
+        return Embodiment(
+            agent_radius=self.agent_radius,
+            agent_height=self.agent_height,
+            forward_step=self.forward_step,
+            turn_angle=self.turn_angle_deg,
+            allow_sliding=self.allow_sliding,
+            camera_height=self.camera_height,
+            camera_pitch_deg=0.0,  # the adapter's sensor is level
+            hfov_deg=self.hfov_deg,
+            width=self.width,
+            height=self.height,
+            depth_min=self.depth_min,
+            depth_max=self.depth_max,
+            success_distance=self.success_distance,
+            distractor_margin=self.distractor_margin,
+        )

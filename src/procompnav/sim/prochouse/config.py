@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from procompnav.cfg import check_choice, check_positive, check_range
+from procompnav.core.embodiment import Embodiment
 from procompnav.errors import ConfigError
 from procompnav.sim.habitat.config import HabitatConfig  # plain dataclass: no habitat_sim import
 
@@ -176,3 +178,25 @@ class ProcHouseConfig:
                 f"sim.view_point_radius={self.view_point_radius} must exceed "
                 f"sim.agent_radius={self.agent_radius}, or no view point is navigable"
             )
+
+    @cached_property
+    def embodiment(self) -> Embodiment:
+        """The agent, camera and task of this simulator, as one spec (the explorer reads the same one)."""
+        return Embodiment(
+            agent_radius=self.agent_radius,
+            agent_height=self.agent_height,
+            forward_step=self.forward_step,
+            turn_angle=self.turn_angle,
+            allow_sliding=self.allow_sliding,
+            camera_height=self.camera_height,
+            camera_pitch_deg=self.camera_pitch_deg,
+            hfov_deg=self.hfov_deg,
+            width=self.width,
+            height=self.height,
+            depth_min=0.0,  # the renderer returns every depth up to depth_max
+            depth_max=self.depth_max,
+            success_distance=self.success_distance,
+            distractor_margin=self.distractor_margin,
+            max_steps=self.max_steps,
+            textnav_max_steps=self.textnav_max_steps,
+        )

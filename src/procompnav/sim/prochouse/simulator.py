@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from procompnav.core import metrics
+from procompnav.core.embodiment import Embodiment
 from procompnav.errors import SimulatorError
 from procompnav.sim.prochouse.config import ProcHouseConfig
 from procompnav.sim.prochouse.generator import generate_house, seed_of_scene
@@ -36,16 +38,16 @@ def scene_basename(scene_id: str) -> str:
 
 
 class _Scene:
-    def __init__(self, house: House, cfg: ProcHouseConfig) -> None:
+    def __init__(self, house: House, cfg: ProcHouseConfig, body: Embodiment) -> None:
         self.house = house
-        self.grid = NavGrid(house, cfg.agent_radius, cfg.agent_height, cfg.nav_grid_resolution)
-        self.renderer = make_renderer(house, cfg.renderer, cfg.depth_max, cfg.lp_num_threads)
+        self.grid = NavGrid(house, body.agent_radius, body.agent_height, cfg.nav_grid_resolution)
+        self.renderer = make_renderer(house, cfg.renderer, body.depth_max, cfg.lp_num_threads)
         self.view_points: dict[int, np.ndarray] = {}
 
     def object_view_points(self, instance_id: int, cfg: ProcHouseConfig) -> np.ndarray:
         vp = self.view_points.get(instance_id)
         if vp is None:
-            vp, _ = self.grid.view_points(instance_id, cfg.view_point_radius, cfg.camera_height)
+            vp, _ = self.grid.view_points(instance_id, cfg.view_point_radius, cfg.embodiment.camera_height)
             self.view_points[instance_id] = vp
         return vp
 
@@ -68,10 +70,11 @@ class ProcHouseSimulator:
         self, config: ProcHouseConfig | None = None, scenes_dir: str | Path | None = None, cache_size: int = 4
     ) -> None:
         self.config = config or ProcHouseConfig()
+        #: the agent, camera and task; the explorer driving this agent reads the same object
+        self.embodiment = self.config.embodiment
         self.scenes_dir = Path(scenes_dir) if scenes_dir is not None else None
-        self.intrinsics = CameraIntrinsics.from_hfov(
-            self.config.width, self.config.height, self.config.hfov_deg
-        )
+        body = self.embodiment
+        self.intrinsics = CameraIntrinsics.from_hfov(body.width, body.height, body.hfov_deg)
         # the GL context now, not at the first reset(): a renderer that cannot start fails the
         # worker's set-up (exit 2, nothing recorded) instead of every episode
         check_renderer(self.config.renderer, self.config.lp_num_threads)
@@ -102,7 +105,7 @@ class ProcHouseSimulator:
                     "pass scenes_dir= the directory written by generate_dataset()"
                 )
             house = generate_house(seed, self.config.house)
-        scene = _Scene(house, self.config)
+        scene = _Scene(house, self.config, self.embodiment)
         self._scenes[name] = scene
         while len(self._scenes) > self._cache_size:
             # least recently used first, but never the scene of the running episode: a target
@@ -115,7 +118,7 @@ class ProcHouseSimulator:
 
     def add_house(self, house: House) -> None:
         """Make ``house`` (hand-built or loaded elsewhere) playable under its ``scene_id``."""
-        self._scenes[house.scene_id] = _Scene(house, self.config)
+        self._scenes[house.scene_id] = _Scene(house, self.config, self.embodiment)
         self._scenes.move_to_end(house.scene_id)
 
     @property
@@ -197,7 +200,7 @@ class ProcHouseSimulator:
         )
         if len(rects) == 0:
             return inside
-        return inside & (point_rect_distance(xy, rects).min(axis=1) >= self.config.agent_radius)
+        return inside & (point_rect_distance(xy, rects).min(axis=1) >= self.embodiment.agent_radius)
 
     def _path_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         n = max(1, int(math.ceil(np.linalg.norm(b - a) / _SAMPLE)))
@@ -218,21 +221,21 @@ class ProcHouseSimulator:
         if self._over:
             raise SimulatorError("step() called after the episode ended (STOP or step limit); call reset()")
         action = Action(int(action))
-        cfg = self.config
+        body = self.embodiment
         self._collided = False
         if action == Action.STOP:
             self._stop = True
         elif action == Action.TURN_LEFT:
-            self._yaw = (self._yaw + math.radians(cfg.turn_angle)) % (2 * math.pi)
+            self._yaw = (self._yaw + math.radians(body.turn_angle)) % (2 * math.pi)
         elif action == Action.TURN_RIGHT:
-            self._yaw = (self._yaw - math.radians(cfg.turn_angle)) % (2 * math.pi)
+            self._yaw = (self._yaw - math.radians(body.turn_angle)) % (2 * math.pi)
         else:
-            delta = cfg.forward_step * np.array([math.cos(self._yaw), math.sin(self._yaw)])
+            delta = body.forward_step * np.array([math.cos(self._yaw), math.sin(self._yaw)])
             new = self._pos + delta
             if not self._path_free(self._pos, new):
                 self._collided = True
                 new = self._pos
-                if cfg.allow_sliding:
+                if body.allow_sliding:
                     for cand in sorted(
                         (self._pos + [delta[0], 0.0], self._pos + [0.0, delta[1]]),
                         key=lambda p: -float(np.abs(p - self._pos).sum()),
@@ -259,21 +262,24 @@ class ProcHouseSimulator:
         """
         if self._episode is None:
             raise SimulatorError("measure() called before reset()")
-        grid, cfg = self._require_scene().grid, self.config
+        grid, body = self._require_scene().grid, self.embodiment
         d = float(grid.lookup(self._goal_field, self._pos)[0])
-        success = self._stop and d < cfg.success_distance
-        spl = (
-            float(success) * self._d0 / max(self._d0, self._path)
-            if success and self._d0 > 0
-            else float(success)
-        )
-        dsucc = False
+        d_distractor = math.inf
         if self._stop and self._distractor_field is not None:
-            dsucc = bool(
-                grid.lookup(self._distractor_field, self._pos)[0]
-                < cfg.success_distance + cfg.distractor_margin
-            )
-        return NavigationMeasures(d, bool(success), spl, dsucc, self._path, self._d0, self._steps, self._stop)
+            d_distractor = float(grid.lookup(self._distractor_field, self._pos)[0])
+        judged = metrics.outcome(
+            d, d_distractor, self._stop, self._d0, self._path, body.success_distance, body.distractor_margin
+        )
+        return NavigationMeasures(
+            d,
+            judged.success,
+            judged.spl,
+            judged.distractor_success,
+            self._path,
+            self._d0,
+            self._steps,
+            self._stop,
+        )
 
     # ---- rendering ---------------------------------------------------------------------------
     def render(
@@ -284,9 +290,9 @@ class ProcHouseSimulator:
 
     def observe(self) -> Observation:
         """The observation at the current pose (no action)."""
-        cfg = self.config
+        body = self.embodiment
         c2w = camera_to_world(
-            (self._pos[0], self._pos[1], cfg.camera_height), self._yaw, math.radians(cfg.camera_pitch_deg)
+            (self._pos[0], self._pos[1], body.camera_height), self._yaw, math.radians(body.camera_pitch_deg)
         )
         rgb, depth, ids = self.render(c2w)
         return Observation(rgb, depth, self.pose, c2w, self.intrinsics, self._steps, self._collided, ids)
