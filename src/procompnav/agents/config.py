@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from procompnav.cfg import check_choice, check_range
+from procompnav.cfg import one_of, ranged, validate
 from procompnav.core.matching import AIUTA_MAX_QUESTIONS_PER_OBJECT
 from procompnav.errors import ConfigError
 
@@ -51,25 +51,26 @@ class AdaptiveTriggerConfig:
 
     # the saturation rule needs at least this many candidates (1: a lone candidate is
     # selected without a question, as in the paper's Sec. 4.3 when |C| = 1)
-    min_candidates: int = 1
+    min_candidates: int = ranged(1, 1, 100)
     # ... and the counted pool must not have grown for this many steps (25 m of forward moves at
     # 0.25 m; in the traces a new instance rarely appeared after a longer lull)
-    stale_steps: int = 100
+    stale_steps: int = ranged(100, 0)
     # ... and either the frontiers left on the agent's own map are at most this long in total (m;
     # a house's doorways alone are ~1 m each, so 4 m is about the last rooms' boundaries) ...
-    max_frontier_m: float = 4.0
+    max_frontier_m: float = ranged(4.0, 0.0)
     # ... or the explored area grew by at most this much (m²) over the last `gain_window` steps
     # (mid-episode the traces grow 5-15 m² per 50 steps; late, explored houses 1-4 m²)
-    min_area_gain_m2: float = 2.0
-    gain_window: int = 50
+    min_area_gain_m2: float = ranged(2.0, 0.0)
+    gain_window: int = ranged(50, 1)
     # ... but never with more frontier than this left (m): a stalled area with long frontiers is a
     # drive through explored rooms towards unexplored ones (mid-episode traces: 13-25 m)
-    large_frontier_m: float = 15.0
+    large_frontier_m: float = ranged(15.0, 0.0)
     # step-budget rule: compare once the steps left are no more than what comparing and reaching the
     # farthest counted candidate needs: budget_margin_steps + detour_factor * straight-line distance /
     # the embodiment's forward step (sim.forward_step; questions take no steps, paper Sec. 3)
-    budget_margin_steps: int = 30
-    detour_factor: float = 1.5  # path length over straight line in a house with walls (assumption)
+    budget_margin_steps: int = ranged(30, 0)
+    # path length over straight line in a house with walls (assumption)
+    detour_factor: float = ranged(1.5, 1.0, 10.0)
 
     #: Fields that moved (old name -> where to set it now).
     MOVED: ClassVar[dict[str, str]] = {
@@ -78,14 +79,7 @@ class AdaptiveTriggerConfig:
     }
 
     def __post_init__(self) -> None:
-        _int("agent.adaptive.min_candidates", self.min_candidates, 1, 100)
-        _int("agent.adaptive.stale_steps", self.stale_steps, 0, None)
-        check_range("agent.adaptive.max_frontier_m", self.max_frontier_m, 0.0, None)
-        check_range("agent.adaptive.min_area_gain_m2", self.min_area_gain_m2, 0.0, None)
-        _int("agent.adaptive.gain_window", self.gain_window, 1, None)
-        check_range("agent.adaptive.large_frontier_m", self.large_frontier_m, 0.0, None)
-        _int("agent.adaptive.budget_margin_steps", self.budget_margin_steps, 0, None)
-        check_range("agent.adaptive.detour_factor", self.detour_factor, 1.0, 10.0)
+        validate(self, "agent.adaptive")
 
 
 @dataclass(frozen=True)
@@ -96,51 +90,40 @@ class AgentConfig:
     """
 
     # one of AGENT_NAMES; ablation presets all run "procompnav" with rcj.*/pool.* changes
-    name: str = "procompnav"
+    name: str = one_of("procompnav", AGENT_NAMES)
     # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. H ablates 4 and 6)
-    n_min: int = 5
+    n_min: int = ranged(5, 1, 100)
     # the paper gives no TextNav N_min; the authors' launcher uses 3 (authors' code §0.4)
-    n_min_textnav: int = 3
+    n_min_textnav: int = ranged(3, 1, 100)
     # paper Sec. 5.1: "if it has not started by step 400 on CoIN or step 600 on TextNav, we start it"
-    trigger_step: int = 400
-    trigger_step_textnav: int = 600
+    trigger_step: int = ranged(400, 0)
+    trigger_step_textnav: int = ranged(600, 0)
     # authors' code §2.16: RCJ also starts when no frontier is left (paper silent; waiting idle until the
     # trigger step would only burn steps, so it is on by default)
     trigger_on_exhausted: bool = True
     # (the reference's 20-step maturity delay, §2.7, is pool.maturity_steps)
     # one of TRIGGERS; "paper" is the paper's rule, "adaptive" adds agent.adaptive's rules
-    trigger: str = "paper"
+    trigger: str = one_of("paper", TRIGGERS)
     adaptive: AdaptiveTriggerConfig = field(default_factory=AdaptiveTriggerConfig)
-    zero_candidate_policy: str = "keep_exploring"
+    zero_candidate_policy: str = one_of("keep_exploring", ZERO_CANDIDATE_POLICIES)
     # exploration counts as exhausted once Explorer.explore() returned None this many steps in a row
     # (the agent turns in place meanwhile: 12 x 30 deg = one full turn, paper App. E turn angle)
-    exhausted_patience: int = 12
+    exhausted_patience: int = ranged(12, 1, 1000)
     # AIUTA-style matching (authors' code §5.2, benchmarks doc §2): the Stop/Skip thresholds (7 / 5) are
     # core.matching constants; at most 4 questions per object; the best-scored object at step 400
-    aiuta_questions_per_object: int = AIUTA_MAX_QUESTIONS_PER_OBJECT
-    aiuta_best_step: int = 400
-    aiuta_description: str = "pool"
+    aiuta_questions_per_object: int = ranged(AIUTA_MAX_QUESTIONS_PER_OBJECT, 0, 100)
+    aiuta_best_step: int = ranged(400, 0)
+    aiuta_description: str = one_of("pool", SINGLE_VIEW_MODES)
     # pooled independent matching (paper App. A)
-    pooled_tie_break: str = "entailment"
+    pooled_tie_break: str = one_of("entailment", POOLED_TIE_BREAKS)
     # write each candidate's multi-view collage I_i as PNG under collage_dir (the human demo shows
     # their paths); off for evaluation speed
     write_collages: bool = False
     collage_dir: str = "collages"
 
     def __post_init__(self) -> None:
-        check_choice("agent.name", self.name, AGENT_NAMES)
-        _int("agent.n_min", self.n_min, 1, 100)
-        _int("agent.n_min_textnav", self.n_min_textnav, 1, 100)
-        _int("agent.trigger_step", self.trigger_step, 0, None)
-        _int("agent.trigger_step_textnav", self.trigger_step_textnav, 0, None)
+        validate(self, "agent")
         _bool("agent.trigger_on_exhausted", self.trigger_on_exhausted)
-        check_choice("agent.trigger", self.trigger, TRIGGERS)
-        check_choice("agent.zero_candidate_policy", self.zero_candidate_policy, ZERO_CANDIDATE_POLICIES)
-        _int("agent.exhausted_patience", self.exhausted_patience, 1, 1000)
-        _int("agent.aiuta_questions_per_object", self.aiuta_questions_per_object, 0, 100)
-        _int("agent.aiuta_best_step", self.aiuta_best_step, 0, None)
-        check_choice("agent.aiuta_description", self.aiuta_description, SINGLE_VIEW_MODES)
-        check_choice("agent.pooled_tie_break", self.pooled_tie_break, POOLED_TIE_BREAKS)
         _bool("agent.write_collages", self.write_collages)
         if not isinstance(self.collage_dir, str) or not self.collage_dir:
             raise ConfigError(f"agent.collage_dir must be a non-empty path, got {self.collage_dir!r}")
@@ -149,9 +132,3 @@ class AgentConfig:
 def _bool(name: str, value: object) -> None:
     if not isinstance(value, bool):
         raise ConfigError(f"{name} must be true or false, got {value!r}")
-
-
-def _int(name: str, value: object, lo: int | None, hi: int | None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{name} must be an integer, got {value!r}")
-    check_range(name, value, lo, hi)

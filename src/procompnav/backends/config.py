@@ -21,7 +21,7 @@ from procompnav.backends.hf.config import (
 )
 from procompnav.backends.remote.config import ChatEndpointConfig
 from procompnav.backends.remote.llm import ProposerOptions
-from procompnav.cfg import check_choice, check_positive, check_range
+from procompnav.cfg import check_choice, check_range, one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["IMPLEMENTATIONS", "SEAMS", "ModelsConfig", "OfflineNoise", "OfflineSettings", "RemoteSettings"]
@@ -127,8 +127,8 @@ class OfflineNoise:
     caption_hallucination_rate: float = 0.0
     caption_color_confusion_rate: float = 0.0
     entailment_flip_rate: float = 0.0
-    entailment_logit_noise: float = 0.0
-    reasoner_score_noise: float = 0.0
+    entailment_logit_noise: float = ranged(0.0, 0.0, 100.0)
+    reasoner_score_noise: float = ranged(0.0, 0.0, 10.0)
     # the realistic profile's error models (presets/realistic*.yaml; rates cited there and in README)
     detector_lookalike_rate: float = 0.0
     detector_small_miss_rate: float = 0.0
@@ -137,10 +137,12 @@ class OfflineNoise:
     caption_attribute_error_rate: float = 0.0
     caption_relation_error_rate: float = 0.0
     entailment_graded: bool = False
-    entailment_error_rate: float = 0.0
-    entailment_paraphrase_error_rate: float = 0.0
+    # 2/3 is chance for three classes: a graded model must do better than guessing
+    entailment_error_rate: float = ranged(0.0, 0.0, 0.66)
+    entailment_paraphrase_error_rate: float = ranged(0.0, 0.0, 0.66)
 
     def __post_init__(self) -> None:
+        validate(self, "")
         for name in (
             "detector_miss_rate",
             "detector_false_positive_rate",
@@ -160,13 +162,8 @@ class OfflineNoise:
             check_range(name, getattr(self, name), 0.0, 1.0)
         if self.caption_color_omit_rate is not None:
             check_range("caption_color_omit_rate", self.caption_color_omit_rate, 0.0, 1.0)
-        # 2/3 is chance for three classes: a graded model must do better than guessing
-        check_range("entailment_error_rate", self.entailment_error_rate, 0.0, 0.66)
-        check_range("entailment_paraphrase_error_rate", self.entailment_paraphrase_error_rate, 0.0, 0.66)
         if not isinstance(self.entailment_graded, bool):
             raise ConfigError(f"entailment_graded must be true or false, got {self.entailment_graded!r}")
-        check_range("entailment_logit_noise", self.entailment_logit_noise, 0.0, 100.0)
-        check_range("reasoner_score_noise", self.reasoner_score_noise, 0.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -194,41 +191,30 @@ class OfflineSettings:
             "cream" against "white" is open, not a contradiction, as for a real NLI model or LLM.
     """
 
-    detector_min_area_frac: float = 0.002
-    detector_max_range_m: float = 5.0  # authors' code §3.11
-    detector_min_component_px: int = 4
+    detector_min_area_frac: float = ranged(0.002, 0.0, 1.0)
+    detector_max_range_m: float = positive(5.0)  # authors' code §3.11
+    detector_min_component_px: int = ranged(4, 1)
     # paper App. H prompt: "use only: color, shape"; + material, drawn visibly by ProcHouse (captioner docs)
     caption_attributes: tuple[str, ...] = ("color", "shape", "material")
-    caption_min_visible_px: int = 20
-    entailment_margin: float = 3.5
-    proposer_max_attributes: int = 10  # paper App. H, authors' code §1.6
-    verifier_min_overlap: float = 0.5
+    caption_min_visible_px: int = ranged(20, 1)
+    entailment_margin: float = positive(3.5)
+    proposer_max_attributes: int = ranged(10, 1, 100)  # paper App. H, authors' code §1.6
+    verifier_min_overlap: float = ranged(0.5, -1.0, 1.0)
     # Offline category check ("is this a {category}?"). Assumption, not a measurement of Qwen3-VL on
     # collages: POPE (Li et al., EMNLP 2023) measures yes/no object-existence questions, on which
     # current open VLMs score about 86 F1 (LLaVA-1.5 reports 85.9); we take 10 % wrong answers on
     # each side. Used only when pool.verification.category_check is on.
-    category_false_accept_rate: float = 0.1
-    category_false_reject_rate: float = 0.1
-    hashing_dim: int = 512
-    wordllama_dim: int = 256
-    image_grid: int = 4
+    category_false_accept_rate: float = ranged(0.1, 0.0, 1.0)
+    category_false_reject_rate: float = ranged(0.1, 0.0, 1.0)
+    hashing_dim: int = ranged(512, 8, 1 << 20)
+    wordllama_dim: int = one_of(256, (64, 128, 256))
+    image_grid: int = ranged(4, 1, 32)
     paraphrase_aware: bool = False  # on with the realistic captioner's vocabulary drift
 
     def __post_init__(self) -> None:
-        check_range("detector_min_area_frac", self.detector_min_area_frac, 0.0, 1.0)
-        check_positive("detector_max_range_m", self.detector_max_range_m)
-        check_range("detector_min_component_px", self.detector_min_component_px, 1, None)
+        validate(self, "")
         for slot in self.caption_attributes:
             check_choice("caption_attributes[]", slot, _OWN_SLOTS)
-        check_range("caption_min_visible_px", self.caption_min_visible_px, 1, None)
-        check_positive("entailment_margin", self.entailment_margin)
-        check_range("proposer_max_attributes", self.proposer_max_attributes, 1, 100)
-        check_range("verifier_min_overlap", self.verifier_min_overlap, -1.0, 1.0)
-        check_range("category_false_accept_rate", self.category_false_accept_rate, 0.0, 1.0)
-        check_range("category_false_reject_rate", self.category_false_reject_rate, 0.0, 1.0)
-        check_range("hashing_dim", self.hashing_dim, 8, 1 << 20)
-        check_choice("wordllama_dim", self.wordllama_dim, (64, 128, 256))
-        check_range("image_grid", self.image_grid, 1, 32)
 
 
 @dataclass(frozen=True)
@@ -298,15 +284,15 @@ class ModelsConfig:
     reasoner: str = "offline"
     verifier: str = "offline"
     category_verifier: str = "offline"
-    seed: int = 0
+    seed: int = ranged(0, 0, 2**63 - 1)
     noise: OfflineNoise = field(default_factory=OfflineNoise)
     offline: OfflineSettings = field(default_factory=OfflineSettings)
     remote: RemoteSettings = field(default_factory=RemoteSettings)
 
     def __post_init__(self) -> None:
+        validate(self, "")
         for seam in SEAMS:
             check_implementation(seam, getattr(self, seam))
-        check_range("seed", self.seed, 0, 2**63 - 1)
 
     @classmethod
     def paper(cls, **overrides: object) -> ModelsConfig:

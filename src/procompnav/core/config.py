@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_choice, check_range
+from procompnav.cfg import check_range, one_of, ranged, validate
 from procompnav.core.entailment import HYPOTHESIS_TEMPLATE, PAPER_HYPOTHESIS_TEMPLATE
 from procompnav.errors import ConfigError
 
@@ -45,43 +45,43 @@ class RCJConfig:
     """
 
     # paper Sec. 4.3.3, App. G (0.9 best of 0.5, 0.7, 0.9); also the pre-pruning threshold (authors' code §1.26)
-    tau: float = 0.9
+    tau: float = ranged(0.9, 0.0, 1.0)
     # paper Table 3 "w/o refinement", App. G "No refinement": False disables Sec. 4.3.3
     refinement: bool = True
     # what happens when refinement absorbs the whole G_r: "paper" keeps a* and the degenerate split
     # (paper Sec. 4.3.3-4.3.4: a No then means "target not in the pool"); "reference" tries the next
     # attribute by contrast and keeps the first non-degenerate split (authors' code §1.13-1.14)
-    refinement_mode: str = "paper"
+    refinement_mode: str = one_of("paper", REFINEMENT_MODES)
     # yes/no questions per episode (paper Sec. 5.1: "question budget to 4 for CoIN following CoIN-Bench")
-    question_budget: int = 4
+    question_budget: int = ranged(4, 0, 100)
     # paper Sec. 4.3.1 greedy-peeling core set; "kmeans" is the Table 3 "w/o similarity-based core set"
-    grouping: str = "core_set"
+    grouping: str = one_of("core_set", GROUPINGS)
     # KMeans ablation embeddings: paper Table 3 says description text; the authors' launcher uses image
     # embeddings (authors' code §1.5)
-    kmeans_modality: str = "text"
-    kmeans_seed: int = 42  # authors' code §1.5: random_state 42
-    kmeans_n_init: int = 10  # authors' code §1.5: n_init 10
+    kmeans_modality: str = one_of("text", KMEANS_MODALITIES)
+    kmeans_seed: int = ranged(42, 0)  # authors' code §1.5: random_state 42
+    kmeans_n_init: int = ranged(10, 1, 1000)  # authors' code §1.5: n_init 10
     # paper Sec. 4.3.2 NLI-scored DA; "llm" is Table 3 "LLM-only DA (w/o NLI)" (see rcj.py for the rule)
-    da_mode: str = "nli"
+    da_mode: str = one_of("nli", DA_MODES)
     # attributes kept per proposal: the authors' prompt asks for "at most 10" (authors' code §1.6), as
     # the AttributeProposer protocol does
-    max_attributes: int = 10
+    max_attributes: int = ranged(10, 1, 100)
     # bound on RCJ rounds per call, asked or not (authors' code §1.24: max depth 10); never loops endlessly
-    max_rounds: int = 10
+    max_rounds: int = ranged(10, 1, 1000)
     # how often one attribute may be asked per episode; the paper never repeats a question (asked
     # attributes are excluded from proposals); the authors' code allows 5 (authors' code §1.24)
-    max_same_attribute: int = 1
+    max_same_attribute: int = ranged(1, 1, 100)
     # paper Sec. 4.3.2 takes the argmax contrast; when even that is <= min_contrast the attribute
     # splits nothing (G_r shares it), so the driver looks for one that does: distinctive attributes
     # of single candidates (the authors' |G_c| = 1 prompt, authors' code §1.6), else the forced choice.
     # Set to -1 to ask the argmax whatever its contrast, as the paper's formula alone does.
-    min_contrast: float = 1e-6
+    min_contrast: float = ranged(1e-6, -1.0, 1.0)
     # paper Sec. 4.3.4: pre-prune an enlarged pool with the facts collected so far
     pre_prune: bool = True
     # paper silent on a pre-pruning that removes every candidate: "need_more_candidates" asks the
     # caller to keep exploring; "unpruned" continues with the unpruned pool (authors' code §1.27 after the
     # trigger step)
-    pre_prune_empty_policy: str = "need_more_candidates"
+    pre_prune_empty_policy: str = one_of("need_more_candidates", PRE_PRUNE_EMPTY_POLICIES)
     # TextNav (paper App. D) refines one way (G_r -> G_c); the authors' code also moves G_c members
     # with s < tau to G_r (authors' code §1.13)
     textnav_two_way_refinement: bool = False
@@ -89,33 +89,33 @@ class RCJConfig:
     # without verification (authors' code §1.32) when this is False
     textnav_verify_single: bool = True
     # paper Sec. 4.3.1: S = 1/2 (text cosine + image cosine); "text"/"image" use one modality only
-    similarity: str = "text+image"
+    similarity: str = one_of("text+image", SIMILARITIES)
     # Question.text sent to the user: the authors' yes/no template (authors' code §1.18) that the MLLM
     # user simulator reads, or a short sentence for a human (paper Fig. 5 style)
-    question_style: str = "template"
+    question_style: str = one_of("template", QUESTION_STYLES)
     # NLI hypothesis: "category" = "the {c} has the attribute {a}" (authors' code, authors' code §1.10);
     # "instance" = the paper's "the instance has attribute {a}" (App. C)
-    hypothesis_style: str = "category"
+    hypothesis_style: str = one_of("category", HYPOTHESIS_STYLES)
 
     # Which RCJ strategy runs CoIN episodes: "paper" (Sec. 4.3: split, ask, prune for good) or
     # "belief" (beyond the paper: a Bayesian belief over the pool, questions by expected
     # information gain, nothing pruned for good; core/rcj_belief.py). TextNav (App. D) has its own.
-    policy: str = "paper"
+    policy: str = one_of("paper", POLICIES)
     # --- rcj.policy = "belief" (none of these is from the paper; preset "robust") ---
     # prior P(target not in the pool yet); the rest is spread uniformly over the candidates
-    belief_prior_out: float = 0.1
+    belief_prior_out: float = ranged(0.1, 0.0, 0.99)
     # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
-    belief_out_yes: float = 0.5
+    belief_out_yes: float = ranged(0.5, 0.0, 1.0)
     # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + belief_neutral_yes * p(N) from
     # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
     # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
-    belief_likelihood: str = "nli3"
+    belief_likelihood: str = one_of("nli3", BELIEF_LIKELIHOODS)
     # P(target has a) when the description says nothing about a (NLI neutral). Bayes with a caption
     # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
     # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
-    belief_neutral_yes: float = 0.2
+    belief_neutral_yes: float = ranged(0.2, 0.0, 1.0)
     # user reliability: probability that an answer is wrong (0 = a perfect user)
-    belief_epsilon: float = 0.05
+    belief_epsilon: float = ranged(0.05, 0.0, 0.49)
     # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
     # uniform prior over belief_epsilon_grid; belief_epsilon is then unused
     belief_estimate_epsilon: bool = False
@@ -123,28 +123,28 @@ class RCJConfig:
     belief_epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
     # how the question is chosen: "info_gain" = the attribute with the largest expected entropy
     # reduction of the belief; "contrast" = the paper's argmax contrast on the core set (ablation)
-    belief_question_rule: str = "info_gain"
+    belief_question_rule: str = one_of("info_gain", BELIEF_QUESTION_RULES)
     # answers to the same attribute in other words are not independent evidence (the candidate's
     # description is silent on all of them alike): skip attributes whose content words contain, or
     # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
     # next to it")
     belief_skip_overlapping: bool = True
     # stop and pick the top candidate once its probability reaches this
-    belief_stop_probability: float = 0.8
+    belief_stop_probability: float = ranged(0.8, 0.0, 1.0)
     # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
-    belief_min_gain: float = 0.02
+    belief_min_gain: float = ranged(0.02, 0.0, 10.0)
     # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
-    belief_resume_probability: float = 0.5
+    belief_resume_probability: float = ranged(0.5, 0.0, 1.0)
     # candidates below this probability take no part in grouping and proposals (they keep their
     # probability and can come back; nothing is pruned for good)
-    belief_active_min: float = 0.02
+    belief_active_min: float = ranged(0.02, 0.0, 1.0)
     # distinctive-attribute proposals for this many of the most probable candidates, per round
-    belief_single_proposals: int = 3
+    belief_single_proposals: int = ranged(3, 0, 100)
     # ask a confirmation when an answer contradicts strong evidence (within the question budget)
     belief_confirm: bool = True
     # "strong evidence": the top candidate had at least this probability before the answer, and the
     # answer was less likely than not under it; the confirmation asks the same attribute again
-    belief_confirm_evidence: float = 0.6
+    belief_confirm_evidence: float = ranged(0.6, 0.0, 1.0)
 
     @property
     def hypothesis_template(self) -> str:
@@ -152,54 +152,20 @@ class RCJConfig:
         return HYPOTHESIS_TEMPLATE if self.hypothesis_style == "category" else PAPER_HYPOTHESIS_TEMPLATE
 
     def __post_init__(self) -> None:
-        check_range("rcj.tau", self.tau, 0.0, 1.0)
+        validate(self, "rcj")
         _check_bool("rcj.refinement", self.refinement)
-        check_choice("rcj.refinement_mode", self.refinement_mode, REFINEMENT_MODES)
-        _check_int("rcj.question_budget", self.question_budget, 0, 100)
-        check_choice("rcj.grouping", self.grouping, GROUPINGS)
-        check_choice("rcj.kmeans_modality", self.kmeans_modality, KMEANS_MODALITIES)
-        _check_int("rcj.kmeans_seed", self.kmeans_seed, 0, None)
-        _check_int("rcj.kmeans_n_init", self.kmeans_n_init, 1, 1000)
-        check_choice("rcj.da_mode", self.da_mode, DA_MODES)
-        _check_int("rcj.max_attributes", self.max_attributes, 1, 100)
-        _check_int("rcj.max_rounds", self.max_rounds, 1, 1000)
-        _check_int("rcj.max_same_attribute", self.max_same_attribute, 1, 100)
-        check_range("rcj.min_contrast", self.min_contrast, -1.0, 1.0)
         _check_bool("rcj.pre_prune", self.pre_prune)
-        check_choice("rcj.pre_prune_empty_policy", self.pre_prune_empty_policy, PRE_PRUNE_EMPTY_POLICIES)
         _check_bool("rcj.textnav_two_way_refinement", self.textnav_two_way_refinement)
         _check_bool("rcj.textnav_verify_single", self.textnav_verify_single)
-        check_choice("rcj.similarity", self.similarity, SIMILARITIES)
-        check_choice("rcj.question_style", self.question_style, QUESTION_STYLES)
-        check_choice("rcj.hypothesis_style", self.hypothesis_style, HYPOTHESIS_STYLES)
-        check_choice("rcj.policy", self.policy, POLICIES)
-        check_range("rcj.belief_prior_out", self.belief_prior_out, 0.0, 0.99)
-        check_range("rcj.belief_out_yes", self.belief_out_yes, 0.0, 1.0)
-        check_choice("rcj.belief_likelihood", self.belief_likelihood, BELIEF_LIKELIHOODS)
-        check_range("rcj.belief_neutral_yes", self.belief_neutral_yes, 0.0, 1.0)
-        check_range("rcj.belief_epsilon", self.belief_epsilon, 0.0, 0.49)
         _check_bool("rcj.belief_estimate_epsilon", self.belief_estimate_epsilon)
         if not self.belief_epsilon_grid:
             raise ConfigError("rcj.belief_epsilon_grid must name at least one error rate, e.g. [0.05]")
         for eps in self.belief_epsilon_grid:
             check_range("rcj.belief_epsilon_grid[]", eps, 0.0, 0.49)
-        check_choice("rcj.belief_question_rule", self.belief_question_rule, BELIEF_QUESTION_RULES)
         _check_bool("rcj.belief_skip_overlapping", self.belief_skip_overlapping)
-        check_range("rcj.belief_stop_probability", self.belief_stop_probability, 0.0, 1.0)
-        check_range("rcj.belief_min_gain", self.belief_min_gain, 0.0, 10.0)
-        check_range("rcj.belief_resume_probability", self.belief_resume_probability, 0.0, 1.0)
-        check_range("rcj.belief_active_min", self.belief_active_min, 0.0, 1.0)
-        _check_int("rcj.belief_single_proposals", self.belief_single_proposals, 0, 100)
         _check_bool("rcj.belief_confirm", self.belief_confirm)
-        check_range("rcj.belief_confirm_evidence", self.belief_confirm_evidence, 0.0, 1.0)
 
 
 def _check_bool(name: str, value: object) -> None:
     if not isinstance(value, bool):
         raise ConfigError(f"{name} must be true or false, got {value!r}")
-
-
-def _check_int(name: str, value: object, lo: int | None, hi: int | None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{name} must be an integer, got {value!r}")
-    check_range(name, value, lo, hi)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_choice, check_range
+from procompnav.cfg import one_of, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["EXECUTION_FIELDS", "EvalConfig"]
@@ -45,23 +45,18 @@ class EvalConfig:
         rrd_limit: how many episodes ``write_rrd`` records (the run's first ones, in order).
     """
 
-    workers: int = 1
-    backend: str = "local"
+    workers: int = ranged(1, 1, 1024)
+    backend: str = one_of("local", ("local", "ray"))
     progress: bool = True
     fsync: bool = True
-    gpus_per_worker: float = 0.0
+    gpus_per_worker: float = ranged(0.0, 0.0, 64.0)
     write_maps: bool = False
-    maps_limit: int = 20
-    step_bin: int = 100  # paper Fig. 4: termination steps in 100-step bins, max step separate
+    maps_limit: int = ranged(20, 0)
+    step_bin: int = ranged(100, 1)  # paper Fig. 4: termination steps in 100-step bins, max step separate
     write_rrd: bool = False
-    rrd_limit: int = 5  # a recording is ~10 kB per step: a few episodes to watch, not a whole run
+    rrd_limit: int = ranged(5, 0)  # a recording is ~10 kB per step: a few episodes to watch, not a whole run
 
     def __post_init__(self) -> None:
+        validate(self, "eval")
         if not isinstance(self.workers, int) or isinstance(self.workers, bool):
             raise ConfigError(f"eval.workers={self.workers!r} must be an integer")
-        check_range("eval.workers", self.workers, 1, 1024)
-        check_choice("eval.backend", self.backend, ("local", "ray"))
-        check_range("eval.gpus_per_worker", self.gpus_per_worker, 0.0, 64.0)
-        check_range("eval.maps_limit", self.maps_limit, 0, None)
-        check_range("eval.step_bin", self.step_bin, 1, None)
-        check_range("eval.rrd_limit", self.rrd_limit, 0, None)

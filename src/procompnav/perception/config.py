@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from procompnav.cfg import check_positive, check_range
+from procompnav.cfg import check_positive, positive, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["PoolConfig", "VerificationConfig"]
@@ -56,9 +56,9 @@ class PoolConfig:
 
     # ---- cross-view instance assignment (paper App. B) --------------------------------------
     # paper App. B: neighbour radius eps = 0.03 m of the symmetric overlap ratio
-    epsilon: float = 0.03
+    epsilon: float = positive(0.03)
     # paper App. B: assign to the best candidate when its overlap is >= 0.3, else start a new one
-    overlap_threshold: float = 0.3
+    overlap_threshold: float = ranged(0.3, 0.0, 1.0)
     # snap points to their voxel centre before the overlap test (off = the paper's rule on the
     # voxel-averaged clouds; on = a shared-voxel count, robust when views see different pixels of
     # the same surface; see perception/association.py)
@@ -83,54 +83,55 @@ class PoolConfig:
     merge_overlapping: bool = True
     # authors' code §2.7 (not in the paper): a candidate counts towards N_min only `maturity_steps`
     # steps after it was first seen; 0 = every candidate counts at once (paper). Reference: 20.
-    maturity_steps: int = 0
+    maturity_steps: int = ranged(0, 0)
 
     # ---- back-projection of a detection (authors' code §2.3, §2.5) ------------------------------
     # authors' code §2.3: the mask is eroded 5 iterations before back-projection (edge pixels bleed)
-    erosion_iterations: int = 5
+    erosion_iterations: int = ranged(5, 0)
     # erosion stops early rather than leave fewer than this many mask pixels: at 256x256 five
     # iterations erase small objects (measured on ProcHouse: every book detection of an episode);
     # 0 = always erode fully (the reference)
-    erosion_keep_pixels: int = 30
+    erosion_keep_pixels: int = ranged(30, 0)
     # back-project at most about this many mask pixels (a regular pixel-grid subsample; a 5 cm
     # voxel holds hundreds of pixels at 1 m, so the voxelised cloud barely changes); reference
     # §2.3 randomly subsamples to 5000 points; 0 = every pixel
-    max_pixels: int = 5000
+    max_pixels: int = ranged(5000, 0)
     # valid depth range (m); 0 depth is "no return" and always dropped. authors' code §2.3: [0, 5] m
-    min_depth: float = 0.0
-    max_depth: float = 5.0
+    min_depth: float = ranged(0.0, 0.0)
+    max_depth: float = positive(5.0)
     # authors' code §2.3, §2.5: 0.05 m voxel down-sampling of detection clouds and merged clouds
-    voxel_size: float = 0.05
+    voxel_size: float = positive(0.05)
     # authors' code §2.3 (not in the paper): keep only the largest spatial cluster of a detection cloud
     # (the code uses DBSCAN; here 26-connected cells of `cluster_gap` metres, see backproject.py)
     largest_cluster: bool = False
-    cluster_gap: float = 0.2  # authors' code §2.3: DBSCAN eps 0.2 m
+    cluster_gap: float = positive(0.2)  # authors' code §2.3: DBSCAN eps 0.2 m
     # authors' code §2.3 (not in the paper): drop detections whose closest point is nearer than this
     # to the camera (m); 0 = off (paper). Reference: 0.5.
-    min_distance: float = 0.0
+    min_distance: float = ranged(0.0, 0.0)
     # bound on the accumulated cloud P_i (points); authors' code §2.3 subsamples detections to 5000
-    max_points: int = 5000
+    max_points: int = ranged(5000, 1)
 
     # ---- views V_i (paper Sec. 4.2; authors' code §2.6) ------------------------------------------
     # stored views per candidate; beyond it the most redundant view (by pose) is replaced
-    max_views: int = 16
+    max_views: int = ranged(16, 1)
     # stored frames are downscaled (integer factor, nearest for masks/ids) until the longer side
     # is <= this many pixels; authors' code §2.6 keeps full 512x512 frames
-    view_max_side: int = 256
+    view_max_side: int = ranged(256, 16)
     # crop around the mask box, as a fraction of the box size on each side, for embeddings and
     # collage panels (authors' code §8.7: whole frames show other instances)
-    crop_margin: float = 0.25
+    crop_margin: float = ranged(0.25, 0.0, 4.0)
     # True: embed/caption crops around the candidate; False: whole frames (authors' code §2.6, §2.9)
     crop_views: bool = True
 
     # ---- diverse view selection and collage (paper App. B; authors' code §2.9-2.10) ---------------
     # paper App. B: K = 6 K-means clusters, the view nearest each centroid is kept
-    n_views: int = 6
+    n_views: int = ranged(6, 1)
     kmeans_seed: int = 42  # authors' code §2.9: random_state 42
     # restarts of the seeded k-means++; authors' code §2.9 uses sklearn n_init "auto", which is ONE
     # k-means++ run: 4 restarts make the selection less sensitive to the seed (not in the paper)
-    kmeans_n_init: int = 4
-    panel_size: int = 224  # collage panel side in pixels (authors' code §2.10 draws 3-inch panels)
+    kmeans_n_init: int = ranged(4, 1)
+    # collage panel side in pixels (authors' code §2.10 draws 3-inch panels)
+    panel_size: int = ranged(224, 32)
     # paper Table 3 "w/o multi-view aggregation" / authors' code §2.18: False keeps one view per
     # candidate (its detection nearest the candidate centroid) and captions that view alone
     multi_view: bool = True
@@ -142,39 +143,17 @@ class PoolConfig:
     verification: VerificationConfig = field(default_factory=VerificationConfig)
 
     def __post_init__(self) -> None:
-        check_positive("pool.epsilon", self.epsilon)
-        check_range("pool.overlap_threshold", self.overlap_threshold, 0.0, 1.0)
+        validate(self, "pool")
         if self.truncation_gap_m is not None:
             check_positive("pool.truncation_gap_m", self.truncation_gap_m)
         if self.centroid_fallback_m is not None:
             check_positive("pool.centroid_fallback_m", self.centroid_fallback_m)
-        _check_int("pool.maturity_steps", self.maturity_steps, 0)
-        _check_int("pool.erosion_iterations", self.erosion_iterations, 0)
-        _check_int("pool.erosion_keep_pixels", self.erosion_keep_pixels, 0)
-        _check_int("pool.max_pixels", self.max_pixels, 0)
-        check_range("pool.min_depth", self.min_depth, 0.0)
-        check_positive("pool.max_depth", self.max_depth)
         if self.max_depth <= self.min_depth:
             raise ConfigError(
                 f"pool.max_depth={self.max_depth!r} must be greater than pool.min_depth={self.min_depth!r}"
             )
-        check_positive("pool.voxel_size", self.voxel_size)
-        check_positive("pool.cluster_gap", self.cluster_gap)
-        check_range("pool.min_distance", self.min_distance, 0.0)
-        _check_int("pool.max_points", self.max_points, 1)
-        _check_int("pool.max_views", self.max_views, 1)
-        _check_int("pool.view_max_side", self.view_max_side, 16)
-        check_range("pool.crop_margin", self.crop_margin, 0.0, 4.0)
-        _check_int("pool.n_views", self.n_views, 1)
         if self.n_views > self.max_views:
             raise ConfigError(
                 f"pool.n_views={self.n_views} exceeds pool.max_views={self.max_views}; "
                 "raise max_views or lower n_views"
             )
-        _check_int("pool.kmeans_n_init", self.kmeans_n_init, 1)
-        _check_int("pool.panel_size", self.panel_size, 32)
-
-
-def _check_int(name: str, value: object, lo: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-        raise ConfigError(f"{name}={value!r} must be an integer >= {lo}")

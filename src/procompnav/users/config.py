@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_choice, check_range
+from procompnav.cfg import check_range, one_of, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["USER_KINDS", "UserConfig"]
@@ -19,18 +19,18 @@ USER_KINDS = ("oracle", "vlm", "human", "llm")
 class UserConfig:
     """The user who knows the target (owner: ``procompnav.users``)."""
 
-    kind: str = "oracle"
+    kind: str = one_of("oracle", USER_KINDS)
     # probability that the oracle flips a yes/no answer (robustness studies; 0 = truthful user)
-    error_rate: float = 0.0
+    error_rate: float = ranged(0.0, 0.0, 1.0)
     # mixed with the episode seed, so one run's users are reproducible and independent of the agent
-    seed: int = 0
+    seed: int = ranged(0, 0)
     # authors' code §4.2: the user simulator's target image is rendered at 1024 x 1024
-    target_image_width: int = 1024
-    target_image_height: int = 1024
+    target_image_width: int = ranged(1024, 16, 8192)
+    target_image_height: int = ranged(1024, 16, 8192)
     # human user: show the paths of the candidates' collages (needs agent.write_collages)
     show_collages: bool = True
     # human user: how many unparsable replies to a yes/no question before giving up (error answer)
-    max_reasks: int = 5
+    max_reasks: int = ranged(5, 0, 1000)
     # oracle user as a VLM that looks at the target image (presets/realistic_user.yaml cites the
     # rates): probability of misjudging a colour / a material, shape or size / whether a nearby
     # object is there / its relation; each is multiplied by small_object_factor for small objects
@@ -38,16 +38,15 @@ class UserConfig:
     attribute_error_rate: float = 0.0
     existence_error_rate: float = 0.0
     relation_error_rate: float = 0.0
-    small_object_factor: float = 1.0
+    small_object_factor: float = ranged(1.0, 0.0, 100.0)
     # oracle user: open answers of about this many tokens, the asked facts then the target's
     # salient facts as a VLM describes it (paper Table 1: RL/NQ ≈ 91-140); 0 = one exact sentence
-    open_answer_tokens: int = 0
+    open_answer_tokens: int = ranged(0, 0, 4096)
     # oracle user: say "Yes." / "No." (2 tokens, authors' code §4.3: ≈2 tokens per VLM answer) instead of "Yes"
     yes_no_punctuated: bool = False
 
     def __post_init__(self) -> None:
-        check_choice("user.kind", self.kind, USER_KINDS)
-        check_range("user.error_rate", self.error_rate, 0.0, 1.0)
+        validate(self, "user")
         for name in (
             "color_error_rate",
             "attribute_error_rate",
@@ -55,17 +54,11 @@ class UserConfig:
             "relation_error_rate",
         ):
             check_range(f"user.{name}", getattr(self, name), 0.0, 1.0)
-        check_range("user.small_object_factor", self.small_object_factor, 0.0, 100.0)
         if not isinstance(self.yes_no_punctuated, bool):
             raise ConfigError(f"user.yes_no_punctuated must be true or false, got {self.yes_no_punctuated!r}")
         for name in ("seed", "target_image_width", "target_image_height", "max_reasks", "open_answer_tokens"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"user.{name} must be an integer, got {value!r}")
-        check_range("user.seed", self.seed, 0, None)
-        check_range("user.target_image_width", self.target_image_width, 16, 8192)
-        check_range("user.target_image_height", self.target_image_height, 16, 8192)
-        check_range("user.max_reasks", self.max_reasks, 0, 1000)
-        check_range("user.open_answer_tokens", self.open_answer_tokens, 0, 4096)
         if not isinstance(self.show_collages, bool):
             raise ConfigError(f"user.show_collages must be true or false, got {self.show_collages!r}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_choice, check_range
+from procompnav.cfg import check_range, one_of, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = [
@@ -43,12 +43,12 @@ class _Loading:
 
     model: str = ""
     device: str = "auto"
-    dtype: str = "auto"
+    dtype: str = one_of("auto", DTYPES)
     allow_download: bool = False
 
     def __post_init__(self) -> None:
+        validate(self, "")
         check_device("device", self.device)
-        check_choice("dtype", self.dtype, DTYPES)
 
 
 @dataclass(frozen=True)
@@ -61,13 +61,12 @@ class NLIConfig(_Loading):
     """
 
     model: str = "MoritzLaurer/DeBERTa-v3-large-mnli-fever-anli-ling-wanli"  # authors' code §0.3
-    batch_size: int = 16  # authors' code §7
-    max_length: int = 512
+    batch_size: int = ranged(16, 1, 4096)  # authors' code §7
+    max_length: int = ranged(512, 8, 8192)
 
     def __post_init__(self) -> None:
+        validate(self, "")
         super().__post_init__()
-        check_range("batch_size", self.batch_size, 1, 4096)
-        check_range("max_length", self.max_length, 8, 8192)
 
 
 @dataclass(frozen=True)
@@ -75,11 +74,11 @@ class TextEmbedderConfig(_Loading):
     """Sentence embeddings of descriptions for S(i, j) (paper Sec. 4.3.1; authors' code §1.2)."""
 
     model: str = "sentence-transformers/all-MiniLM-L6-v2"  # authors' code §0.3
-    batch_size: int = 64
+    batch_size: int = ranged(64, 1, 4096)
 
     def __post_init__(self) -> None:
+        validate(self, "")
         super().__post_init__()
-        check_range("batch_size", self.batch_size, 1, 4096)
 
 
 @dataclass(frozen=True)
@@ -93,13 +92,12 @@ class ImageEmbedderConfig(_Loading):
     """
 
     model: str = "facebook/dinov2-large"  # authors' code §0.3
-    pooling: str = "cls"
-    batch_size: int = 16
+    pooling: str = one_of("cls", POOLINGS)
+    batch_size: int = ranged(16, 1, 4096)
 
     def __post_init__(self) -> None:
+        validate(self, "")
         super().__post_init__()
-        check_choice("pooling", self.pooling, POOLINGS)
-        check_range("batch_size", self.batch_size, 1, 4096)
 
 
 @dataclass(frozen=True)
@@ -138,10 +136,10 @@ class ValueScorerConfig(_Loading):
 
     model: str = "Salesforce/blip2-itm-vit-g"  # authors' code §0.2, §3.2
     prompt: str = "Seems like there is a {category} ahead."  # authors' code §3.2
-    kind: str = "auto"
+    kind: str = one_of("auto", ("auto", "blip2", "clip"))
 
     def __post_init__(self) -> None:
+        validate(self, "")
         super().__post_init__()
-        check_choice("kind", self.kind, ("auto", "blip2", "clip"))
         if "{category}" not in self.prompt:
             raise ConfigError(f"prompt={self.prompt!r} must contain '{{category}}'")

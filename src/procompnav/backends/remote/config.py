@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import check_positive, check_range
+from procompnav.cfg import positive, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["ChatEndpointConfig"]
@@ -39,19 +39,20 @@ class ChatEndpointConfig:
     base_url: str = "http://localhost:8000/v1"
     model: str = "Qwen/Qwen3-VL-8B-Instruct"  # paper Sec. 5.1: Qwen3-VL-8B as MLLM, LLM, user
     api_key_env: str = "OPENAI_API_KEY"
-    timeout_s: float = 120.0
-    max_retries: int = 3
-    backoff_s: float = 1.0
-    backoff_max_s: float = 30.0
-    temperature: float = 0.0
-    top_p: float = 1.0  # authors' code §0.5
+    timeout_s: float = positive(120.0)
+    max_retries: int = ranged(3, 0, 20)
+    backoff_s: float = ranged(1.0, 0.0)
+    backoff_max_s: float = ranged(30.0, 0.0)
+    temperature: float = ranged(0.0, 0.0, 2.0)
+    top_p: float = ranged(1.0, 0.0, 1.0)  # authors' code §0.5
     seed: int | None = 42  # authors' code §0.5
-    max_tokens: int = 2500  # authors' code §0.5
-    frequency_penalty: float = 0.0
-    presence_penalty: float = 0.0
-    jpeg_quality: int = 90  # authors' code §0.5: numpy frames as JPEG q90
+    max_tokens: int = ranged(2500, 1)  # authors' code §0.5
+    frequency_penalty: float = ranged(0.0, -2.0, 2.0)
+    presence_penalty: float = ranged(0.0, -2.0, 2.0)
+    jpeg_quality: int = ranged(90, 1, 100)  # authors' code §0.5: numpy frames as JPEG q90
 
     def __post_init__(self) -> None:
+        validate(self, "")
         if not self.base_url.startswith(("http://", "https://")):
             raise ConfigError(
                 f"base_url={self.base_url!r} must start with http:// or https:// "
@@ -61,13 +62,3 @@ class ChatEndpointConfig:
             raise ConfigError("model must name the served model, e.g. 'Qwen/Qwen3-VL-8B-Instruct'")
         if not self.api_key_env.replace("_", "").isalnum():
             raise ConfigError(f"api_key_env={self.api_key_env!r} must be an environment variable name")
-        check_positive("timeout_s", self.timeout_s)
-        check_range("max_retries", self.max_retries, 0, 20)
-        check_range("backoff_s", self.backoff_s, 0.0, None)
-        check_range("backoff_max_s", self.backoff_max_s, 0.0, None)
-        check_range("temperature", self.temperature, 0.0, 2.0)
-        check_range("top_p", self.top_p, 0.0, 1.0)
-        check_range("max_tokens", self.max_tokens, 1, None)
-        check_range("frequency_penalty", self.frequency_penalty, -2.0, 2.0)
-        check_range("presence_penalty", self.presence_penalty, -2.0, 2.0)
-        check_range("jpeg_quality", self.jpeg_quality, 1, 100)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-from procompnav.cfg import check_positive, check_range
+from procompnav.cfg import check_positive, check_range, positive, ranged, validate
 from procompnav.core.embodiment import Embodiment
 
 __all__ = ["HabitatConfig"]
@@ -38,39 +38,30 @@ class HabitatConfig:
     """
 
     scene_dataset_config: str = "default"
-    hfov_deg: float = 30.0  # paper Sec. 3: "restricted 30 deg field of view"
-    width: int = 512  # authors' code §3.11
-    height: int = 512  # authors' code §3.11
+    hfov_deg: float = ranged(30.0, 1.0, 179.0)  # paper Sec. 3: "restricted 30 deg field of view"
+    width: int = ranged(512, 8, 8192)  # authors' code §3.11
+    height: int = ranged(512, 8, 8192)  # authors' code §3.11
     camera_height: float = 1.31  # authors' code §3.11
     agent_height: float = 1.41  # authors' code §3.11
     agent_radius: float = 0.17  # authors' code §3.11
     forward_step: float = 0.25  # authors' code §3.11
     turn_angle_deg: float = 30.0  # authors' code §3.11
-    depth_min: float = 0.0  # authors' code §3.11
+    depth_min: float = ranged(0.0, 0.0)  # authors' code §3.11
     depth_max: float = 5.0  # authors' code §3.11
     allow_sliding: bool = True  # authors' code §3.11
-    success_distance: float = 1.0  # paper Sec. 5.1, authors' code §3.12
-    distractor_margin: float = 0.1  # authors' code §6.4
-    target_image_size: int = 1024  # authors' code §4.2
-    outlier_hfov_deg: float = 45.0  # authors' code §4.2
-    outlier_pitch_deg: float = -6.0  # authors' code §4.2
+    success_distance: float = positive(1.0)  # paper Sec. 5.1, authors' code §3.12
+    distractor_margin: float = ranged(0.1, 0.0)  # authors' code §6.4
+    target_image_size: int = ranged(1024, 8, 8192)  # authors' code §4.2
+    outlier_hfov_deg: float = ranged(45.0, 1.0, 179.0)  # authors' code §4.2
+    outlier_pitch_deg: float = ranged(-6.0, -90.0, 90.0)  # authors' code §4.2
     recompute_navmesh: bool = False
-    gpu_device_id: int = 0
+    gpu_device_id: int = ranged(0, 0)
 
     def __post_init__(self) -> None:
-        check_range("hfov_deg", self.hfov_deg, 1.0, 179.0)
-        check_range("width", self.width, 8, 8192)
-        check_range("height", self.height, 8, 8192)
+        validate(self, "")
         for name in ("camera_height", "agent_height", "agent_radius", "forward_step", "turn_angle_deg"):
             check_positive(name, getattr(self, name))
-        check_range("depth_min", self.depth_min, 0.0, None)
         check_range("depth_max", self.depth_max, self.depth_min, None)
-        check_positive("success_distance", self.success_distance)
-        check_range("distractor_margin", self.distractor_margin, 0.0, None)
-        check_range("target_image_size", self.target_image_size, 8, 8192)
-        check_range("outlier_hfov_deg", self.outlier_hfov_deg, 1.0, 179.0)
-        check_range("outlier_pitch_deg", self.outlier_pitch_deg, -90.0, 90.0)
-        check_range("gpu_device_id", self.gpu_device_id, 0, None)
 
     @cached_property
     def embodiment(self) -> Embodiment:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from procompnav.cfg import check_choice, check_positive, check_range
+from procompnav.cfg import check_range, one_of, positive, ranged, validate
 from procompnav.core.embodiment import Embodiment
 from procompnav.errors import ConfigError
 from procompnav.sim.habitat.config import HabitatConfig  # plain dataclass: no habitat_sim import
@@ -44,42 +44,30 @@ class HouseConfig:
             (keeps rooms walkable).
     """
 
-    min_rooms: int = 4
+    min_rooms: int = ranged(4, 2, 20)
     max_rooms: int = 10
-    min_area_m2: float = 60.0
+    min_area_m2: float = ranged(60.0, 10.0, 1000.0)
     max_area_m2: float = 250.0
-    min_room_side: float = 2.2
-    wall_height: float = 2.5
-    wall_thickness: float = 0.1
-    door_width: float = 0.9
+    min_room_side: float = ranged(2.2, 1.5, 10.0)
+    wall_height: float = ranged(2.5, 2.0, 5.0)
+    wall_thickness: float = ranged(0.1, 0.02, 0.5)
+    door_width: float = ranged(0.9, 0.6, 2.0)
     door_height: float = 2.05
-    extra_door_prob: float = 0.35
-    lookalike_strength: float = 0.8
-    multi_instance_categories: int = 4
-    min_instances: int = 2
+    extra_door_prob: float = ranged(0.35, 0.0, 1.0)
+    lookalike_strength: float = ranged(0.8, 0.0, 1.0)
+    multi_instance_categories: int = ranged(4, 0, 12)
+    min_instances: int = ranged(2, 1, 10)
     max_instances: int = 6
-    multi_instance_small_categories: int = 2
-    small_object_density: float = 1.2
-    furniture_coverage: float = 0.4
+    multi_instance_small_categories: int = ranged(2, 0, 8)
+    small_object_density: float = ranged(1.2, 0.0, 5.0)
+    furniture_coverage: float = ranged(0.4, 0.05, 0.8)
 
     def __post_init__(self) -> None:
-        check_range("house.min_rooms", self.min_rooms, 2, 20)
+        validate(self, "house")
         check_range("house.max_rooms", self.max_rooms, self.min_rooms, 20)
-        check_range("house.min_area_m2", self.min_area_m2, 10.0, 1000.0)
         check_range("house.max_area_m2", self.max_area_m2, self.min_area_m2, 1000.0)
-        check_range("house.min_room_side", self.min_room_side, 1.5, 10.0)
-        check_range("house.wall_height", self.wall_height, 2.0, 5.0)
-        check_range("house.wall_thickness", self.wall_thickness, 0.02, 0.5)
-        check_range("house.door_width", self.door_width, 0.6, 2.0)
         check_range("house.door_height", self.door_height, 1.5, self.wall_height)
-        check_range("house.extra_door_prob", self.extra_door_prob, 0.0, 1.0)
-        check_range("house.lookalike_strength", self.lookalike_strength, 0.0, 1.0)
-        check_range("house.multi_instance_categories", self.multi_instance_categories, 0, 12)
-        check_range("house.min_instances", self.min_instances, 1, 10)
         check_range("house.max_instances", self.max_instances, self.min_instances, 12)
-        check_range("house.multi_instance_small_categories", self.multi_instance_small_categories, 0, 8)
-        check_range("house.small_object_density", self.small_object_density, 0.0, 5.0)
-        check_range("house.furniture_coverage", self.furniture_coverage, 0.05, 0.8)
         if self.min_room_side * self.min_room_side * self.min_rooms > self.max_area_m2:
             raise ConfigError(
                 f"house: {self.min_rooms} rooms of side >= {self.min_room_side} m do not fit in "
@@ -127,52 +115,34 @@ class ProcHouseConfig:
     """
 
     house: HouseConfig = field(default_factory=HouseConfig)
-    width: int = 256
-    height: int = 256
-    hfov_deg: float = 30.0
+    width: int = ranged(256, 8, 4096)
+    height: int = ranged(256, 8, 4096)
+    hfov_deg: float = ranged(30.0, 5.0, 170.0)
     camera_height: float = 1.31
-    camera_pitch_deg: float = 0.0
+    camera_pitch_deg: float = ranged(0.0, -60.0, 30.0)
     agent_height: float = 1.41
-    agent_radius: float = 0.18
-    forward_step: float = 0.25
-    turn_angle: float = 30.0
+    agent_radius: float = ranged(0.18, 0.05, 0.5)
+    forward_step: float = positive(0.25)
+    turn_angle: float = ranged(30.0, 1.0, 180.0)
     allow_sliding: bool = True
-    success_distance: float = 1.0
-    distractor_margin: float = 0.1
-    view_point_radius: float = 1.0
-    max_steps: int = 500
-    textnav_max_steps: int = 1000
-    depth_max: float = 5.0
-    renderer: str = "moderngl"
-    nav_grid_resolution: float = 0.05
-    min_start_distance: float = 2.0
-    episodes_per_house: int = 5
-    target_image_hfov_deg: float = 60.0
-    lp_num_threads: int = 0
+    success_distance: float = positive(1.0)
+    distractor_margin: float = ranged(0.1, 0.0, 5.0)
+    view_point_radius: float = positive(1.0)
+    max_steps: int = ranged(500, 1, 100_000)
+    textnav_max_steps: int = ranged(1000, 1, 100_000)
+    depth_max: float = positive(5.0)
+    renderer: str = one_of("moderngl", RENDERERS)
+    nav_grid_resolution: float = ranged(0.05, 0.01, 0.25)
+    min_start_distance: float = ranged(2.0, 0.0, 100.0)
+    episodes_per_house: int = ranged(5, 1, 1000)
+    target_image_hfov_deg: float = ranged(60.0, 5.0, 170.0)
+    lp_num_threads: int = ranged(0, 0, 256)
     habitat: HabitatConfig = field(default_factory=HabitatConfig)
 
     def __post_init__(self) -> None:
-        check_range("sim.width", self.width, 8, 4096)
-        check_range("sim.height", self.height, 8, 4096)
-        check_range("sim.hfov_deg", self.hfov_deg, 5.0, 170.0)
+        validate(self, "sim")
         check_range("sim.camera_height", self.camera_height, 0.1, self.house.wall_height - 0.05)
-        check_range("sim.camera_pitch_deg", self.camera_pitch_deg, -60.0, 30.0)
         check_range("sim.agent_height", self.agent_height, 0.1, self.house.wall_height)
-        check_range("sim.agent_radius", self.agent_radius, 0.05, 0.5)
-        check_positive("sim.forward_step", self.forward_step)
-        check_range("sim.turn_angle", self.turn_angle, 1.0, 180.0)
-        check_positive("sim.success_distance", self.success_distance)
-        check_range("sim.distractor_margin", self.distractor_margin, 0.0, 5.0)
-        check_positive("sim.view_point_radius", self.view_point_radius)
-        check_range("sim.max_steps", self.max_steps, 1, 100_000)
-        check_range("sim.textnav_max_steps", self.textnav_max_steps, 1, 100_000)
-        check_positive("sim.depth_max", self.depth_max)
-        check_choice("sim.renderer", self.renderer, RENDERERS)
-        check_range("sim.nav_grid_resolution", self.nav_grid_resolution, 0.01, 0.25)
-        check_range("sim.min_start_distance", self.min_start_distance, 0.0, 100.0)
-        check_range("sim.episodes_per_house", self.episodes_per_house, 1, 1000)
-        check_range("sim.target_image_hfov_deg", self.target_image_hfov_deg, 5.0, 170.0)
-        check_range("sim.lp_num_threads", self.lp_num_threads, 0, 256)
         if self.view_point_radius <= self.agent_radius:
             raise ConfigError(
                 f"sim.view_point_radius={self.view_point_radius} must exceed "
