@@ -1,8 +1,21 @@
+import dataclasses
 from dataclasses import dataclass, field
 
 import pytest
 
-from procompnav.cfg import check_choice, check_range, from_dict, load_yaml, override, to_dict
+from procompnav.cfg import (
+    allowed_values,
+    check_choice,
+    check_range,
+    from_dict,
+    load_yaml,
+    one_of,
+    override,
+    positive,
+    ranged,
+    to_dict,
+    validate,
+)
 from procompnav.errors import ConfigError
 
 
@@ -95,3 +108,100 @@ def test_a_user_yaml_extends_a_shipped_preset_by_name(tmp_path):
     (tmp_path / "other.yaml").write_text("extends: no_such_preset\n")
     with pytest.raises(ConfigError, match="neither a file next to it"):
         load_yaml(tmp_path / "other.yaml")
+
+
+@dataclass(frozen=True)
+class Declared:
+    """A section whose allowed values are declared as field metadata."""
+
+    rate: float = ranged(0.5, 0.0, 1.0)
+    count: int = ranged(3, 1)
+    step: float = positive(0.25)
+    mode: str = one_of("paper", ("paper", "reference"))
+    margin: float | None = ranged(None, 0.0, 0.5)
+    label: str = "free"  # no metadata: not checked
+
+    def __post_init__(self):
+        validate(self, "sec")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"rate": 1.5}, r"sec\.rate=1\.5 is out of range; allowed: \[0\.0, 1\.0\]"),
+        ({"count": 0}, r"sec\.count=0 is out of range; allowed: \[1, inf\]"),
+        ({"count": 2.0}, r"sec\.count=2\.0 must be an integer"),
+        ({"count": True}, r"sec\.count=True must be an integer"),
+        ({"step": 0.0}, r"sec\.step=0\.0 must be a positive number"),
+        ({"step": float("nan")}, r"sec\.step=nan must be a positive number"),
+        ({"rate": float("inf")}, r"sec\.rate=inf must be a finite number"),
+        ({"mode": "other"}, r"sec\.mode='other' is not allowed; choose one of \['paper', 'reference'\]"),
+        ({"margin": 0.6}, r"sec\.margin=0\.6 is out of range; allowed: \[0\.0, 0\.5\]"),
+    ],
+)
+def test_declared_field_out_of_range_names_path_value_and_allowed(kwargs, message):
+    with pytest.raises(ConfigError, match=f"^{message}"):
+        Declared(**kwargs)
+
+
+def test_declared_fields_accept_their_range_and_none_for_optional():
+    cfg = Declared(rate=1.0, count=1, step=1e-3, mode="reference", margin=None)
+    assert (cfg.rate, cfg.count, cfg.mode, cfg.margin) == (1.0, 1, "reference", None)
+    assert Declared(margin=0.5).margin == 0.5
+
+
+def test_allowed_values_describe_the_metadata():
+    described = {f.name: allowed_values(f) for f in dataclasses.fields(Declared)}
+    assert described == {
+        "rate": "[0.0, 1.0]",
+        "count": "[1, inf]",
+        "step": "> 0",
+        "mode": "one of ['paper', 'reference']",
+        "margin": "[0.0, 0.5]",
+        "label": "",
+    }
+
+
+@pytest.mark.parametrize(
+    ("assignment", "message"),
+    [
+        (
+            "exploration.loop_threshold=1.5",
+            r"exploration\.loop_threshold=1\.5 is out of range; allowed: \[0\.0, 1\.0\]",
+        ),
+        ("sim.house.min_rooms=1", r"sim\.house\.min_rooms=1 is out of range; allowed: \[2, 20\]"),
+        ("sim.habitat.hfov_deg=0", r"sim\.habitat\.hfov_deg=0\.0 is out of range"),
+        (
+            "rcj.grouping=nearest",
+            r"rcj\.grouping='nearest' is not allowed; choose one of \['core_set', 'kmeans'\]",
+        ),
+        ("models.offline.image_grid=0", r"models\.offline\.image_grid=0 is out of range; allowed: \[1, 32\]"),
+        ("sim.forward_step=0", r"sim\.forward_step=0\.0 must be a positive number"),
+    ],
+)
+def test_run_config_fields_fail_with_their_dotted_path(assignment, message):
+    from procompnav.config import load_config
+
+    with pytest.raises(ConfigError, match=f"^{message}"):
+        load_config(None, [assignment])
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("exploration.agent_radius", "sim.agent_radius"),
+        ("exploration.forward_step", "sim.forward_step"),
+        ("exploration.turn_angle", "sim.turn_angle"),
+        ("agent.adaptive.forward_step_m", "sim.forward_step"),
+    ],
+)
+def test_moved_keys_fail_naming_the_new_key(tmp_path, old, new):
+    from procompnav.config import load_config
+
+    with pytest.raises(ConfigError, match=f"^{old} has moved: set {new} "):
+        load_config(None, [f"{old}=0.2"])
+    section, _, name = old.rpartition(".")
+    text = "".join(f"{'  ' * i}{part}:\n" for i, part in enumerate(section.split(".")))
+    (tmp_path / "old.yaml").write_text(text + f"{'  ' * len(section.split('.'))}{name}: 0.2\n")
+    with pytest.raises(ConfigError, match=f"set {new} "):
+        load_config(tmp_path / "old.yaml")

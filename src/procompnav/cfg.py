@@ -175,7 +175,7 @@ def _moved(cls: type, key: str, path: str) -> str | None:
     if key not in moved:
         return None
     where = f"{path}.{key}" if path else key
-    return f"{where} is no longer a field here; set {moved[key]} instead"
+    return f"{where} has moved: set {moved[key]}"
 
 
 def _convert(tp: Any, value: Any, path: str) -> Any:

@@ -74,7 +74,7 @@ class AdaptiveTriggerConfig:
 
     #: Fields that moved (old name -> where to set it now).
     MOVED: ClassVar[dict[str, str]] = {
-        "forward_step_m": "sim.forward_step (ProcHouse) or sim.habitat.forward_step (habitat): the "
+        "forward_step_m": "sim.forward_step (ProcHouse) or sim.habitat.forward_step (habitat); the "
         "trigger reads the simulator's embodiment"
     }
 

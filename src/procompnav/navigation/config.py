@@ -143,8 +143,8 @@ class ExplorationConfig:
 
     #: Fields that moved to the simulator's embodiment (old name -> where to set it now).
     MOVED: ClassVar[dict[str, str]] = {
-        name: f"sim.{name} (ProcHouse) or sim.habitat.{hab} (habitat): the explorer reads the "
-        "simulator's embodiment; for more clearance from obstacles set exploration.obstacle_margin"
+        name: f"sim.{name} (ProcHouse) or sim.habitat.{hab} (habitat); the explorer reads the "
+        "simulator's embodiment (exploration.obstacle_margin adds clearance beyond the agent radius)"
         for name, hab in (
             ("agent_radius", "agent_radius"),
             ("forward_step", "forward_step"),

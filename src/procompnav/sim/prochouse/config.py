@@ -63,14 +63,14 @@ class HouseConfig:
     furniture_coverage: float = ranged(0.4, 0.05, 0.8)
 
     def __post_init__(self) -> None:
-        validate(self, "house")
-        check_range("house.max_rooms", self.max_rooms, self.min_rooms, 20)
-        check_range("house.max_area_m2", self.max_area_m2, self.min_area_m2, 1000.0)
-        check_range("house.door_height", self.door_height, 1.5, self.wall_height)
-        check_range("house.max_instances", self.max_instances, self.min_instances, 12)
+        validate(self, "sim.house")
+        check_range("sim.house.max_rooms", self.max_rooms, self.min_rooms, 20)
+        check_range("sim.house.max_area_m2", self.max_area_m2, self.min_area_m2, 1000.0)
+        check_range("sim.house.door_height", self.door_height, 1.5, self.wall_height)
+        check_range("sim.house.max_instances", self.max_instances, self.min_instances, 12)
         if self.min_room_side * self.min_room_side * self.min_rooms > self.max_area_m2:
             raise ConfigError(
-                f"house: {self.min_rooms} rooms of side >= {self.min_room_side} m do not fit in "
+                f"sim.house: {self.min_rooms} rooms of side >= {self.min_room_side} m do not fit in "
                 f"max_area_m2={self.max_area_m2}; lower min_rooms/min_room_side or raise max_area_m2"
             )
 
