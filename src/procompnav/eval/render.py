@@ -50,7 +50,7 @@ def _scene_episode(scene_id: str, cfg: Any) -> Any:
 
 
 def _most_open_heading(sim: Any, episode: Any) -> Any:
-    """``episode`` turned to the start heading (in ``sim.turn_angle`` steps) that sees farthest.
+    """``episode`` turned to the start heading (in the embodiment's turn-angle steps) that sees farthest.
 
     A scene's stand-in start faces +x, often a wall a few centimetres away; the heading with the
     largest mean depth (no return counts as the sensor range) shows the room instead.
@@ -60,18 +60,19 @@ def _most_open_heading(sim: Any, episode: Any) -> Any:
 
     from procompnav.sim.types import Action
 
-    depth_max = float(sim.config.depth_max)
+    body = sim.embodiment  # ProcHouse or habitat: the same spec either way
+    depth_max = float(body.depth_max)
 
     def openness(obs: Any) -> float:
         depth = np.asarray(obs.depth, dtype=np.float64)
         return float(np.where(depth > 0, depth, depth_max).mean())
 
     scores = [openness(sim.reset(episode))]
-    turns = max(1, round(360.0 / float(sim.config.turn_angle)))
+    turns = max(1, round(360.0 / float(body.turn_angle)))
     for _ in range(turns - 1):
         scores.append(openness(sim.step(Action.TURN_LEFT)))
     best = int(np.argmax(scores))
-    yaw = float(episode.start_yaw) + best * math.radians(float(sim.config.turn_angle))
+    yaw = float(episode.start_yaw) + best * math.radians(float(body.turn_angle))
     return dataclasses.replace(episode, start_yaw=math.atan2(math.sin(yaw), math.cos(yaw)))
 
 

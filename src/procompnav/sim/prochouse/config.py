@@ -79,6 +79,9 @@ class HouseConfig:
 class ProcHouseConfig:
     """The ProcHouse simulator: camera, agent, actions, success. Owner: sim/prochouse.
 
+    The agent, camera and task fields below are gathered into one :class:`Embodiment`
+    (:attr:`embodiment`), which the simulator and the explorer both read.
+
     Attributes:
         house: procedural house generation.
         width: image width in pixels (256 keeps CPU runs fast; 640x480 is habitat's objectnav size).
