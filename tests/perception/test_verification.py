@@ -10,6 +10,7 @@ from pool_fakes import gt_detections
 from pool_scene import observe
 
 from procompnav.backends.offline.category import OfflineCategoryVerifier
+from procompnav.backends.offline.confusion import confusable_categories
 from procompnav.backends.protocols import CategoryVerifier
 from procompnav.errors import ConfigError, MalformedResponse
 from procompnav.perception.config import PoolConfig, VerificationConfig
@@ -23,10 +24,10 @@ CABINET = ((2.6, -1.05, 0.0), (3.4, -0.25, 0.9))  # instance 1: a real cabinet
 TABLE = ((2.6, 0.25, 0.0), (3.4, 1.05, 0.7))  # instance 2: a table the detector calls a cabinet
 
 
-def _scene() -> SceneGraph:
+def _scene(other: str = "table") -> SceneGraph:
     objects = (
         SceneObject(1, "cabinet", {"color": "brown"}, 1, CABINET[0], CABINET[1]),
-        SceneObject(2, "table", {"color": "brown"}, 1, TABLE[0], TABLE[1]),
+        SceneObject(2, other, {"color": "brown"}, 1, TABLE[0], TABLE[1]),
     )
     return SceneGraph("verify_scene", objects)
 
@@ -47,9 +48,9 @@ def _arc(n: int, radius: float = 2.5):
         yield AgentPose(x, y, math.atan2(-y, 3.0 - x))
 
 
-def _verifier(**kw) -> OfflineCategoryVerifier:
+def _verifier(other: str = "table", **kw) -> OfflineCategoryVerifier:
     v = OfflineCategoryVerifier(**kw)
-    v.set_scene(_scene())
+    v.set_scene(_scene(other))
     return v
 
 
@@ -143,6 +144,42 @@ def test_offline_verifier_errs_at_its_rates_consistently_per_object():
         _verifier(seed=s, false_accept_rate=0.3).is_category(collage, views[2], "cabinet") for s in range(400)
     ]
     assert 0.22 < float(np.mean(yes)) < 0.38
+
+
+def test_offline_verifier_accepts_the_detectors_look_alikes_at_their_own_rate():
+    # a dresser is in the detector's confusion table for "cabinet"; a table is not
+    assert "dresser" in confusable_categories("cabinet") and "table" not in confusable_categories("cabinet")
+    pool = _pool(list(_arc(4)))
+    views = next(pool.get(i).views for i in pool.ids if pool.get(i).instance_id == 2)
+    collage = np.zeros((8, 8, 3), np.uint8)
+    rates = {"false_accept_rate": 0.0, "lookalike_accept_rate": 1.0}
+    assert _verifier("dresser", **rates).is_category(collage, views, "cabinet") is True
+    assert _verifier("table", **rates).is_category(collage, views, "cabinet") is False
+    assert _verifier("dresser", **rates).is_category(collage, views, "cupboard") is True  # a synonym
+    # not perfectly: over many seeds a look-alike gets "yes" at its rate, another object at its own
+    looks = [
+        _verifier("dresser", seed=s, false_accept_rate=0.1, lookalike_accept_rate=0.3).is_category(
+            collage, views, "cabinet"
+        )
+        for s in range(400)
+    ]
+    others = [
+        _verifier("table", seed=s, false_accept_rate=0.1, lookalike_accept_rate=0.3).is_category(
+            collage, views, "cabinet"
+        )
+        for s in range(400)
+    ]
+    assert 0.22 < float(np.mean(looks)) < 0.38 and 0.05 < float(np.mean(others)) < 0.16
+    # without its own rate a look-alike is one more wrong object
+    assert _verifier("dresser", false_accept_rate=0.2).lookalike_accept_rate == 0.2
+
+
+def test_the_factory_passes_the_look_alike_rate():
+    from procompnav.backends.config import ModelsConfig
+    from procompnav.backends.factory import make_category_verifier
+
+    verifier = make_category_verifier(ModelsConfig())
+    assert verifier.lookalike_accept_rate == 0.3 and verifier.false_accept_rate == 0.1
 
 
 def test_verification_config_is_validated():

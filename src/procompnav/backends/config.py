@@ -186,6 +186,8 @@ class OfflineSettings:
         category_false_accept_rate: probability that the offline category check says "yes" to an
             object of another category.
         category_false_reject_rate: probability that it says "no" to an object of the category.
+        category_lookalike_accept_rate: probability that it says "yes" to an object of a category
+            the detector confuses with the queried one (``offline.confusion``).
         hashing_dim: size of the hashing text embedding.
         wordllama_dim: WordLlama embedding size (64, 128 or 256).
         image_grid: cells per side of the colour-layout image descriptor.
@@ -209,6 +211,12 @@ class OfflineSettings:
     # each side. Used only when pool.verification.category_check is on.
     category_false_accept_rate: float = 0.1
     category_false_reject_rate: float = 0.1
+    # ... and for a look-alike (offline.confusion.CONFUSABLE_CATEGORIES, the detector's confusion
+    # table: a dresser asked "is this a cabinet?"). HOPE (Xie et al. 2025, arXiv 2508.06530) probes
+    # VLMs with image-specific, visually similar negatives instead of POPE's sampled ones and
+    # measures precision 9 to 23 points lower on every model tested; at the recall above (0.9) that
+    # is a false-"yes" rate of 0.21 to 0.44 on such negatives; we take 0.3, near the middle
+    category_lookalike_accept_rate: float = 0.3
     hashing_dim: int = 512
     wordllama_dim: int = 256
     image_grid: int = 4
@@ -226,6 +234,7 @@ class OfflineSettings:
         check_range("verifier_min_overlap", self.verifier_min_overlap, -1.0, 1.0)
         check_range("category_false_accept_rate", self.category_false_accept_rate, 0.0, 1.0)
         check_range("category_false_reject_rate", self.category_false_reject_rate, 0.0, 1.0)
+        check_range("category_lookalike_accept_rate", self.category_lookalike_accept_rate, 0.0, 1.0)
         check_range("hashing_dim", self.hashing_dim, 8, 1 << 20)
         check_choice("wordllama_dim", self.wordllama_dim, (64, 128, 256))
         check_range("image_grid", self.image_grid, 1, 32)

@@ -200,6 +200,7 @@ def _offline_kwargs(seam: str, cfg: ModelsConfig, seed: int) -> dict[str, Any]:
             seed=seed,
             false_accept_rate=o.category_false_accept_rate,
             false_reject_rate=o.category_false_reject_rate,
+            lookalike_accept_rate=o.category_lookalike_accept_rate,
         ),
     }
     return table.get(seam, {})

@@ -4,8 +4,12 @@
 candidate's view masks (the ground-truth ids ProcHouse stores with each view): yes iff that
 object's canonical category is the queried one (synonyms match). It errs like a VLM asked a yes/no
 existence question, at configured rates (``models.offline.category_false_accept_rate`` and
-``category_false_reject_rate``). The error is drawn once per (scene, instance, category), so the same
-object gets the same answer every time it is asked, as a model's systematic mistake would.
+``category_false_reject_rate``). An object of a look-alike category of the query (the detector's
+confusion table, :func:`~procompnav.backends.offline.confusion.confusable_categories`: a dresser
+asked "is this a cabinet?") is accepted at its own, higher rate
+(``models.offline.category_lookalike_accept_rate``): the objects a detector confuses with the query
+are the ones a VLM's check confuses too. The error is drawn once per (scene, instance, category), so
+the same object gets the same answer every time it is asked, as a model's systematic mistake would.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from procompnav.backends.offline.confusion import confusable_categories
 from procompnav.backends.offline.seeding import stable_rng
 from procompnav.backends.offline.vocabulary import Vocabulary, default_vocabulary
 from procompnav.backends.protocols import View
@@ -49,6 +54,9 @@ class OfflineCategoryVerifier:
         false_accept_rate: probability of "yes" for an object of another category.
         false_reject_rate: probability of "no" for an object of the queried category.
         vocab: the word lists (category synonyms).
+        lookalike_accept_rate: probability of "yes" for an object whose category the detector
+            confuses with the queried one (``confusable_categories``); ``None``: the same as
+            ``false_accept_rate`` (look-alikes are not told apart from other objects).
     """
 
     def __init__(
@@ -57,10 +65,14 @@ class OfflineCategoryVerifier:
         false_accept_rate: float = 0.0,
         false_reject_rate: float = 0.0,
         vocab: Vocabulary | None = None,
+        lookalike_accept_rate: float | None = None,
     ) -> None:
         self.seed = int(seed)
         self.false_accept_rate = float(false_accept_rate)
         self.false_reject_rate = float(false_reject_rate)
+        self.lookalike_accept_rate = (
+            self.false_accept_rate if lookalike_accept_rate is None else float(lookalike_accept_rate)
+        )
         self.vocab = vocab or default_vocabulary()
         self._scene: SceneGraph | None = None
         self._category_of: dict[int, str] = {}
@@ -85,8 +97,14 @@ class OfflineCategoryVerifier:
                 "them); with another simulator set models.category_verifier='vlm'"
             )
         wanted = self.vocab.category(category)
-        truth = self._category_of.get(oid) == wanted
+        actual = self._category_of.get(oid)
         rng = stable_rng(self.seed, "category_check", self._scene.scene_id, oid, wanted)
-        if truth:
+        if actual == wanted:
             return not rng.random() < self.false_reject_rate
-        return bool(rng.random() < self.false_accept_rate)
+        return bool(rng.random() < self.accept_rate(actual, wanted))
+
+    def accept_rate(self, actual: str | None, wanted: str) -> float:
+        """Probability of "yes" when an object of category ``actual`` is asked about ``wanted``."""
+        if actual is not None and actual in confusable_categories(wanted, self.vocab):
+            return self.lookalike_accept_rate
+        return self.false_accept_rate
