@@ -112,3 +112,25 @@ def test_paper_trigger_is_the_default_and_options_are_validated():
         AdaptiveTriggerConfig(stale_steps=-1)
     with pytest.raises(ConfigError, match="detour_factor"):
         AdaptiveTriggerConfig(detour_factor=0.5)
+
+
+def test_deferring_the_trigger_step_waits_while_long_frontiers_are_left():
+    off = AdaptiveTrigger(AdaptiveTriggerConfig())
+    assert not off.defers(30.0)  # the paper's trigger step fires as in the paper by default
+    on = AdaptiveTrigger(AdaptiveTriggerConfig(defer_trigger_step=True, defer_frontier_m=8.0))
+    assert on.defers(8.5) and not on.defers(8.0)
+    with pytest.raises(ConfigError, match="defer_frontier_m"):
+        AdaptiveTriggerConfig(defer_frontier_m=-1.0)
+
+
+def test_the_trigger_notes_what_its_rules_read():
+    t = AdaptiveTrigger(AdaptiveTriggerConfig(stale_steps=10))
+    for s in range(5):
+        t.reason(s, 500, 1, 10.0 + s, 6.0, (0.0, 0.0), [(1.0, 0.0)])
+    assert t.last == {
+        "explored_m2": 14.0,
+        "frontier_m": 6.0,
+        "stale_steps": 4,
+        "area_gain_m2": 4.0,
+        "candidates": 1,
+    }

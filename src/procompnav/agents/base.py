@@ -267,25 +267,41 @@ class Agent:
         ``agent.trigger = "adaptive"``, "saturated" or "budget" (agents/trigger.py).
         """
         counted = self.mature_count(state)
+        if state.adaptive is not None:
+            return self._adaptive_trigger(state, counted)
         if counted >= self.n_min(state):
             return "n_min"
         if state.step >= self.trigger_step(state):
             return "trigger_step"
         if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
             return "exhausted"
-        if state.adaptive is not None:
-            cover = state.explorer.coverage()
-            pose = state.obs.pose
-            return state.adaptive.reason(  # type: ignore[no-any-return]
-                state.step,
-                state.max_steps,
-                counted,
-                cover.explored_m2,
-                cover.frontier_m,
-                (float(pose.x), float(pose.y)),
-                self._candidate_xy(state),
-            )
         return None
+
+    def _adaptive_trigger(self, state: EpisodeState, counted: int) -> str | None:
+        """``pool_trigger`` with ``agent.trigger = "adaptive"``: the paper's rules, then agents/trigger.py.
+
+        The adaptive rules read the map at every step (their windows need every step); with
+        ``agent.adaptive.defer_trigger_step`` the trigger step does not fire while long frontiers
+        are left, and the budget rule decides instead.
+        """
+        cover = state.explorer.coverage()
+        pose = state.obs.pose
+        why = state.adaptive.reason(
+            state.step,
+            state.max_steps,
+            counted,
+            cover.explored_m2,
+            cover.frontier_m,
+            (float(pose.x), float(pose.y)),
+            self._candidate_xy(state),
+        )
+        if counted >= self.n_min(state):
+            return "n_min"
+        if state.step >= self.trigger_step(state) and not state.adaptive.defers(cover.frontier_m):
+            return "trigger_step"
+        if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
+            return "exhausted"
+        return why  # type: ignore[no-any-return]
 
     def budget_low(self, state: EpisodeState) -> bool:
         """With the adaptive trigger: the steps left only suffice to reach the farthest candidate."""
@@ -319,9 +335,10 @@ class Agent:
             with state.timer("pool_verification"):
                 state.vetting.settle(state.pool, state.models.category_verifier, state.step)
         if reason is not None and self.pool_size(state):
-            state.notes.setdefault("triggers", []).append(
-                {"step": state.step, "reason": reason, "pool": self.pool_size(state)}
-            )
+            note = {"step": state.step, "reason": reason, "pool": self.pool_size(state)}
+            if state.adaptive is not None:  # what the adaptive rules read (agent.trigger=adaptive)
+                note.update(state.adaptive.last)
+            state.notes.setdefault("triggers", []).append(note)
             if state.pool_at_trigger is None:
                 self._snapshot_pool(state, reason)
             return None

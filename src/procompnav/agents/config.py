@@ -70,6 +70,12 @@ class AdaptiveTriggerConfig:
     budget_margin_steps: int = 30
     detour_factor: float = 1.5  # path length over straight line in a house with walls (assumption)
     forward_step_m: float = 0.25  # paper App. E / habitat move_forward
+    # past the paper's trigger step (400), keep exploring while the frontiers left on the map are
+    # longer than defer_frontier_m (m): rooms remain unseen, so an instance may still come; the
+    # budget rule then starts the comparison in time to reach the farthest candidate. Off: the
+    # trigger step fires as in the paper (Sec. 5.1)
+    defer_trigger_step: bool = False
+    defer_frontier_m: float = 8.0
 
     def __post_init__(self) -> None:
         _int("agent.adaptive.min_candidates", self.min_candidates, 1, 100)
@@ -81,6 +87,8 @@ class AdaptiveTriggerConfig:
         _int("agent.adaptive.budget_margin_steps", self.budget_margin_steps, 0, None)
         check_range("agent.adaptive.detour_factor", self.detour_factor, 1.0, 10.0)
         check_range("agent.adaptive.forward_step_m", self.forward_step_m, 0.01, 5.0)
+        _bool("agent.adaptive.defer_trigger_step", self.defer_trigger_step)
+        check_range("agent.adaptive.defer_frontier_m", self.defer_frontier_m, 0.0, None)
 
 
 @dataclass(frozen=True)

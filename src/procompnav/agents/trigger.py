@@ -41,6 +41,8 @@ class AdaptiveTrigger:
         self._best = 0
         self._grew_at = 0
         self._areas: deque[tuple[int, float]] = deque()
+        # what the rules read at the last call (for the record's trigger notes)
+        self.last: dict[str, float | int] = {}
 
     def reason(
         self,
@@ -69,18 +71,33 @@ class AdaptiveTrigger:
         self._areas.append((step, explored_m2))
         while len(self._areas) > 1 and self._areas[1][0] <= step - cfg.gain_window:
             self._areas.popleft()
+        then, area_then = self._areas[0]  # the latest area at least gain_window steps ago
+        gain = explored_m2 - area_then
+        self.last = {
+            "explored_m2": round(float(explored_m2), 2),
+            "frontier_m": round(float(frontier_m), 2),
+            "stale_steps": int(step - self._grew_at),
+            "area_gain_m2": round(float(gain), 2),
+            "candidates": len(candidate_xy),
+        }
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
             return "budget"
         if len(candidate_xy) < cfg.min_candidates or step - self._grew_at < cfg.stale_steps:
             return None
-        then, area_then = self._areas[0]  # the latest area at least gain_window steps ago
-        gain = explored_m2 - area_then
         if frontier_m <= cfg.max_frontier_m:
             return "saturated"
         stalled = step - then >= cfg.gain_window and gain <= cfg.min_area_gain_m2
         if stalled and frontier_m <= cfg.large_frontier_m:
             return "saturated"
         return None
+
+    def defers(self, frontier_m: float) -> bool:
+        """Whether the paper's trigger step waits (``defer_trigger_step``, frontiers > ``defer_frontier_m``).
+
+        Long frontiers mean rooms left to see; the budget rule still compares in time.
+        """
+        cfg = self.config
+        return bool(cfg.defer_trigger_step and frontier_m > cfg.defer_frontier_m)
 
     def budget_low(
         self,
