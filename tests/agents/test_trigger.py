@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -22,7 +23,7 @@ PAPER_TRIGGER_STEP = 400
 
 
 def _explore(boxes, start, steps, candidate_from=10):
-    """Explore a box world; feed the trigger one candidate from ``candidate_from`` on."""
+    """Explore a box world; feed the trigger two candidates from ``candidate_from`` on."""
     sim = BoxSim(boxes, width=48, height=48)  # small frames keep the test fast
     explorer = Explorer(ExplorationConfig(depth_stride=2))
     explorer.reset("chair")
@@ -31,8 +32,8 @@ def _explore(boxes, start, steps, candidate_from=10):
     for step in range(steps):
         explorer.observe(obs)
         cover = explorer.coverage()
-        counted = 1 if step >= candidate_from else 0
-        xy = [(start[0] + 0.5, start[1] + 0.5)] if counted else []
+        counted = 2 if step >= candidate_from else 0
+        xy = [(start[0] + 0.5, start[1] + 0.5), (start[0] + 1.0, start[1])] if counted else []
         reason = trigger.reason(
             step, MAX_STEPS, counted, cover.explored_m2, cover.frontier_m, (obs.pose.x, obs.pose.y), xy
         )
@@ -67,7 +68,13 @@ def test_never_fires_while_a_large_frontier_is_left():
         cover = explorer.coverage()
         assert (
             trigger.reason(
-                step, MAX_STEPS, 1, cover.explored_m2, cover.frontier_m, (10.0, 10.0), [(10.5, 10.0)]
+                step,
+                MAX_STEPS,
+                2,
+                cover.explored_m2,
+                cover.frontier_m,
+                (10.0, 10.0),
+                [(10.5, 10.0), (9.5, 10.0)],
             )
             is None
         )
@@ -78,17 +85,22 @@ def test_never_fires_while_a_large_frontier_is_left():
 def test_saturation_needs_a_stale_pool_and_short_frontiers_or_a_stalled_map():
     cfg = AdaptiveTriggerConfig(stale_steps=100, max_frontier_m=4.0, min_area_gain_m2=2.0, gain_window=50)
     t = AdaptiveTrigger(cfg)
-    far = [(0.0, 0.0)]
-    # the pool grows at step 50; short frontiers from the start: fires only 100 steps later
-    fired = [s for s in range(0, 300) if t.reason(s, 10_000, 1 if s >= 50 else 0, 10.0, 1.0, (0, 0), far)]
+    far = [(0.0, 0.0), (1.0, 0.0)]
+    # the pool grows to 2 at step 50; short frontiers from the start: fires only 100 steps later
+    fired = [s for s in range(0, 300) if t.reason(s, 10_000, 2 if s >= 50 else 1, 10.0, 1.0, (0, 0), far)]
     assert fired[0] == 150
     # long frontiers and a growing map: never
     t = AdaptiveTrigger(cfg)
-    assert not any(t.reason(s, 10_000, 1, 10.0 + s, 30.0, (0, 0), far) for s in range(400))
+    assert not any(t.reason(s, 10_000, 2, 10.0 + s, 30.0, (0, 0), far) for s in range(400))
     # a stalled map with medium frontiers: fires once stale and the window is full
     t = AdaptiveTrigger(cfg)
-    fired = [s for s in range(400) if t.reason(s, 10_000, 1, 50.0, 10.0, (0, 0), far)]
+    fired = [s for s in range(400) if t.reason(s, 10_000, 2, 50.0, 10.0, (0, 0), far)]
     assert fired[0] == 100
+    # a lone candidate never saturates (RCJ would pick it unquestioned), unless asked for
+    t = AdaptiveTrigger(cfg)
+    assert not any(t.reason(s, 10_000, 1, 50.0, 0.0, (0, 0), far[:1]) for s in range(400))
+    t = AdaptiveTrigger(dataclasses.replace(cfg, min_candidates=1))
+    assert [s for s in range(400) if t.reason(s, 10_000, 1, 50.0, 0.0, (0, 0), far[:1])][0] == 100
     # no candidate at all: nothing to compare
     t = AdaptiveTrigger(cfg)
     assert not any(t.reason(s, 10_000, 0, 50.0, 0.0, (0, 0), []) for s in range(400))

@@ -48,9 +48,12 @@ class AdaptiveTriggerConfig:
     length and pool size per step), not from the evaluation episodes.
     """
 
-    # the saturation rule needs at least this many candidates (1: a lone candidate is
-    # selected without a question, as in the paper's Sec. 4.3 when |C| = 1)
-    min_candidates: int = 1
+    # the saturation rule needs at least this many candidates. 2: RCJ selects a lone candidate
+    # without a question (paper Sec. 4.3, |C| = 1), so comparing early on one bets the episode on an
+    # unchecked pick, while an ambiguous query means several instances of the category exist (the
+    # task's premise, paper Sec. 1); on the development traces (scripts/trigger_traces.py, val_seen
+    # ?n=60&seed=7) firing on one candidate lost the target from the pool in 1 of 8 episodes
+    min_candidates: int = 2
     # ... and the counted pool must not have grown for this many steps (25 m of forward moves at
     # 0.25 m; in the traces a new instance rarely appeared after a longer lull)
     stale_steps: int = 100
