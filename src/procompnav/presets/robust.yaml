@@ -20,3 +20,11 @@ rcj:
   belief_single_proposals: 3
   belief_confirm: true
   belief_confirm_evidence: 0.6
+
+# Pool stage (the agent.*/pool.* keys; README "Verified candidates and an adaptive trigger"): a
+# candidate enters comparison only with enough evidence and a "yes" from the category check
+# (pool.verification, perception/verification.py), as in --preset verified_pool. The adaptive
+# trigger is not part of the preset: it did not raise SPL without losing SR (README, same section).
+pool:
+  verification:
+    enabled: true
