@@ -51,9 +51,12 @@ class AdaptiveTriggerConfig:
     length and pool size per step), not from the evaluation episodes.
     """
 
-    # the saturation rule needs at least this many candidates (1: a lone candidate is
-    # selected without a question, as in the paper's Sec. 4.3 when |C| = 1)
-    min_candidates: int = ranged(1, 1, 100)
+    # the saturation rule needs at least this many candidates. 2: RCJ selects a lone candidate
+    # without a question (paper Sec. 4.3, |C| = 1), so comparing early on one bets the episode on an
+    # unchecked pick, while an ambiguous query means several instances of the category exist (the
+    # task's premise, paper Sec. 1); on the development traces (scripts/trigger_traces.py, val_seen
+    # ?n=60&seed=7) firing on one candidate lost the target from the pool in 1 of 8 episodes
+    min_candidates: int = ranged(2, 1, 100)
     # ... and the counted pool must not have grown for this many steps (25 m of forward moves at
     # 0.25 m; in the traces a new instance rarely appeared after a longer lull)
     stale_steps: int = ranged(100, 0)
@@ -73,6 +76,12 @@ class AdaptiveTriggerConfig:
     budget_margin_steps: int = ranged(30, 0)
     # path length over straight line in a house with walls (assumption)
     detour_factor: float = ranged(1.5, 1.0, 10.0)
+    # past the paper's trigger step (400), keep exploring while the frontiers left on the map are
+    # longer than defer_frontier_m (m): rooms remain unseen, so an instance may still come; the
+    # budget rule then starts the comparison in time to reach the farthest candidate. Off: the
+    # trigger step fires as in the paper (Sec. 5.1)
+    defer_trigger_step: bool = False
+    defer_frontier_m: float = ranged(8.0, 0.0)
 
     #: Fields that moved (old name -> where to set it now).
     MOVED: ClassVar[dict[str, str]] = {
@@ -82,6 +91,7 @@ class AdaptiveTriggerConfig:
 
     def __post_init__(self) -> None:
         validate(self, "agent.adaptive")
+        _bool("agent.adaptive.defer_trigger_step", self.defer_trigger_step)
 
 
 @dataclass(frozen=True)
