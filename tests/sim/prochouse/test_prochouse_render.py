@@ -102,3 +102,20 @@ def test_depth_beyond_range_reads_zero(make_box_house):
     K = CameraIntrinsics.from_hfov(32, 32, 30.0)
     _, depth, _ = RaycastRenderer(house, depth_max=5.0).render(camera_to_world((1.0, 2.0, 1.3), 0.0), K)
     assert depth[16, 16] == 0.0 and depth.max() <= 5.0
+
+
+def test_moderngl_outputs_are_fresh_contiguous_arrays(small_house, has_egl):
+    """RGB, depth and ids come out C-contiguous with their documented dtypes, owning no GL memory."""
+    if not has_egl:
+        pytest.skip("no EGL")
+    r = make_renderer(small_house, "moderngl", depth_max=5.0)
+    K = CameraIntrinsics.from_hfov(64, 48, 60.0)
+    c2w = _poses(small_house, 1)[0]
+    rgb, depth, ids = r.render(c2w, K)
+    assert rgb.shape == (48, 64, 3) and rgb.dtype == np.uint8 and rgb.flags.c_contiguous
+    assert depth.shape == (48, 64) and depth.dtype == np.float32 and depth.flags.c_contiguous
+    assert ids.shape == (48, 64) and ids.dtype == np.int32 and ids.flags.c_contiguous
+    again = r.render(c2w, K)  # a second frame does not overwrite the first one's arrays
+    assert all(np.array_equal(a, b) for a, b in zip((rgb, depth, ids), again))
+    assert all(not np.shares_memory(a, b) for a, b in zip((rgb, depth, ids), again))
+    r.release()

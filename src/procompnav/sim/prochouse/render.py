@@ -66,12 +66,12 @@ flat in vec3 v_col;
 flat in float v_id;
 in float v_z;
 layout(location = 0) out vec4 f_col;
-layout(location = 1) out float f_depth;
-layout(location = 2) out float f_id;
+layout(location = 1) out vec2 f_zid;
 void main() {
     f_col = vec4(v_col, 1.0);
-    f_depth = v_z;   // linear view z into R32F (renderer-study: not the depth buffer)
-    f_id = v_id;     // ids as float: exact below 2^24
+    // linear view z (renderer-study: not the depth buffer) and the id as float (exact below
+    // 2^24) share one RG32F target: one read-back instead of two, less fragment output
+    f_zid = vec2(v_z, v_id);
 }
 """
 
@@ -127,7 +127,7 @@ def _context():
 
 
 class ModernGLRenderer:
-    """Rasterise a house with moderngl on headless EGL: RGB, z-depth and ids in one pass."""
+    """Rasterise a house with moderngl on headless EGL: RGB, z-depth and ids in one pass (two targets)."""
 
     def __init__(self, house: House, depth_max: float = 5.0, lp_num_threads: int = 0) -> None:
         if lp_num_threads > 0:
@@ -156,8 +156,7 @@ class ModernGLRenderer:
             fbo = ctx.framebuffer(
                 color_attachments=[
                     ctx.renderbuffer((w, h), 4),
-                    ctx.renderbuffer((w, h), 1, dtype="f4"),
-                    ctx.renderbuffer((w, h), 1, dtype="f4"),
+                    ctx.renderbuffer((w, h), 2, dtype="f4"),
                 ],
                 depth_attachment=ctx.depth_renderbuffer((w, h)),
             )
@@ -182,15 +181,17 @@ class ModernGLRenderer:
         # RGBA reads are ~20x faster than RGB on llvmpipe (no repacking); read into fresh buffers
         rgba = bytearray(w * h * 4)
         fbo.read_into(rgba, components=4, attachment=0)
-        rgb = np.ascontiguousarray(np.frombuffer(rgba, dtype=np.uint8).reshape(h, w, 4)[..., :3])
-        zbuf = bytearray(w * h * 4)
-        fbo.read_into(zbuf, components=1, attachment=1, dtype="f4")
-        depth = np.frombuffer(zbuf, dtype=np.float32).reshape(h, w)
+        src = np.frombuffer(rgba, dtype=np.uint8).reshape(h, w, 4)
+        rgb = np.empty((h, w, 3), dtype=np.uint8)
+        for c in range(3):  # three strided channel copies: ~5x faster than one (h, w, 3) slice copy
+            rgb[..., c] = src[..., c]
+        zid = np.empty((h, w, 2), dtype=np.float32)
+        fbo.read_into(zid, components=2, attachment=1, dtype="f4")
+        depth = np.empty((h, w), dtype=np.float32)
+        depth[...] = zid[..., 0]
         depth[depth > np.float32(self.depth_max)] = 0.0  # beyond the sensor range: no return
-        ibuf = bytearray(w * h * 4)
-        fbo.read_into(ibuf, components=1, attachment=2, dtype="f4")
         # ids are integers below 2^24, stored exactly in float32: the cast is exact
-        ids = np.frombuffer(ibuf, dtype=np.float32).reshape(h, w).astype(np.int32)
+        ids = zid[..., 1].astype(np.int32)
         return rgb, depth, ids
 
     def release(self) -> None:
