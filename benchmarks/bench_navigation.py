@@ -51,7 +51,7 @@ def timed(name, fn):
 
 # Component timers (the benchmark wraps the functions; the library is unchanged).
 GridMap.update = timed("map_update", GridMap.update)
-explorer_mod.extract_frontiers = timed("frontiers", explorer_mod.extract_frontiers)
+explorer_mod.FrontierCache.__call__ = timed("frontiers", explorer_mod.FrontierCache.__call__)
 explorer_mod.plan_from = timed("plan", explorer_mod.plan_from)
 
 

@@ -1,6 +1,6 @@
 import numpy as np
 
-from procompnav.navigation.frontiers import extract_frontiers
+from procompnav.navigation.frontiers import FrontierCache, extract_frontiers
 
 
 def grid(h=40, w=40):
@@ -79,3 +79,47 @@ def test_fully_explored_closed_room_has_no_frontier():
     nav[:, [0, -1]] = False
     f = extract_frontiers(explored, nav, min_area_cells=4, min_length_cells=1)
     assert len(f) == 0
+
+
+def _reference_frontier_cells(explored, nav, min_area_cells):
+    """The frontier-cell rule spelled out with scipy's morphology (what extract_frontiers computes)."""
+    from scipy import ndimage
+
+    cross = ndimage.generate_binary_structure(2, 1)
+    unexplored = ~explored
+    pockets, n = ndimage.label(unexplored, structure=cross)
+    sizes = np.bincount(pockets.ravel(), minlength=n + 1)
+    border = np.unique(np.concatenate([pockets[0], pockets[-1], pockets[:, 0], pockets[:, -1]]))
+    small = sizes < min_area_cells
+    small[0] = False
+    small[border] = False
+    unexplored = unexplored & ~small[pockets]
+    near = ndimage.binary_dilation(unexplored & nav, structure=cross)
+    return near & ~unexplored & nav, unexplored
+
+
+def test_frontier_cells_match_the_morphological_definition_on_random_maps():
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        explored = rng.random((40, 55)) < rng.uniform(0.3, 0.95)
+        nav = rng.random((40, 55)) < 0.9
+        f = extract_frontiers(explored, nav, min_area_cells=6, min_length_cells=1)
+        cells, unexplored = _reference_frontier_cells(explored, nav, 6)
+        assert np.array_equal(f.labels > 0, cells)
+        assert np.array_equal(f.unexplored, unexplored)
+
+
+def test_frontier_cache_reuses_the_result_only_while_the_inputs_are_unchanged():
+    explored = np.zeros((20, 20), dtype=bool)
+    explored[5:15, 5:15] = True
+    nav = np.ones((20, 20), dtype=bool)
+    cache = FrontierCache()
+    first = cache(explored, nav, 4, 1)
+    assert cache(explored.copy(), nav.copy(), 4, 1) is first  # equal content: same object
+    explored[5:15, 15] = True  # the map grew: fresh frontiers
+    second = cache(explored, nav, 4, 1)
+    assert second is not first
+    direct = extract_frontiers(explored, nav, 4, 1)
+    assert np.array_equal(second.labels, direct.labels)
+    assert np.array_equal(second.waypoints, direct.waypoints)
+    assert cache(explored, nav, 4, 2) is not second  # other thresholds: recomputed

@@ -13,7 +13,7 @@ from procompnav.navigation import driving
 from procompnav.navigation.approach import StallRule, approach_target
 from procompnav.navigation.config import ExplorationConfig
 from procompnav.navigation.frontier_scores import frontier_scores
-from procompnav.navigation.frontiers import Frontiers, extract_frontiers
+from procompnav.navigation.frontiers import FrontierCache, Frontiers
 from procompnav.navigation.heuristics import FrontierBlacklist, LoopDetector, RotationTrigger, openness
 from procompnav.navigation.maps import GridMap
 from procompnav.navigation.picture import draw_map
@@ -89,6 +89,7 @@ class Explorer:
         self._step = 0
         self._last_action: Action | None = None
         self._frontiers: Frontiers | None = None
+        self._extract_frontiers = FrontierCache()  # same result while the map crop is unchanged
         self._frontier_xy = np.zeros((0, 2))
         self._plan: GridPlan | None = None
         self._path: np.ndarray | None = None
@@ -169,7 +170,7 @@ class Explorer:
         r0, r1, c0, c1 = self.map.crop(2)
         self._crop = (r0, c0)
         res2 = cfg.map_resolution**2
-        self._frontiers = extract_frontiers(
+        self._frontiers = self._extract_frontiers(
             self.map.explored[r0:r1, c0:c1],
             ~self.map.inflated[r0:r1, c0:c1],
             cfg.frontier_min_area / res2,

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-__all__ = ["Frontiers", "extract_frontiers"]
+__all__ = ["FrontierCache", "Frontiers", "extract_frontiers"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)
 _SQUARE = ndimage.generate_binary_structure(2, 2)
@@ -61,19 +61,26 @@ def extract_frontiers(
     pockets, n = ndimage.label(unexplored, structure=_CROSS)
     if n:
         sizes = np.bincount(pockets.ravel(), minlength=n + 1)
-        border = np.unique(np.concatenate([pockets[0], pockets[-1], pockets[:, 0], pockets[:, -1]]))
         small = sizes < min_area_cells
         small[0] = False
-        small[border] = False
-        unexplored = unexplored & ~small[pockets]
+        if small.any():  # most frames have no small pocket: skip the border scan and the gather
+            border = np.unique(np.concatenate([pockets[0], pockets[-1], pockets[:, 0], pockets[:, -1]]))
+            small[border] = False
+            if small.any():
+                unexplored &= ~small[pockets]
     open_unknown = unexplored & navigable
-    near_unknown = ndimage.binary_dilation(open_unknown, structure=_CROSS)
+    # 4-neighbour dilation by shifted ORs (outside the crop counts as empty, as in binary_dilation)
+    near_unknown = open_unknown.copy()
+    near_unknown[1:] |= open_unknown[:-1]
+    near_unknown[:-1] |= open_unknown[1:]
+    near_unknown[:, 1:] |= open_unknown[:, :-1]
+    near_unknown[:, :-1] |= open_unknown[:, 1:]
     cells = near_unknown & ~unexplored & navigable
     labels, k = ndimage.label(cells, structure=_SQUARE)
     if k == 0:
         empty = np.zeros((0, 2), dtype=np.int64)
         return Frontiers(empty, np.zeros(0, dtype=np.int64), labels.astype(np.int32), unexplored)
-    rr, cc = np.nonzero(labels)
+    rr, cc = np.nonzero(cells)  # the labelled cells, in the same row-major order
     lab = labels[rr, cc]
     counts = np.bincount(lab, minlength=k + 1)
     mean_r = np.bincount(lab, weights=rr, minlength=k + 1) / np.maximum(counts, 1)
@@ -91,3 +98,34 @@ def extract_frontiers(
     remap[keep_labels] = np.arange(1, keep_labels.size + 1, dtype=np.int32)
     waypoints = np.stack([rr[best], cc[best]], axis=1).astype(np.int64)
     return Frontiers(waypoints, counts[keep_labels].astype(np.int64), remap[labels], unexplored)
+
+
+class FrontierCache:
+    """:func:`extract_frontiers` that returns its last result again when its inputs did not change.
+
+    About a third of an episode's frames (turns in place over known space, blocked moves) leave
+    the explored and navigable crops as they were; comparing two crops costs a small fraction of
+    extracting their frontiers. The result is the same object as before (treat it as read-only).
+    """
+
+    def __init__(self) -> None:
+        self._key: tuple[object, ...] | None = None
+        self._explored: np.ndarray | None = None
+        self._navigable: np.ndarray | None = None
+        self._result: Frontiers | None = None
+
+    def __call__(
+        self, explored: np.ndarray, navigable: np.ndarray, min_area_cells: float, min_length_cells: float
+    ) -> Frontiers:
+        """:func:`extract_frontiers` of the arguments, reused when they equal the last call's."""
+        key = (explored.shape, float(min_area_cells), float(min_length_cells))
+        if (
+            self._result is not None
+            and key == self._key
+            and np.array_equal(explored, self._explored)
+            and np.array_equal(navigable, self._navigable)
+        ):
+            return self._result
+        self._result = extract_frontiers(explored, navigable, min_area_cells, min_length_cells)
+        self._key, self._explored, self._navigable = key, explored.copy(), navigable.copy()
+        return self._result
