@@ -120,6 +120,19 @@ def test_incremental_inflation_equals_full_dilation():
     assert np.array_equal(full, m.inflated)
 
 
+@pytest.mark.parametrize("batch", [1, 7, 64, 65, 300])
+def test_inflation_of_added_cells_equals_full_dilation_in_small_and_large_batches(batch):
+    """Few new cells are stamped one footprint each, many dilate a box: both give the full dilation."""
+    cfg = ExplorationConfig(map_extent=3.0)
+    m = GridMap(cfg, (0.0, 0.0))
+    rng = np.random.default_rng(batch)
+    for _ in range(4):  # cells near the grid border too: footprints are clipped there
+        cells = rng.integers(-2, m.size + 2, size=(batch, 2))
+        m.add_obstacles(cells[:, 0], cells[:, 1])
+    full = ndimage.binary_dilation(m.obstacle, structure=m._inflate_fp)
+    assert m.obstacle.any() and np.array_equal(full, m.inflated)
+
+
 def test_points_outside_extent_are_dropped():
     cfg = ExplorationConfig(map_extent=4.0, depth_stride=2)
     boxes = room_boxes(10.0, 3.0)

@@ -29,6 +29,9 @@ from procompnav.sim.types import CameraIntrinsics
 
 __all__ = ["GridMap", "disk"]
 
+# New obstacle cells up to which add_obstacles stamps footprints instead of dilating a box.
+_FEW_NEW_CELLS = 64
+
 
 def disk(radius_cells: float) -> np.ndarray:
     """Boolean disk footprint with the given radius in cells, shape (2k+1, 2k+1)."""
@@ -66,6 +69,9 @@ class GridMap:
         self._inflate_radius = (config.agent_radius + config.clearance_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
+        fr, fc = np.nonzero(self._inflate_fp)
+        self._inflate_offsets = (fr - self._pad, fc - self._pad)  # footprint cells around its centre
+        self._disk_offsets: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> disk offsets
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # Bounding box (r0, r1, c0, c1), half-open, of every cell touched so far.
         self.bbox: tuple[int, int, int, int] | None = None
@@ -144,6 +150,17 @@ class GridMap:
         p = self._pad
         r0, r1 = max(int(rows.min()) - p, 0), min(int(rows.max()) + p + 1, self.size)
         c0, c1 = max(int(cols.min()) - p, 0), min(int(cols.max()) + p + 1, self.size)
+        if rows.size <= _FEW_NEW_CELLS:
+            # Few new cells (most frames): stamp the footprint around each one. Dilation by a
+            # symmetric footprint is the union of its copies centred on the cells, so this is
+            # the same grid as the box dilation below.
+            fr, fc = self._inflate_offsets
+            sr = (rows[:, None] + fr[None, :]).ravel()
+            sc = (cols[:, None] + fc[None, :]).ravel()
+            ok = (sr >= 0) & (sr < self.size) & (sc >= 0) & (sc < self.size)
+            self.inflated[sr[ok], sc[ok]] = True
+            self.version += 1
+            return
         # Dilating only the new cells inside their padded box is exact: dilation is a union.
         seed = np.zeros((r1 - r0, c1 - c0), dtype=bool)
         seed[rows - r0, cols - c0] = True
@@ -188,10 +205,13 @@ class GridMap:
     def mark_explored_disk(self, xy: tuple[float, float], radius: float) -> None:
         """Mark the cells within ``radius`` of ``xy`` as explored (the agent's own footprint)."""
         cell = self.world_to_cell(np.asarray(xy))
-        fp = disk(radius / self.resolution)
-        k = fp.shape[0] // 2
-        rr, cc = np.nonzero(fp)
-        rows, cols = rr - k + cell[0], cc - k + cell[1]
+        offsets = self._disk_offsets.get(radius)
+        if offsets is None:
+            fp = disk(radius / self.resolution)
+            k = fp.shape[0] // 2
+            rr, cc = np.nonzero(fp)
+            offsets = self._disk_offsets[radius] = (rr - k, cc - k)
+        rows, cols = offsets[0] + cell[0], offsets[1] + cell[1]
         ok = (rows >= 0) & (rows < self.size) & (cols >= 0) & (cols < self.size)
         self.explored[rows[ok], cols[ok]] = True
         self._grow_bbox(rows[ok], cols[ok])
@@ -219,8 +239,10 @@ class GridMap:
             camera_to_world: (4, 4) camera pose, OpenCV camera axes, z-up world.
         """
         cfg = self.config
-        vs, us, rx, ry = self._rays(intrinsics, depth.shape)
-        d = depth[np.ix_(vs, us)].astype(np.float64)  # (h, w) subsampled
+        _, _, rx, ry = self._rays(intrinsics, depth.shape)
+        s0 = cfg.depth_stride // 2
+        # (h, w) subsampled: rows vs, columns us (the slices select the same pixels as np.ix_)
+        d = depth[s0 :: cfg.depth_stride, s0 :: cfg.depth_stride].astype(np.float64)
         valid = d > cfg.min_depth
         far = valid & (d > cfg.max_depth)
         dc = np.minimum(d, cfg.max_depth)
@@ -290,15 +312,16 @@ class GridMap:
         rows = np.floor((y + np.sin(ray_az)[:, None] * s[None, :] - self.origin[1]) / res).astype(np.int64)
         cols = np.floor((x + np.cos(ray_az)[:, None] * s[None, :] - self.origin[0]) / res).astype(np.int64)
         inside = (rows >= 0) & (rows < self.size) & (cols >= 0) & (cols < self.size)
-        rows_c = np.clip(rows, 0, self.size - 1)
-        cols_c = np.clip(cols, 0, self.size - 1)
-        hit = self.obstacle[rows_c, cols_c] & inside
+        # Flat cell index per sample (0 outside the grid, masked by ``inside``); the grids are
+        # C-contiguous, so ``ravel()`` is a view and writing through it marks the grid itself.
+        flat = np.where(inside, rows * self.size + cols, 0)
+        hit = self.obstacle.ravel()[flat] & inside
         # A sample is visible if no obstacle cell came strictly before it on its ray.
         blocked_before = np.zeros_like(hit)
         blocked_before[:, 1:] = np.logical_or.accumulate(hit, axis=1)[:, :-1]
         vis = inside & ~blocked_before & (s[None, :] <= ray_rng[:, None] + 0.5 * res) & (ray_rng[:, None] > 0)
-        self.explored[rows[vis], cols[vis]] = True
+        self.explored.ravel()[flat[vis]] = True
         seen = vis & (s[None, :] >= ray_near[:, None] - 0.5 * res)
-        self.seen[rows[seen], cols[seen]] = True
+        self.seen.ravel()[flat[seen]] = True
         self._grow_bbox(rows[vis], cols[vis])
         self.last_visible = (rows[vis], cols[vis], np.broadcast_to(ray_az[:, None], vis.shape)[vis])
