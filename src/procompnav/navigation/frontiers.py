@@ -110,8 +110,8 @@ class FrontierCache:
 
     def __init__(self) -> None:
         self._key: tuple[object, ...] | None = None
-        self._explored: np.ndarray | None = None
-        self._navigable: np.ndarray | None = None
+        self._explored = np.zeros((0, 0), dtype=bool)
+        self._navigable = np.zeros((0, 0), dtype=bool)
         self._result: Frontiers | None = None
 
     def __call__(
