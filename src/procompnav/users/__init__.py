@@ -54,7 +54,7 @@ def make_user(
                 "user.kind=oracle needs a simulator with a scene graph (ProcHouse); "
                 "use user.kind=vlm or user.kind=human with other simulators"
             )
-        from procompnav.backends.offline.oracle import OracleKnowledge, PerceptionErrors
+        from procompnav.users.knowledge import OracleKnowledge, PerceptionErrors
 
         knowledge = OracleKnowledge(scene, episode.goal.object_id)
         gen = rng if rng is not None else np.random.default_rng(ucfg.seed)
@@ -84,7 +84,7 @@ def make_user(
             "(models.remote) or pass client=..."
         )
     if ucfg.kind == "llm":  # a text LLM reading the target's ground-truth description
-        from procompnav.backends.remote.user import TextUser
+        from procompnav.users.vlm import TextUser
 
         return TextUser(chat, _target_description(episode, simulator))
     # "vlm": an MLLM that sees only the target image (paper Sec. 5.1, authors' code §4.1)
@@ -93,7 +93,7 @@ def make_user(
         raise ConfigError(
             f"user.kind=vlm needs a simulator that renders target images; {type(simulator).__name__} does not"
         )
-    from procompnav.backends.remote.user import VLMUser
+    from procompnav.users.vlm import VLMUser
 
     width, height = ucfg.target_image_width, ucfg.target_image_height
     return VLMUser(chat, lambda: render(episode, width, height))
@@ -103,7 +103,7 @@ def _target_description(episode: Episode, simulator: Any) -> str:
     """The target's ground truth as text: the scene graph's facts, else the episode's instruction."""
     scene = getattr(simulator, "scene_graph", None)
     if scene is not None:
-        from procompnav.backends.offline.oracle import OracleKnowledge
+        from procompnav.users.knowledge import OracleKnowledge
 
         return OracleKnowledge(scene, episode.goal.object_id).description()
     if episode.instruction:

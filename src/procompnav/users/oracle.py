@@ -19,14 +19,14 @@ class OracleUser:
     vocabulary. Response lengths are counted with :func:`procompnav.users.tokens.count_tokens`.
 
     Args:
-        knowledge: what is true about the target (``procompnav.backends.offline.oracle``'s
+        knowledge: what is true about the target (``procompnav.users.knowledge``'s
             ``OracleKnowledge`` or anything with ``holds(attribute)`` and ``answer_open(question)``;
             an optional ``understands(attribute)`` returning ``False`` makes the answer an error).
         rng: the generator that decides which answers are flipped.
         error_rate: probability of flipping each yes/no answer (a careless user); open answers are
             always truthful.
         perception: how often a VLM user misjudges the target image (``PerceptionErrors`` of
-            ``procompnav.backends.offline.oracle``); a yes/no answer is also flipped with
+            ``procompnav.users.knowledge``); a yes/no answer is also flipped with
             ``knowledge.error_probability(attribute, perception)``, and open answers read the
             facts through ``knowledge.perceived``. ``None`` = a perfect reader.
         open_answer_tokens: open answers of about this many tokens (``knowledge.answer_open_vlm``);

@@ -9,10 +9,10 @@ from procompnav.backends.offline.captioner import SceneGraphCaptioner, object_fa
 from procompnav.backends.offline.detector import GroundTruthDetector
 from procompnav.backends.offline.entailment import FactEntailmentModel
 from procompnav.backends.offline.language import parse_description
-from procompnav.backends.offline.oracle import OracleKnowledge
 from procompnav.backends.offline.proposer import OfflineAttributeProposer
 from procompnav.backends.protocols import View
 from procompnav.core.entailment import score_matrix
+from procompnav.users.knowledge import OracleKnowledge
 
 prochouse = pytest.importorskip("procompnav.sim.prochouse.simulator")
 

@@ -1,8 +1,8 @@
 import pytest
 
 from procompnav.backends.offline.language import parse_description
-from procompnav.backends.offline.oracle import OracleKnowledge
 from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
+from procompnav.users.knowledge import OracleKnowledge
 
 
 @pytest.mark.parametrize(

@@ -12,13 +12,13 @@ from procompnav.backends.offline.detector import LARGE_AREA_FRAC, GroundTruthDet
 from procompnav.backends.offline.drift import COLOR_DRIFT, MATERIAL_DRIFT, may_denote, surface_words
 from procompnav.backends.offline.entailment import FactEntailmentModel, calibrated_margin
 from procompnav.backends.offline.language import ENTAILED, NEUTRAL, Nearby, parse_description
-from procompnav.backends.offline.oracle import FILLER_SENTENCES, OracleKnowledge, PerceptionErrors
 from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
 from procompnav.backends.offline.vocabulary import default_vocabulary
 from procompnav.core.types import Question
 from procompnav.sim.prochouse import catalog
 from procompnav.sim.scenegraph import Room, SceneGraph, SceneObject
 from procompnav.sim.types import AgentPose, CameraIntrinsics, Observation
+from procompnav.users.knowledge import FILLER_SENTENCES, OracleKnowledge, PerceptionErrors
 from procompnav.users.oracle import OracleUser
 from procompnav.users.tokens import count_tokens
 

@@ -23,7 +23,6 @@ from procompnav.backends.remote import (  # noqa: E402
     LLMAttributeProposer,
     LLMMatchingReasoner,
     LLMTextGoalVerifier,
-    TextUser,
     parse_yes_no,
 )
 from procompnav.backends.remote.llama_server import (  # noqa: E402
@@ -35,6 +34,7 @@ from procompnav.backends.remote.llama_server import (  # noqa: E402
 )
 from procompnav.core.types import Question  # noqa: E402
 from procompnav.errors import BackendError, BackendTimeout, DependencyNotInstalled, MalformedResponse  # noqa: E402
+from procompnav.users.vlm import TextUser  # noqa: E402
 
 pytestmark = pytest.mark.llm_server
 

@@ -14,11 +14,11 @@ from procompnav.backends.remote import (  # noqa: E402
     LLMTextGoalVerifier,
     ProposerOptions,
     VLMCaptioner,
-    VLMUser,
 )
 from procompnav.core.protocols import AttributeProposer, TextGoalVerifier, User  # noqa: E402
 from procompnav.core.types import Question  # noqa: E402
 from procompnav.errors import MalformedResponse  # noqa: E402
+from procompnav.users.vlm import VLMUser  # noqa: E402
 
 TARGET = np.full((32, 32, 3), 200, np.uint8)
 
@@ -221,7 +221,7 @@ def test_category_verifier_asks_about_the_collage_and_decides_by_logprobs_or_tex
 
 
 def test_text_user_puts_the_description_where_the_image_was(make_client, completion):
-    from procompnav.backends.remote import TextUser
+    from procompnav.users.vlm import TextUser
 
     client, script, _ = make_client(
         completion("Yes.", top=[("Yes", 0.7), ("No", 0.3)], completion_tokens=2), completion("It is red.")
@@ -249,7 +249,7 @@ def test_text_user_puts_the_description_where_the_image_was(make_client, complet
 
 
 def test_text_user_rambling_is_an_error_never_a_yes(make_client, completion):
-    from procompnav.backends.remote import TextUser
+    from procompnav.users.vlm import TextUser
 
     rambling = completion("The cabinet in the description is quite nice", completion_tokens=9)
     client, script, _ = make_client(rambling, rambling, rambling, rambling)

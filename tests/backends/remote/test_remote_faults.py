@@ -19,8 +19,9 @@ import pytest
 
 pytest.importorskip("httpx")
 
-from procompnav.backends.remote import ChatClient, ChatEndpointConfig, VLMUser  # noqa: E402
+from procompnav.backends.remote import ChatClient, ChatEndpointConfig  # noqa: E402
 from procompnav.errors import BackendError, BackendTimeout, MalformedResponse  # noqa: E402
+from procompnav.users.vlm import VLMUser  # noqa: E402
 
 SECRET = "sk-loopback-SECRET-4242"
 

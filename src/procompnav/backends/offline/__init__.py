@@ -2,8 +2,12 @@
 
 The ground-truth detector and the scene-graph captioner read ProcHouse's ground truth (only what
 the views show); the proposer, entailment model, matching reasoner and verifier read only texts,
-through the shared fact language of :mod:`procompnav.backends.offline.language`.
+through the shared fact language of :mod:`procompnav.backends.offline.language`. The oracle
+user's knowledge of the target (``OracleKnowledge``) lives with the users, in
+:mod:`procompnav.users.knowledge`.
 """
+
+from typing import Any
 
 from procompnav.backends.offline.captioner import SceneGraphCaptioner
 from procompnav.backends.offline.detector import GroundTruthDetector
@@ -24,7 +28,6 @@ from procompnav.backends.offline.language import (
     render_claim,
     render_description,
 )
-from procompnav.backends.offline.oracle import OracleKnowledge
 from procompnav.backends.offline.proposer import OfflineAttributeProposer
 from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
 from procompnav.backends.offline.verifier import OfflineTextGoalVerifier
@@ -41,7 +44,6 @@ __all__ = [
     "OfflineAttributeProposer",
     "OfflineMatchingReasoner",
     "OfflineTextGoalVerifier",
-    "OracleKnowledge",
     "SceneGraphCaptioner",
     "Vocabulary",
     "WordLlamaEmbedder",
@@ -53,3 +55,21 @@ __all__ = [
     "render_claim",
     "render_description",
 ]
+
+
+# moved to procompnav.users.knowledge: the old name still resolves, with a DeprecationWarning
+_MOVED = {"OracleKnowledge": "procompnav.users.knowledge"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        warnings.warn(
+            f"procompnav.backends.offline.{name} moved to {_MOVED[name]}.{name}; import it from there",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
