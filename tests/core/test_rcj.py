@@ -5,7 +5,7 @@ from rcj_stubs import FailingUser, ScriptedProposer, TableEntailment, TruthfulUs
 from procompnav.core.config import RCJConfig
 from procompnav.core.rcj import QUESTION_TEMPLATE, RecursiveComparativeJudgment, make_question
 from procompnav.core.refinement import OUTCOME_DEGENERATE_KEPT, OUTCOME_NEXT_ATTRIBUTE
-from procompnav.core.types import Answer, Candidate, Fact
+from procompnav.core.types import NOT_YES_NO, Answer, Candidate, Fact
 from procompnav.errors import ConfigError
 
 # --- the paper's Figure 5: "Find the dresser" -------------------------------------------------
@@ -339,7 +339,8 @@ def test_answer_without_value_is_a_user_error():
     res = RecursiveComparativeJudgment(RCJConfig(), proposer, nli).run(
         fig5_candidates(), "dresser", Mumbling()
     )
-    assert res.status == "user_error" and "no yes/no" in res.rounds[0].answer_error
+    # the one validity rule's reason (core.types.answer_problem), as the agents' dialogue records it
+    assert res.status == "user_error" and res.rounds[0].answer_error == NOT_YES_NO
 
 
 def test_unanswerable_attribute_is_set_aside_and_another_is_asked():

@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from procompnav.agents.timing import Timer
-from procompnav.core.types import Answer, Candidate, Question
+from procompnav.core.types import Answer, Candidate, Question, checked_answer
 from procompnav.errors import ProCompNavError
 
 __all__ = ["Dialogue", "ProgressFn"]
@@ -22,7 +22,8 @@ class Dialogue:
 
     Each call is recorded as ``{step, kind, question, attribute, answer, value, tokens, error,
     unanswerable}``.
-    NQ counts valid answers only (a yes/no answer needs a parsed value); RL sums their tokens
+    NQ counts valid answers only (:func:`~procompnav.core.types.answer_problem`: no error, and a
+    yes/no answer needs a parsed value); RL sums their tokens
     (paper Sec. 5.1). A user that fails (an :class:`Answer` with ``error``, or a raised
     :class:`~procompnav.errors.ProCompNavError`) is recorded with its message and never counted,
     and its answer is never turned into a default "yes" (DESIGN "Errors"; unlike authors' code §1.20).
@@ -69,8 +70,7 @@ class Dialogue:
             except ProCompNavError as exc:  # a back-end that gave up after its retries
                 log.warning("user failed on %r: %s", question.text, exc)
                 answer = Answer(text=getattr(exc, "raw", ""), error=f"{type(exc).__name__}: {exc}")
-        if answer.error is None and question.kind == "yes_no" and answer.value is None:
-            answer = Answer(text=answer.text, tokens=answer.tokens, error="reply is neither yes nor no")
+        answer = checked_answer(question.kind, answer)  # the one validity rule (core.types)
         valid = answer.error is None
         if valid:
             self.nq += 1

@@ -61,7 +61,16 @@ from procompnav.core.similarity import (
     similarity_matrix,
 )
 from procompnav.core.textnav import TextNavRCJ, TextNavStrategy
-from procompnav.core.types import Answer, BeliefTrace, Candidate, Fact, Question, Round
+from procompnav.core.types import (
+    Answer,
+    BeliefTrace,
+    Candidate,
+    Fact,
+    Question,
+    Round,
+    answer_problem,
+    checked_answer,
+)
 
 __all__ = [
     "AIUTA_MAX_QUESTIONS_PER_OBJECT",
@@ -94,6 +103,8 @@ __all__ = [
     "TextNavRCJ",
     "TextNavStrategy",
     "User",
+    "answer_problem",
+    "checked_answer",
     "aiuta_decision",
     "best_scored",
     "candidate_similarity",

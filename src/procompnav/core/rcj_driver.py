@@ -18,7 +18,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from procompnav.core.similarity import similarity_matrix
-from procompnav.core.types import Answer, Candidate, Fact, Round
+from procompnav.core.types import Answer, Candidate, Fact, Round, answer_problem
 
 __all__ = [
     "RCJResult",
@@ -214,7 +214,7 @@ def replace(rnd: Round, **changes: Any) -> Round:
 
 def with_answer(rnd: Round, answer: Answer) -> Round:
     """``rnd`` with the user's answer recorded (a failed answer as ``answer_error``)."""
-    if answer.error is not None or answer.value is None:
-        err = answer.error or "the answer carries no yes/no value"
+    err = answer_problem("yes_no", answer.value, answer.error)
+    if err is not None:
         return replace(rnd, answer=answer.text, answer_error=err)
     return replace(rnd, answer=answer.text, answer_value=answer.value, answer_tokens=answer.tokens)

@@ -140,9 +140,10 @@ class PaperStrategy:
             run.rounds.append(replace(rnd, note=f"unanswerable, set aside: {answer.error}"))
             run.unanswerable.append(attribute.strip().lower())
             return None
-        if answer.error is not None or answer.value is None:
+        if rnd.answer_error is not None:  # with_answer applied core.types.answer_problem
             run.rounds.append(rnd)
             return run.result("user_error", None, pool, f"user gave no yes/no answer: {rnd.answer_error}")
+        assert answer.value is not None  # a valid yes/no answer (answer_problem) has a value
         run.asked += 1
         run.tokens += answer.tokens
         run.facts.append(Fact(attribute, answer.value))

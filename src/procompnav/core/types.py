@@ -7,7 +7,17 @@ from typing import Literal
 
 import numpy as np
 
-__all__ = ["Answer", "BeliefTrace", "Candidate", "Fact", "Question", "Round"]
+__all__ = [
+    "NOT_YES_NO",
+    "Answer",
+    "BeliefTrace",
+    "Candidate",
+    "Fact",
+    "Question",
+    "Round",
+    "answer_problem",
+    "checked_answer",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +86,44 @@ class Answer:
     tokens: int = 0
     error: str | None = None
     unanswerable: bool = False
+
+
+#: Why a yes/no answer without a parsed value carries no information (see :func:`answer_problem`).
+NOT_YES_NO = "reply is neither yes nor no"
+
+
+def answer_problem(kind: str, value: bool | None, error: str | None) -> str | None:
+    """Why an answer to a question of ``kind`` is not valid; ``None`` when it is (the one rule).
+
+    An answer that carries an ``error`` is not valid; a ``"yes_no"`` answer is valid only with a
+    parsed ``value``; an ``"open"`` answer needs no value. Only valid answers are facts, count
+    towards NQ and add their tokens to RL (paper Sec. 5.1). Every user, the agents' dialogue, the
+    RCJ strategies and the record readers (a dialogue entry's ``kind``/``value``/``error``) apply
+    this rule, so it is written once.
+
+    Example:
+        >>> answer_problem("yes_no", True, None), answer_problem("open", None, None)
+        (None, None)
+        >>> answer_problem("yes_no", None, None)
+        'reply is neither yes nor no'
+    """
+    if error is not None:
+        return error
+    if kind == "yes_no" and value is None:
+        return NOT_YES_NO
+    return None
+
+
+def checked_answer(kind: str, answer: Answer) -> Answer:
+    """``answer`` under :func:`answer_problem`: an invalid one carries its reason in ``error``.
+
+    A valid answer, or one that already carries an ``error``, comes back as it is; a yes/no answer
+    without a value gets ``error`` :data:`NOT_YES_NO` (never a default "yes", DESIGN "Errors").
+    """
+    problem = answer_problem(kind, answer.value, answer.error)
+    if problem is None or answer.error is not None:
+        return answer
+    return Answer(text=answer.text, tokens=answer.tokens, error=problem)
 
 
 @dataclass(frozen=True)

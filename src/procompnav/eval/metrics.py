@@ -20,6 +20,7 @@ from typing import Any
 
 from procompnav.core import metrics as cm
 from procompnav.core.stats import DEFAULT_LEVEL, DEFAULT_RESAMPLES, Interval, bootstrap_mean
+from procompnav.core.types import answer_problem
 
 __all__ = [
     "Metrics",
@@ -46,7 +47,11 @@ def user_failed(record: dict[str, Any]) -> bool:
     answer), but a run with many of them measures a broken user server, not the method.
     An attribute the user cannot judge (``unanswerable``) is not a failure.
     """
-    return any(e.get("error") and not e.get("unanswerable") for e in record.get("dialogue") or ())
+    return any(
+        answer_problem(str(e.get("kind", "")), e.get("value"), e.get("error")) is not None
+        and not e.get("unanswerable")
+        for e in record.get("dialogue") or ()
+    )
 
 
 def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:

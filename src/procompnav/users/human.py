@@ -6,7 +6,7 @@ import sys
 from collections.abc import Sequence
 from typing import TextIO
 
-from procompnav.core.types import Answer, Candidate, Question
+from procompnav.core.types import Answer, Candidate, Question, checked_answer
 from procompnav.users.tokens import count_tokens
 
 __all__ = ["HumanUser", "parse_yes_no", "short_question"]
@@ -103,6 +103,9 @@ class HumanUser:
 
     def answer(self, question: Question) -> Answer:
         """Ask ``question`` at the terminal and return the person's answer."""
+        return checked_answer(question.kind, self._answer(question))
+
+    def _answer(self, question: Question) -> Answer:
         if question.kind == "yes_no":
             # the agents' question text is written for an MLLM user simulator (authors' code §1.18);
             # a person reads the attribute in a short sentence instead

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from procompnav.core.types import Answer, Question
+from procompnav.core.types import Answer, Question, checked_answer
 from procompnav.errors import ConfigError
 from procompnav.users.tokens import count_tokens
 
@@ -62,6 +62,9 @@ class OracleUser:
 
     def answer(self, question: Question) -> Answer:
         """Answer ``question`` about the target (see :class:`procompnav.core.protocols.User`)."""
+        return checked_answer(question.kind, self._answer(question))
+
+    def _answer(self, question: Question) -> Answer:
         if question.kind == "yes_no":
             if not question.attribute:
                 return Answer(text="", error="yes/no question without an attribute cannot be answered")

@@ -14,7 +14,7 @@ import numpy as np
 from procompnav.backends import prompts
 from procompnav.backends.remote.chat import ChatClient, Image
 from procompnav.backends.remote.parsing import parse_yes_no, strip_reasoning
-from procompnav.core.types import Answer, Question
+from procompnav.core.types import Answer, Question, checked_answer
 from procompnav.errors import BackendError
 from procompnav.sim.types import Episode, TargetImageRenderer
 
@@ -100,6 +100,9 @@ class VLMUser:
 
     def answer(self, question: Question) -> Answer:
         """Answer ``question``; see the class docstring for failure handling."""
+        return checked_answer(question.kind, self._answer(question))
+
+    def _answer(self, question: Question) -> Answer:
         try:
             if self._encoded is None:  # encode the target once per episode, not per question
                 image = Image(self.target_image, self.image_format)  # type: ignore[arg-type]
@@ -196,7 +199,7 @@ class TextUser(VLMUser):
             self._description = text
         return self._description
 
-    def answer(self, question: Question) -> Answer:
+    def _answer(self, question: Question) -> Answer:
         """Answer ``question`` from the description; see :class:`VLMUser` for failure handling."""
         try:
             context = prompts.USER_TARGET_DESCRIPTION.format(
