@@ -9,12 +9,17 @@ Exit 0 when every episode's record is equal (ignoring ``timings``, ``runtime`` a
 named with ``--ignore``), 1 with the first differing fields of each episode otherwise, 2 on a usage
 error. Records are matched by (episode_id, agent, seed), so worker count and order do not matter.
 ``--subset`` accepts an AFTER run of only some of BEFORE's episodes (e.g. the first 20 of 100).
+
+Records are read with ``procompnav.eval.records.read_records``, the reader every report uses, so
+both runs are compared in its normalised form: the current record layout, whatever layout each
+run was written in (a run from before record layout 2 compares equal to the same behaviour
+recorded in layout 2; a round whose answer copy disagrees with its dialogue keeps the copy, so
+the difference shows). Run it with the package importable (``PYTHONPATH=src`` in a checkout).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -24,20 +29,18 @@ VOLATILE = ("timings", "runtime")
 
 
 def read_records(run_dir: Path) -> dict[tuple[str, str, Any], dict[str, Any]]:
-    """The complete records of ``run_dir/episodes.jsonl``, keyed like eval's resume."""
-    path = run_dir / "episodes.jsonl"
+    """The complete records of ``run_dir/episodes.jsonl`` in the reader's layout, keyed like resume."""
+    from procompnav.errors import EvaluationError
+    from procompnav.eval.records import RECORDS_FILE, record_key
+    from procompnav.eval.records import read_records as read_normalised
+
+    path = run_dir / RECORDS_FILE
     if not path.is_file():
         raise SystemExit(f"error: {path} does not exist (is {run_dir} a run directory?)")
-    out: dict[tuple[str, str, Any], dict[str, Any]] = {}
-    for line in path.read_text().splitlines():
-        if not line.strip():
-            continue
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # a truncated last line, as eval's resume drops it
-        out[(str(rec.get("episode_id")), str(rec.get("agent")), rec.get("seed"))] = rec
-    return out
+    try:
+        return {record_key(rec): rec for rec in read_normalised(path)}
+    except EvaluationError as exc:
+        raise SystemExit(f"error: {exc}") from None
 
 
 def _strip(value: Any, ignore: set[str]) -> Any:

@@ -16,7 +16,7 @@ from procompnav.agents import make_agent
 from procompnav.agents.base import EpisodeState, StepObserver
 from procompnav.agents.dialogue import Dialogue, ProgressFn
 from procompnav.agents.models import ModelBundle
-from procompnav.agents.record import EpisodeRecord, jsonable
+from procompnav.agents.record import EpisodeRecord, jsonable, link_to_dialogue
 from procompnav.agents.timing import Timer
 from procompnav.errors import DatasetError
 from procompnav.sim.types import Episode, Simulator
@@ -289,6 +289,10 @@ def _fill(
         record.trajectory = list(state.trajectory)
         record.selected_candidate = state.target
         record.extra["notes"] = jsonable(state.notes)
+        # layout 2: rounds and RCJ runs point at the dialogue instead of repeating its answers
+        record.rounds, record.extra["notes"] = link_to_dialogue(
+            record.dialogue, record.rounds, record.extra["notes"]
+        )
         modes = getattr(getattr(state.explorer, "trace", None), "modes", None)
         if modes:
             record.extra["exploration_modes"] = dict(sorted(Counter(modes).items()))

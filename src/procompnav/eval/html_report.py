@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from procompnav.agents.record import round_answer
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.tables import Run, Table
 
@@ -205,6 +206,7 @@ def _rounds_html(record: dict[str, Any]) -> str:
         '<th class="l">attribute</th><th>answer</th><th>U<sub>t+1</sub></th></tr></thead><tbody>'
     ]
     for r in rounds:
+        answer = (round_answer(record, r) or {}).get("answer")  # layout 2: read from the dialogue
         g_c = r.get("refined_core") or r.get("core") or []
         g_r = r.get("refined_remainder") or r.get("remainder") or []
         out.append(
@@ -219,7 +221,7 @@ def _rounds_html(record: dict[str, Any]) -> str:
                     list(g_r),
                 )
             )
-            + f'<td class="l">{_e(r.get("chosen_attribute") or "")}</td><td>{_e(r.get("answer") or "")}</td>'
+            + f'<td class="l">{_e(r.get("chosen_attribute") or "")}</td><td>{_e(answer or "")}</td>'
             + f"<td>{_e(list(r.get('pruned_pool') or []))}</td></tr>"
         )
     out.append("</tbody></table>")

@@ -4,6 +4,11 @@ One JSON object per line, one line per finished episode, appended by a single wr
 process; workers send their records to it) and flushed and fsynced as each episode ends. A run
 killed mid-write leaves at most one truncated last line; :meth:`RecordStore.open` drops it with a
 warning and truncates the file back to the last complete record, so the episode is simply re-run.
+
+Both readers (:func:`read_records`, :class:`RecordStore`) return records in the current layout
+(``procompnav.agents.record.RECORD_VERSION``): a record of an older layout is upgraded as it is
+read (:func:`~procompnav.agents.record.upgrade_record`), so reports, tables and a resumed run see
+one layout; the file itself is never rewritten for that.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from procompnav.agents.record import upgrade_record
 from procompnav.errors import EvaluationError
 
 __all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "jsonable_strict", "read_records", "record_key"]
@@ -98,6 +104,7 @@ def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
                     f"{path}: line {i + 1} is not a valid episode record ({exc}); only the last line may "
                     "be truncated by a crash. Fix or remove that line, then re-run."
                 ) from None
+            obj = _current_layout(obj, path, i + 1)
             if is_last:
                 # A complete object without its newline: keep it, the writer adds the newline.
                 records.append(obj)
@@ -106,6 +113,14 @@ def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
         good_end = end
         pos = end
     return records, good_end, "ok"
+
+
+def _current_layout(record: dict[str, Any], path: Path, line: int) -> dict[str, Any]:
+    """``record`` upgraded to the current layout, or a clear refusal for a newer one."""
+    try:
+        return upgrade_record(record)
+    except ValueError as exc:
+        raise EvaluationError(f"{path}: line {line}: {exc}") from None
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:

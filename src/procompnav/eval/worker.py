@@ -228,6 +228,8 @@ def _cpu_seconds() -> float:
 
 def error_record(episode: Any, agent: str, seed: int, message: str) -> dict[str, Any]:
     """A record for an episode that crashed outside the agent's own error handling."""
+    from procompnav.agents.record import RECORD_VERSION
+
     return {
         "episode_id": str(episode.episode_id),
         "scene_id": str(episode.scene_id),
@@ -253,6 +255,7 @@ def error_record(episode: Any, agent: str, seed: int, message: str) -> dict[str,
         "target_id": getattr(getattr(episode, "goal", None), "object_id", None),
         "seed": seed,
         "extra": {},
+        "record_version": RECORD_VERSION,
     }
 
 
