@@ -13,7 +13,7 @@ import numpy as np
 
 from procompnav.agents.base import EpisodeState
 from procompnav.agents.dialogue import Dialogue
-from procompnav.agents.models import ModelBundle
+from procompnav.agents.models import Models, timed
 from procompnav.agents.timing import Timer
 from procompnav.config import Config
 from procompnav.core.types import Answer, Candidate, Question
@@ -209,8 +209,8 @@ class FakeUser:
         return Answer(a, None, len(a.split()))
 
 
-def models(target_attrs) -> ModelBundle:
-    return ModelBundle(
+def models(target_attrs) -> Models:
+    return Models(
         detector=FakeDetector(),
         proposer=FakeProposer(),
         entailment=FakeEntailment(),
@@ -248,7 +248,7 @@ def make_state(
         cfg=cfg,
         episode=ep,
         simulator=sim,
-        models=models(target_attrs).timed(timer),
+        models=timed(models(target_attrs), timer),
         dialogue=dialogue,
         explorer=explorer or FakeExplorer(),
         pool=pool,

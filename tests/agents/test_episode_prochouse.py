@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from procompnav.agents.episode import run_episode
-from procompnav.agents.models import ModelBundle, build_models
+from procompnav.agents.models import Models, build_models
 from procompnav.agents.record import EpisodeRecord
 from procompnav.config import Config, load_config
 from procompnav.core.types import Answer
@@ -108,7 +108,7 @@ class _BrokenCaptioner:
 
 def test_a_failing_component_is_recorded_not_raised(world, asking):
     cfg, _, sim, models = world
-    broken = ModelBundle(**{**models.__dict__, "captioner": _BrokenCaptioner()})
+    broken = Models(**{**models.__dict__, "captioner": _BrokenCaptioner()})
     rec = run_episode(cfg, asking[0], sim, broken, seed=0)
     assert rec.termination == "error" and not rec.success
     assert "captioner exploded" in rec.error and "Traceback" in rec.error

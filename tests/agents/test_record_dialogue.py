@@ -8,7 +8,7 @@ import pytest
 
 from procompnav.agents.config import AgentConfig
 from procompnav.agents.dialogue import Dialogue
-from procompnav.agents.models import ModelBundle
+from procompnav.agents.models import Models, timed
 from procompnav.agents.record import EpisodeRecord
 from procompnav.agents.timing import Timed, Timer
 from procompnav.core.types import Answer, Question
@@ -100,8 +100,8 @@ def test_bundle_set_scene_reaches_scene_aware_members_once():
             seen.append(scene)
 
     aware = Aware()
-    bundle = ModelBundle(detector=aware, captioner=aware, proposer=object())
-    bundle.timed(Timer()).set_scene("scene")
+    bundle = Models(detector=aware, captioner=aware, proposer=object())
+    timed(bundle, Timer()).set_scene("scene")
     assert seen == ["scene"]
 
 

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 import numpy as np
 
 from procompnav.agents.dialogue import Dialogue, ProgressFn
-from procompnav.agents.models import ModelBundle
+from procompnav.agents.models import Models
 from procompnav.agents.timing import Timer
 from procompnav.core.types import Candidate
 from procompnav.sim.types import Action, Episode, Observation, Simulator
@@ -65,7 +65,7 @@ class EpisodeState:
     cfg: Config
     episode: Episode
     simulator: Simulator
-    models: ModelBundle
+    models: Models
     dialogue: Dialogue
     explorer: Any
     pool: Any

@@ -15,7 +15,7 @@ import numpy as np
 from procompnav.agents import make_agent
 from procompnav.agents.base import EpisodeState, StepObserver
 from procompnav.agents.dialogue import Dialogue, ProgressFn
-from procompnav.agents.models import ModelBundle
+from procompnav.agents.models import Models, timed
 from procompnav.agents.record import EpisodeRecord, jsonable, link_to_dialogue
 from procompnav.agents.timing import Timer
 from procompnav.errors import DatasetError
@@ -137,7 +137,7 @@ def run_episode(
     cfg: Any,
     episode: Episode,
     simulator: Simulator,
-    models: ModelBundle,
+    models: Models,
     *,
     user: Any = None,
     seed: int = 0,
@@ -155,7 +155,7 @@ def run_episode(
         cfg: the run ``Config``.
         episode: the episode to play.
         simulator: a ``Simulator`` (ProcHouse or habitat); reset here.
-        models: the worker's ``ModelBundle`` (see :func:`procompnav.agents.models.build_models`).
+        models: the worker's ``Models`` (see :func:`procompnav.agents.models.build_models`).
         user: answers the agent's questions; default: built from ``cfg.user``.
         seed: the episode seed (simulator reset, exploration, user noise).
         progress: optional ``callback(event, payload)``; events: ``episode_start``, ``question``,
@@ -199,8 +199,8 @@ def run_episode(
             models.set_scene(scene)
         if the_user is None:
             the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
-        timed = models.timed(timer)
-        explorer = Explorer(cfg.exploration, timed.value_scorer, rng=explorer_rng)
+        timed_models = timed(models, timer)
+        explorer = Explorer(cfg.exploration, timed_models.value_scorer, rng=explorer_rng)
         explorer.reset(episode.object_category)
         pool = CandidatePool(cfg.pool, episode.object_category)
         box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
@@ -209,7 +209,7 @@ def run_episode(
             cfg=cfg,
             episode=episode,
             simulator=simulator,
-            models=timed,
+            models=timed_models,
             dialogue=dialogue,
             explorer=explorer,
             pool=pool,

@@ -45,9 +45,11 @@ ROUND_ANSWER_FIELDS = {
 
 
 def jsonable(value: Any) -> Any:
-    """Turn ``value`` into plain JSON data.
+    """Turn ``value`` into plain strict-JSON data (the package's one JSON serialiser).
 
-    NaN/inf -> ``None``, tuples -> lists, numpy -> Python, dataclasses -> dicts, keys -> strings.
+    NaN/inf -> ``None``, tuples and sets -> lists, numpy -> Python, dataclasses -> dicts, keys ->
+    strings, anything else (a path) -> its ``str``. Records, the run summary and the demo's record
+    are written through it.
     """
     if isinstance(value, (bool, np.bool_)):
         return bool(value)

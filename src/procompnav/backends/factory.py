@@ -293,26 +293,60 @@ def make_category_verifier(cfg: ModelsConfig, seed: Seed = None) -> CategoryVeri
 
 @dataclass(frozen=True, eq=False)
 class Models:
-    """One model per seam, as built by :func:`make_models` (``None`` where a seam was not built)."""
+    """The run's model back-ends, one per seam, as built by :func:`make_models` (the one container).
 
-    detector: Detector | None = None
-    captioner: Captioner | None = None
-    proposer: AttributeProposer | None = None
-    entailment: EntailmentModel | None = None
-    text_embedder: TextEmbedder | None = None
-    image_embedder: ImageEmbedder | None = None
-    value_scorer: ValueScorer | None = None
-    reasoner: MatchingReasoner | None = None
-    verifier: TextGoalVerifier | None = None
-    category_verifier: CategoryVerifier | None = None
+    ``None`` where a seam was not built (no agent of the run needs it). ``agents.models``
+    builds it for a run (:func:`procompnav.agents.models.build_models`, which adds the user's chat
+    client) and wraps its members in timers for an episode (:func:`procompnav.agents.models.timed`).
+
+    Attributes:
+        detector: ``Detector``.
+        captioner: ``Captioner`` (multi-view description d_i).
+        proposer: ``AttributeProposer`` (shared-property extraction, paper App. J).
+        entailment: ``EntailmentModel`` (NLI, paper App. C).
+        text_embedder, image_embedder: for S(i, j) and diverse view selection.
+        value_scorer: ``ValueScorer`` for the frontier value map (VLFM).
+        reasoner: ``MatchingReasoner`` of the independent-matching baselines.
+        verifier: ``TextGoalVerifier`` (TextNav, paper App. D).
+        category_verifier: ``CategoryVerifier`` (optional pool candidate check, not in the paper).
+        user_client: the chat client of the VLM or text-LLM user, when the run has one.
+    """
+
+    # typed Any: an episode's copy holds timing wrappers (agents.timing.Timed) in place of the
+    # models, and each agent reads only the seams its config built (the Protocols are above)
+    detector: Any = None
+    captioner: Any = None
+    proposer: Any = None
+    entailment: Any = None
+    text_embedder: Any = None
+    image_embedder: Any = None
+    value_scorer: Any = None
+    reasoner: Any = None
+    verifier: Any = None
+    category_verifier: Any = None
+    user_client: Any = None
 
     def all(self) -> list[object]:
-        """Every model that was built."""
+        """Every model that was built, seam by seam (the user's chat client is no seam)."""
         return [m for m in (getattr(self, s) for s in SEAMS) if m is not None]
 
+    def members(self) -> list[object]:
+        """The distinct back-end objects, the user's chat client included (one may fill several seams).
+
+        A wrapper that exposes ``wrapped`` (``agents.timing.Timed``) counts as the object it wraps.
+        """
+        seen: dict[int, object] = {}
+        for name in (*SEAMS, "user_client"):
+            obj = getattr(self, name)
+            if isinstance(getattr(type(obj), "wrapped", None), property):
+                obj = obj.wrapped
+            if obj is not None:
+                seen.setdefault(id(obj), obj)
+        return list(seen.values())
+
     def set_scene(self, scene: SceneGraph) -> int:
-        """Forward ``scene`` to the scene-aware models; returns how many took it."""
-        return set_scene_all(self.all(), scene)
+        """Forward ``scene`` to the scene-aware members, each once; returns how many took it."""
+        return set_scene_all(self.members(), scene)
 
 
 def make_models(cfg: ModelsConfig, seed: Seed = None, seams: Iterable[str] | None = None) -> Models:

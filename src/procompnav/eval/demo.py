@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError
-from procompnav.eval.records import jsonable_strict
 from procompnav.eval.worker import (
     dataset_episodes,
     episode_info,
@@ -164,9 +164,7 @@ def run_demo(
         if callable(close):
             close()
     files["record"] = out / "record.json"
-    files["record"].write_text(
-        json.dumps(jsonable_strict(record), indent=2, sort_keys=True), encoding="utf-8"
-    )
+    files["record"].write_text(json.dumps(jsonable(record), indent=2, sort_keys=True), encoding="utf-8")
     files["map"] = draw_episode_map(record, out / "map.png", background)
     if gif:
         files["gif"] = write_episode_gif(record, out / "episode.gif", keeper.frames, background)

@@ -15,16 +15,15 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from procompnav.agents.record import upgrade_record
+from procompnav.agents.record import jsonable, upgrade_record
 from procompnav.errors import EvaluationError
 
-__all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "jsonable_strict", "read_records", "record_key"]
+__all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "read_records", "record_key"]
 
 logger = logging.getLogger(__name__)
 
@@ -39,39 +38,9 @@ def record_key(record: dict[str, Any]) -> RecordKey:
     return (str(record["episode_id"]), str(record.get("agent", "")), int(record.get("seed", 0)))
 
 
-def _json_default(obj: Any) -> Any:
-    # numpy scalars/arrays and tuples from the agents' records; imported lazily to keep this light.
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"record field of type {type(obj).__name__} is not JSON-serialisable")
-
-
-def jsonable_strict(obj: Any) -> Any:
-    """Plain strict-JSON data: NaN/inf -> ``None``, numpy -> Python, tuples -> lists."""
-    if type(obj).__module__ == "numpy" and hasattr(obj, "tolist"):
-        obj = obj.tolist()
-    # JSON has no NaN/inf; store them as null so every line is strict JSON other tools can read.
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {str(k): jsonable_strict(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable_strict(v) for v in obj]
-    return obj
-
-
 def dumps_record(record: dict[str, Any]) -> str:
-    """One record as a single strict-JSON line (no trailing newline)."""
-    text = json.dumps(jsonable_strict(record), default=_json_default, sort_keys=True, allow_nan=False)
-    return text
+    """One record as a single strict-JSON line (no trailing newline), through :func:`jsonable`."""
+    return json.dumps(jsonable(record), sort_keys=True, allow_nan=False)
 
 
 def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:

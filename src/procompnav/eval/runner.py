@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError, WorkerCrashed
 from procompnav.eval.metrics import Metrics, RunningMetrics, aggregate
-from procompnav.eval.records import RecordStore, jsonable_strict, record_key
+from procompnav.eval.records import RecordStore, record_key
 from procompnav.eval.rundir import SUMMARY_FILE, check_run_dir, run_identity, versions, write_atomic
 from procompnav.eval.worker import (
     WORKER_ENV,
@@ -469,7 +470,7 @@ def _write_summary(
         "config": cfg.to_dict(),
         "versions": versions(),
     }
-    write_atomic(out / SUMMARY_FILE, json.dumps(jsonable_strict(data), indent=2, sort_keys=True, default=str))
+    write_atomic(out / SUMMARY_FILE, json.dumps(jsonable(data), indent=2, sort_keys=True))
     return Summary(
         sr=m["sr"],
         spl=m["spl"],

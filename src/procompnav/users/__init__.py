@@ -39,7 +39,7 @@ def make_user(
             the target image with its ``render_target_image`` (lazily, at the first question), the
             text user reads the target's description from the ``scene_graph`` (else the episode's
             ``instruction``).
-        models: the run's ``ModelBundle``; its ``user_client`` serves the VLM and text users.
+        models: the run's ``Models`` (``procompnav.backends.factory``); its ``user_client`` serves the VLM and text users.
         rng: generator of the oracle's answer flips (default: seeded from ``cfg.seed``).
         client: a chat client for the VLM or text user (overrides ``models.user_client``).
 
