@@ -134,7 +134,7 @@ def test_reader_and_store_read_an_old_run_dir_and_resume_it(tmp_path):
 
 def test_a_record_of_a_newer_layout_is_refused_with_the_way_out(tmp_path):
     (tmp_path / "episodes.jsonl").write_text(json.dumps({**old_record(), "record_version": 99}) + "\n")
-    with pytest.raises(EvaluationError, match="record_version 99.*upgrade procompnav"):
+    with pytest.raises(EvaluationError, match="record_version 99.*upgrade to read it"):
         read_records(tmp_path)
 
 

@@ -236,10 +236,10 @@ def upgrade_record(data: dict[str, Any]) -> dict[str, Any]:
     version = data.get("record_version", 1)
     if version == RECORD_VERSION:
         return data
-    if not isinstance(version, int) or version > RECORD_VERSION:
+    if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= RECORD_VERSION:
         raise ValueError(
             f"episode record {data.get('episode_id')!r} has record_version {version!r}; this version of "
-            f"procompnav reads layouts 1 to {RECORD_VERSION}: upgrade procompnav to read it"
+            f"procompnav reads layouts 1 to {RECORD_VERSION}: a newer procompnav wrote it, upgrade to read it"
         )
     dialogue = list(data.get("dialogue") or [])
     extra = dict(data.get("extra") or {})
