@@ -79,8 +79,10 @@ class EpisodeRecord:
         nq: questions the user answered validly (a user error is not counted).
         rl: response length: tokens of the valid answers (paper Sec. 5.1), counted by the user's
             tokenizer (``procompnav.users.tokens`` for oracle/human, the server's usage for VLM).
-        dialogue: one dict per question: step, question, answer, tokens, kind, error, attribute.
-        rounds: the RCJ rounds (``core.types.Round`` as dicts) with the agent's ``run``/``step``.
+        dialogue: one dict per question: step, question, answer, tokens, kind, error, attribute,
+            value, unanswerable -- the one record of the questions and answers.
+        rounds: the RCJ rounds (``core.types.Round`` as dicts) with the agent's ``run``/``step``;
+            a round that asked a question holds ``dialogue_index`` instead of its answer fields.
         termination: "target_found" | "forced_choice" | "max_steps" | "stopped_no_candidates" |
             "matched" | "best_scored" | "first_detection" | "rejected_all" | "error".
         timings: seconds by component (render, mapping, perception, captioning, embedding, nli, llm,
@@ -91,6 +93,7 @@ class EpisodeRecord:
             with ``pool.verification`` also its verdict (status, reason, step).
         extra: ``pool_quality`` (ground truth of the pool at the first comparison trigger, see
             ``agents.episode.pool_quality``), ``notes``, ``pool_stats`` and other per-agent facts.
+        record_version: the record layout (:data:`RECORD_VERSION`; see the module docstring).
     """
 
     episode_id: str
