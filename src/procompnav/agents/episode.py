@@ -15,8 +15,8 @@ import numpy as np
 from procompnav.agents import make_agent
 from procompnav.agents.base import EpisodeState, StepObserver
 from procompnav.agents.dialogue import Dialogue, ProgressFn
-from procompnav.agents.models import ModelBundle
-from procompnav.agents.record import EpisodeRecord, jsonable
+from procompnav.agents.models import Models, timed
+from procompnav.agents.record import EpisodeRecord, jsonable, link_to_dialogue
 from procompnav.agents.timing import Timer
 from procompnav.core import metrics
 from procompnav.errors import DatasetError
@@ -138,7 +138,7 @@ def run_episode(
     cfg: Any,
     episode: Episode,
     simulator: Simulator,
-    models: ModelBundle,
+    models: Models,
     *,
     user: Any = None,
     seed: int = 0,
@@ -156,7 +156,7 @@ def run_episode(
         cfg: the run ``Config``.
         episode: the episode to play.
         simulator: a ``Simulator`` (ProcHouse or habitat); reset here.
-        models: the worker's ``ModelBundle`` (see :func:`procompnav.agents.models.build_models`).
+        models: the worker's ``Models`` (see :func:`procompnav.agents.models.build_models`).
         user: answers the agent's questions; default: built from ``cfg.user``.
         seed: the episode seed (simulator reset, exploration, user noise).
         progress: optional ``callback(event, payload)``; events: ``episode_start``, ``question``,
@@ -200,9 +200,9 @@ def run_episode(
             models.set_scene(scene)
         if the_user is None:
             the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
-        timed = models.timed(timer)
+        timed_models = timed(models, timer)
         # one embodiment for both: the explorer drives the body the simulator moves and judges
-        explorer = Explorer(cfg.exploration, simulator.embodiment, timed.value_scorer, rng=explorer_rng)
+        explorer = Explorer(cfg.exploration, simulator.embodiment, timed_models.value_scorer, rng=explorer_rng)
         explorer.reset(episode.object_category)
         pool = CandidatePool(cfg.pool, episode.object_category)
         box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
@@ -211,7 +211,7 @@ def run_episode(
             cfg=cfg,
             episode=episode,
             simulator=simulator,
-            models=timed,
+            models=timed_models,
             dialogue=dialogue,
             explorer=explorer,
             pool=pool,
@@ -294,6 +294,10 @@ def _fill(
         record.trajectory = list(state.trajectory)
         record.selected_candidate = state.target
         record.extra["notes"] = jsonable(state.notes)
+        # layout 2: rounds and RCJ runs point at the dialogue instead of repeating its answers
+        record.rounds, record.extra["notes"] = link_to_dialogue(
+            record.dialogue, record.rounds, record.extra["notes"]
+        )
         modes = getattr(getattr(state.explorer, "trace", None), "modes", None)
         if modes:
             record.extra["exploration_modes"] = dict(sorted(Counter(modes).items()))

@@ -4,21 +4,26 @@ One JSON object per line, one line per finished episode, appended by a single wr
 process; workers send their records to it) and flushed and fsynced as each episode ends. A run
 killed mid-write leaves at most one truncated last line; :meth:`RecordStore.open` drops it with a
 warning and truncates the file back to the last complete record, so the episode is simply re-run.
+
+Both readers (:func:`read_records`, :class:`RecordStore`) return records in the current layout
+(``procompnav.agents.record.RECORD_VERSION``): a record of an older layout is upgraded as it is
+read (:func:`~procompnav.agents.record.upgrade_record`), so reports, tables and a resumed run see
+one layout; the file itself is never rewritten for that.
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
+from procompnav.agents.record import jsonable, upgrade_record
 from procompnav.errors import EvaluationError
 
-__all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "jsonable_strict", "read_records", "record_key"]
+__all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "read_records", "record_key"]
 
 logger = logging.getLogger(__name__)
 
@@ -33,39 +38,9 @@ def record_key(record: dict[str, Any]) -> RecordKey:
     return (str(record["episode_id"]), str(record.get("agent", "")), int(record.get("seed", 0)))
 
 
-def _json_default(obj: Any) -> Any:
-    # numpy scalars/arrays and tuples from the agents' records; imported lazily to keep this light.
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, (set, frozenset)):
-        return sorted(obj)
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"record field of type {type(obj).__name__} is not JSON-serialisable")
-
-
-def jsonable_strict(obj: Any) -> Any:
-    """Plain strict-JSON data: NaN/inf -> ``None``, numpy -> Python, tuples -> lists."""
-    if type(obj).__module__ == "numpy" and hasattr(obj, "tolist"):
-        obj = obj.tolist()
-    # JSON has no NaN/inf; store them as null so every line is strict JSON other tools can read.
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {str(k): jsonable_strict(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable_strict(v) for v in obj]
-    return obj
-
-
 def dumps_record(record: dict[str, Any]) -> str:
-    """One record as a single strict-JSON line (no trailing newline)."""
-    text = json.dumps(jsonable_strict(record), default=_json_default, sort_keys=True, allow_nan=False)
-    return text
+    """One record as a single strict-JSON line (no trailing newline), through :func:`jsonable`."""
+    return json.dumps(jsonable(record), sort_keys=True, allow_nan=False)
 
 
 def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
@@ -98,6 +73,7 @@ def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
                     f"{path}: line {i + 1} is not a valid episode record ({exc}); only the last line may "
                     "be truncated by a crash. Fix or remove that line, then re-run."
                 ) from None
+            obj = _current_layout(obj, path, i + 1)
             if is_last:
                 # A complete object without its newline: keep it, the writer adds the newline.
                 records.append(obj)
@@ -106,6 +82,14 @@ def _scan(path: Path) -> tuple[list[dict[str, Any]], int, str]:
         good_end = end
         pos = end
     return records, good_end, "ok"
+
+
+def _current_layout(record: dict[str, Any], path: Path, line: int) -> dict[str, Any]:
+    """``record`` upgraded to the current layout, or a clear refusal for a newer one."""
+    try:
+        return upgrade_record(record)
+    except ValueError as exc:
+        raise EvaluationError(f"{path}: line {line}: {exc}") from None
 
 
 def read_records(path: str | Path) -> list[dict[str, Any]]:

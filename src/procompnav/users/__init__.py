@@ -55,7 +55,7 @@ def make_user(
             the target image with its ``render_target_image`` (lazily, at the first question), the
             text user reads the target's description from the ``scene_graph`` (else the episode's
             ``instruction``).
-        models: the run's ``ModelBundle``; its ``user_client`` serves the VLM and text users.
+        models: the run's ``Models`` (``procompnav.backends.factory``); its ``user_client`` serves the VLM and text users.
         rng: generator of the oracle's answer flips (default: seeded from ``cfg.seed``).
         client: a chat client for the VLM or text user (overrides ``models.user_client``).
 
@@ -77,7 +77,7 @@ def build_oracle_user(
             "user.kind=oracle needs a simulator with a scene graph (ProcHouse); "
             "use user.kind=vlm or user.kind=human with other simulators"
         )
-    from procompnav.backends.offline.oracle import OracleKnowledge, PerceptionErrors
+    from procompnav.users.knowledge import OracleKnowledge, PerceptionErrors
 
     knowledge = OracleKnowledge(scene, episode.goal.object_id)
     gen = rng if rng is not None else np.random.default_rng(ucfg.seed)
@@ -120,7 +120,7 @@ def build_llm_user(
 ) -> Any:
     """``user.kind=llm``: a text LLM reading the target's ground-truth description (see :func:`make_user`)."""
     chat = _chat(ucfg, models, client)
-    from procompnav.backends.remote.user import TextUser
+    from procompnav.users.vlm import TextUser
 
     return TextUser(chat, _target_description(episode, simulator))
 
@@ -135,7 +135,7 @@ def build_vlm_user(
         raise ConfigError(
             f"user.kind=vlm needs a simulator that renders target images; {type(simulator).__name__} does not"
         )
-    from procompnav.backends.remote.user import VLMUser
+    from procompnav.users.vlm import VLMUser
 
     width, height = ucfg.target_image_width, ucfg.target_image_height
     return VLMUser(chat, lambda: render(episode, width, height))
@@ -145,7 +145,7 @@ def _target_description(episode: Episode, simulator: Any) -> str:
     """The target's ground truth as text: the scene graph's facts, else the episode's instruction."""
     scene = getattr(simulator, "scene_graph", None)
     if scene is not None:
-        from procompnav.backends.offline.oracle import OracleKnowledge
+        from procompnav.users.knowledge import OracleKnowledge
 
         return OracleKnowledge(scene, episode.goal.object_id).description()
     if episode.instruction:

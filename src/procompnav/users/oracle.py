@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from procompnav.core.types import Answer, Question
+from procompnav.core.types import Answer, Question, checked_answer
 from procompnav.errors import ConfigError
 from procompnav.users.tokens import count_tokens
 
@@ -19,14 +19,14 @@ class OracleUser:
     vocabulary. Response lengths are counted with :func:`procompnav.users.tokens.count_tokens`.
 
     Args:
-        knowledge: what is true about the target (``procompnav.backends.offline.oracle``'s
+        knowledge: what is true about the target (``procompnav.users.knowledge``'s
             ``OracleKnowledge`` or anything with ``holds(attribute)`` and ``answer_open(question)``;
             an optional ``understands(attribute)`` returning ``False`` makes the answer an error).
         rng: the generator that decides which answers are flipped.
         error_rate: probability of flipping each yes/no answer (a careless user); open answers are
             always truthful.
         perception: how often a VLM user misjudges the target image (``PerceptionErrors`` of
-            ``procompnav.backends.offline.oracle``); a yes/no answer is also flipped with
+            ``procompnav.users.knowledge``); a yes/no answer is also flipped with
             ``knowledge.error_probability(attribute, perception)``, and open answers read the
             facts through ``knowledge.perceived``. ``None`` = a perfect reader.
         open_answer_tokens: open answers of about this many tokens (``knowledge.answer_open_vlm``);
@@ -62,6 +62,9 @@ class OracleUser:
 
     def answer(self, question: Question) -> Answer:
         """Answer ``question`` about the target (see :class:`procompnav.core.protocols.User`)."""
+        return checked_answer(question.kind, self._answer(question))
+
+    def _answer(self, question: Question) -> Answer:
         if question.kind == "yes_no":
             if not question.attribute:
                 return Answer(text="", error="yes/no question without an attribute cannot be answered")
