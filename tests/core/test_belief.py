@@ -8,9 +8,11 @@ from hypothesis.extra.numpy import arrays
 
 from procompnav.core.belief import (
     entropy_bits,
+    expected_error_reduction,
     expected_information_gain,
     has_probability,
     marginal,
+    neutral_from_omission,
     nli_probabilities,
     prior,
     update,
@@ -91,3 +93,37 @@ def test_beliefs_sum_to_one_after_any_answers(bp, answers):
     for a in answers:
         b = update(b, p_yes, a)
         assert b.sum() == pytest.approx(1.0) and (b >= 0).all()
+
+
+@settings(max_examples=300, deadline=None)
+@given(beliefs(), st.integers(1, 4))
+def test_expected_error_reduction_is_never_negative_and_matches_its_definition(bp, n_groups):
+    b, p_yes = bp
+    groups = np.arange(b.shape[0]) % n_groups
+    value = expected_error_reduction(b, p_yes, groups)
+    assert 0.0 <= value <= 1.0
+
+    def p_right(x):
+        return max(float(marginal(x)[groups == g].sum()) for g in range(n_groups))
+
+    py = float((b * p_yes).sum())
+    if 1e-6 < py < 1 - 1e-6:
+        after = py * p_right(update(b, p_yes, True)) + (1 - py) * p_right(update(b, p_yes, False))
+        assert value == pytest.approx(after - p_right(b), abs=1e-7)
+
+
+def test_a_question_that_cannot_change_the_choice_has_no_value():
+    b = prior(3, 0.0)
+    splits_twins = np.array([[1.0], [0.0], [0.5], [0.5]])  # candidates 0 and 1 are one decision class
+    assert expected_error_reduction(b, splits_twins, np.array([0, 0, 1, 2])) == pytest.approx(0.0)
+    assert expected_error_reduction(b, splits_twins) > 0.0  # as separate choices it pays
+    assert expected_information_gain(b, splits_twins) > 0.0  # though it carries information
+
+
+def test_neutral_from_omission_is_bayes_on_the_captioners_recall():
+    rare, common = np.array([0.95, 0.02, 0.02, 0.02, 0.02]), np.array([0.95, 0.95, 0.95, 0.95, 0.02])
+    assert neutral_from_omission(rare, 0.0) == 0.0  # a caption that never omits: silent means no
+    assert 0.0 < neutral_from_omission(rare, 0.33) < neutral_from_omission(common, 0.33) < 1.0
+    share = (rare.sum() + 0.5) / (6 * 0.67)
+    assert neutral_from_omission(rare, 0.33) == pytest.approx(0.33 * share / (0.33 * share + 1 - share))
+    assert neutral_from_omission(rare, 0.5) > neutral_from_omission(rare, 0.33)  # more omissions

@@ -19,7 +19,8 @@ from rcj_stubs import (
 
 from procompnav.core.config import RCJConfig
 from procompnav.core.rcj import RecursiveComparativeJudgment
-from procompnav.core.rcj_belief import content_words, overlaps
+from procompnav.core.rcj_belief import BeliefStrategy, content_words, overlaps
+from procompnav.core.rcj_driver import RunState
 from procompnav.core.types import Candidate, Fact
 from procompnav.errors import ConfigError
 
@@ -160,6 +161,106 @@ def test_budget_user_failure_and_config_errors():
     assert RCJConfig().policy == "paper"
 
 
+# --- the options of this session's diagnosis (presets/robust.yaml) --------------------------------
+TWIN = "a red cabinet with a lamp on top"
+TWINS = {TWIN: frozenset({"red", "lamp on top"}), BLUE: frozenset({"blue"}), "a green cabinet": frozenset()}
+
+
+def twin_pool():
+    """Two candidates of one description (one object seen twice) and two others."""
+    descs = [TWIN, TWIN, BLUE, "a green cabinet"]
+    emb = np.eye(4) + 0.05
+    return [
+        Candidate(id=i, description=d, text_embedding=emb[i], image_embedding=emb[i])
+        for i, d in enumerate(descs)
+    ]
+
+
+def test_twins_count_as_one_for_the_stop_rule():
+    user = TruthfulUser(TWINS[TWIN])
+    alone = run_belief(RCJConfig(policy="belief"), twin_pool(), TWINS, user)
+    grouped = run_belief(RCJConfig(policy="belief", belief_group_identical=True), twin_pool(), TWINS, user)
+    assert grouped.status == "target_found" and grouped.selected == 0
+    assert "twin" in grouped.reason
+    # alone, no question can split the twins: it asks on until nothing gains, then forces a choice
+    assert alone.status == "forced_choice" and alone.selected == 0
+    assert grouped.questions_asked < alone.questions_asked
+
+
+def test_not_in_the_pool_answers_like_an_average_candidate():
+    # a yes to an attribute only one of three has: with a coin flip for "not in the pool" the
+    # unseen target gains on the candidates without it; with the pool's mean it gains nothing
+    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"}), "a green cabinet": frozenset({"green"})}
+    proposer = ScriptedProposer({}, default=["red"])
+    cfg = dict(policy="belief", question_budget=1)
+    fixed = run_belief(
+        RCJConfig(**cfg), plain(list(stated)), stated, TruthfulUser(frozenset({"red"})), proposer=proposer
+    )
+    pool = run_belief(
+        RCJConfig(**cfg, belief_out_likelihood="pool"),
+        plain(list(stated)),
+        stated,
+        TruthfulUser(frozenset({"red"})),
+        proposer=proposer,
+    )
+    assert pool.belief["out"] < fixed.belief["out"] and pool.belief["0"] > fixed.belief["0"]
+    assert pool.selected == fixed.selected == 0
+
+
+def test_neutral_by_omission_depends_on_how_common_the_attribute_is():
+    # the target (id 1) is silent on "red"; red is common among the others (3 of 4 state it)
+    descs = ["a red cabinet one", "a cabinet", "a red cabinet two", "a red cabinet three"]
+    stated = {d: frozenset({"red"}) if "red" in d else frozenset() for d in descs}
+    silent = {"a cabinet": frozenset({"red"})}
+    proposer = ScriptedProposer({}, default=["red"])
+    user = TruthfulUser(frozenset({"red"}))
+    cfg = RCJConfig(policy="belief", question_budget=1, belief_neutral_mode="omission")
+    res = run_belief(cfg, plain(descs), stated, user, silent=silent, proposer=proposer)
+    assert res.rounds[0].scores[1] > RCJConfig().belief_neutral_yes  # common: silence is likely an omission
+    off = run_belief(
+        RCJConfig(
+            policy="belief", question_budget=1, belief_neutral_mode="omission", belief_caption_omit_rate=0.0
+        ),
+        plain(descs),
+        stated,
+        user,
+        silent=silent,
+        proposer=proposer,
+    )
+    assert off.rounds[0].scores[1] < 0.01  # a caption that never omits: silence means no
+
+
+@pytest.mark.parametrize("if_best", [False, True])
+def test_a_confirmation_is_asked_only_when_it_pays(if_best):
+    # the red cabinet is silent on "blue", so asking "blue" again says less than asking "red"
+    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"})}
+    nli = ThreeWayEntailment(stated, {RED: frozenset({"blue"})})
+    cfg = RCJConfig(policy="belief", belief_confirm_if_best=if_best)
+    user = TruthfulUser(frozenset({"red"}))
+    strategy = BeliefStrategy(cfg, ScriptedProposer({}, default=["red", "blue"]), nli, user)
+    cands = plain([RED, BLUE])
+    blue = Fact("blue", True)  # a wrong answer
+    run = RunState(cands=cands, ids=[0, 1], category="cabinet", facts=[blue], asked=1, pool=[0, 1])
+    strategy.begin(run)
+    strategy.confirm = "blue"  # as if the answer had contradicted strong evidence
+    assert strategy.round(run) is None
+    asked = run.rounds[-1]
+    if if_best:
+        assert asked.chosen_attribute == "red" and asked.belief.kind == "info_gain"
+    else:
+        assert asked.chosen_attribute == "blue" and asked.belief.kind == "confirmation"
+
+
+def test_no_question_is_asked_that_cannot_lower_the_error_of_choosing_now():
+    user = TruthfulUser(TWINS[TWIN])
+    cfg = RCJConfig(policy="belief", belief_group_identical=True, belief_min_error_reduction=0.5)
+    res = run_belief(cfg, twin_pool(), TWINS, user)
+    assert (
+        res.status == "forced_choice" and res.questions_asked == 0 and "lowers P(wrong choice)" in res.reason
+    )
+    assert res.rounds[-1].note == "no question pays"
+
+
 def test_overlapping_attributes_are_not_asked_twice():
     assert content_words("A pink chair next to it") == {"pink", "chair", "next", "to"}
     assert overlaps("a chair next to it", ["a pink chair next to it"])
@@ -182,6 +283,11 @@ def pools(draw):
         belief_epsilon=draw(st.sampled_from([0.0, 0.05, 0.2])),
         belief_estimate_epsilon=draw(st.booleans()),
         belief_question_rule=draw(st.sampled_from(["info_gain", "contrast"])),
+        belief_out_likelihood=draw(st.sampled_from(["fixed", "pool"])),
+        belief_neutral_mode=draw(st.sampled_from(["fixed", "omission"])),
+        belief_group_identical=draw(st.booleans()),
+        belief_confirm_if_best=draw(st.booleans()),
+        belief_min_error_reduction=draw(st.sampled_from([0.0, 0.05])),
     )
     return sets, target, cfg, draw(st.integers(0, 2**31 - 1))
 

@@ -18,9 +18,11 @@ from procompnav.core.entailment import CONTRADICTION, ENTAILMENT, NEUTRAL, entai
 
 __all__ = [
     "entropy_bits",
+    "expected_error_reduction",
     "expected_information_gain",
     "has_probability",
     "marginal",
+    "neutral_from_omission",
     "nli_probabilities",
     "prior",
     "update",
@@ -62,6 +64,32 @@ def has_probability(logits: np.ndarray, mode: str = "nli3", neutral_yes: float =
     p = nli_probabilities(logits)
     out: np.ndarray = p[..., ENTAILMENT] + neutral_yes * p[..., NEUTRAL] + 0.0 * p[..., CONTRADICTION]
     return np.clip(out, 0.0, 1.0)
+
+
+def neutral_from_omission(p_entail: np.ndarray, omit_rate: float) -> float:
+    """P(the instance has a | its description is silent on a), by Bayes from the omission rate.
+
+    A description leaves out a fact the instance has with probability w (``omit_rate``) and never
+    states one it lacks, so P(silent | has) = w and P(silent | lacks) = 1. The share p of the
+    category's instances with a is estimated from the pool: the stated share, smoothed and corrected
+    for omissions, p = (Σ_i P_i(E) + 0.5) / ((n + 1)(1 − w)), clipped to [0.01, 0.99]. Then
+    P(has | silent) = w p / (w p + 1 − p).
+
+    Args:
+        p_entail: P(entailment) of a on each candidate's description, shape (n,).
+        omit_rate: w in [0, 1).
+
+    Example:
+        >>> round(neutral_from_omission(np.array([0.9, 0.05, 0.05, 0.05]), 0.33), 3)
+        0.221
+        >>> neutral_from_omission(np.array([0.9, 0.05]), 0.0)  # a complete caption: silent = no
+        0.0
+    """
+    pe = np.asarray(p_entail, dtype=np.float64).ravel()
+    w = float(omit_rate)
+    share = (float(pe.sum()) + 0.5) / ((pe.size + 1) * (1.0 - w))
+    p = min(0.99, max(0.01, share))
+    return w * p / (w * p + 1.0 - p)
 
 
 def yes_likelihood(has: np.ndarray, epsilons: np.ndarray) -> np.ndarray:
@@ -111,6 +139,43 @@ def entropy_bits(p: np.ndarray) -> float:
     q = np.asarray(p, dtype=np.float64).ravel()
     q = q[q > 0]
     return float(-(q * np.log2(q)).sum())
+
+
+def expected_error_reduction(
+    belief: np.ndarray, p_yes: np.ndarray, groups: np.ndarray | None = None
+) -> float:
+    """How much one answer is expected to lower the probability of a wrong choice.
+
+    The choice is the most probable decision class (a candidate, or a group of candidates that no
+    question tells apart, or "not in the pool"); choosing now is wrong with probability
+    1 − max_g P(g), after the answer y with 1 − max_g P(g | y). The reduction is
+    E_y[max_g P(g | y)] − max_g P(g) = Σ_y max_g P(g, y) − max_g P(g) ≥ 0 (a maximum of sums is at
+    most the sum of maxima).
+
+    Args:
+        belief: the joint (H, K).
+        p_yes: P(yes | hypothesis, ε), shape (H, K).
+        groups: decision class of each hypothesis, ints of shape (H,); ``None``: one class each.
+
+    Returns:
+        The reduction in [0, 1].
+
+    Example:
+        >>> b = prior(2, 0.0)
+        >>> expected_error_reduction(b, np.array([[1.0], [0.0], [0.5]]))  # settles a coin flip
+        0.5
+    """
+    b = np.asarray(belief, dtype=np.float64)
+    joint_yes = (b * p_yes).sum(axis=1)
+    joint_no = b.sum(axis=1) - joint_yes
+    g = np.arange(b.shape[0]) if groups is None else np.asarray(groups)
+    k = int(g.max()) + 1
+    now = np.bincount(g, weights=b.sum(axis=1), minlength=k).max()
+    after = (
+        np.bincount(g, weights=joint_yes, minlength=k).max()
+        + np.bincount(g, weights=joint_no, minlength=k).max()
+    )
+    return float(min(1.0, max(0.0, after - now)))
 
 
 def _plogq(p: np.ndarray, q: np.ndarray) -> np.ndarray:

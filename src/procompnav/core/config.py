@@ -34,6 +34,8 @@ HYPOTHESIS_STYLES = ("category", "instance")
 POLICIES = ("paper", "belief")
 BELIEF_LIKELIHOODS = ("nli3", "score")
 BELIEF_QUESTION_RULES = ("info_gain", "contrast")
+BELIEF_OUT_LIKELIHOODS = ("fixed", "pool")
+BELIEF_NEUTRAL_MODES = ("fixed", "omission")
 
 
 @dataclass(frozen=True)
@@ -106,6 +108,11 @@ class RCJConfig:
     belief_prior_out: float = 0.1
     # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
     belief_out_yes: float = 0.5
+    # where P(yes | not in the pool) comes from: "fixed" = belief_out_yes; "pool" = the mean of
+    # P(has a) over the candidates, i.e. the pool taken as a sample of the category's instances, so
+    # that "not in the pool" gains only from answers that fit the pool as a whole worse than some
+    # candidate (with "fixed", every yes to a rare attribute moves mass to it)
+    belief_out_likelihood: str = "fixed"
     # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + belief_neutral_yes * p(N) from
     # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
     # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
@@ -114,6 +121,16 @@ class RCJConfig:
     # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
     # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
     belief_neutral_yes: float = 0.2
+    # "fixed" = belief_neutral_yes for every attribute; "omission" = Bayes per attribute a: a
+    # description is silent on a fact the instance has with the captioner's omission rate w
+    # (belief_caption_omit_rate), so P(has a | silent) = w p / (w p + 1 - p), with p the share of
+    # the category's instances that have a, estimated from the pool: the stated share corrected for
+    # omissions, (sum_i P_i(E) + 0.5) / ((n + 1)(1 - w)), clipped to [0.01, 0.99]
+    belief_neutral_mode: str = "fixed"
+    # the captioner's omission rate w for belief_neutral_mode = "omission": AMBER (Wang et al. 2023,
+    # arXiv 2311.07397) generative task, GPT-4V's descriptions name 67.1 % of the annotated
+    # objects (the same measurement as models.noise.caption_omit_rate of the realistic profile)
+    belief_caption_omit_rate: float = 0.33
     # user reliability: probability that an answer is wrong (0 = a perfect user)
     belief_epsilon: float = 0.05
     # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
@@ -133,6 +150,15 @@ class RCJConfig:
     belief_stop_probability: float = 0.8
     # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
     belief_min_gain: float = 0.02
+    # candidates with the same description (after case and spacing) are one hypothesis for the
+    # decision: no question can tell them apart (their NLI scores are equal), so the stop rule
+    # compares their summed probability with belief_stop_probability, and the choice is the most
+    # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
+    belief_group_identical: bool = False
+    # stop when the best question's expected reduction of the probability of choosing wrongly,
+    # E_y[max_i P(i | y)] - max_i P(i), is below this (the value of one more question against the
+    # error of choosing now); 0 = off (only belief_stop_probability, belief_min_gain and the budget)
+    belief_min_error_reduction: float = 0.0
     # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
     belief_resume_probability: float = 0.5
     # candidates below this probability take no part in grouping and proposals (they keep their
@@ -145,6 +171,9 @@ class RCJConfig:
     # "strong evidence": the top candidate had at least this probability before the answer, and the
     # answer was less likely than not under it; the confirmation asks the same attribute again
     belief_confirm_evidence: float = 0.6
+    # a pending confirmation is asked only when it pays: when its expected gain is at least the best
+    # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
+    belief_confirm_if_best: bool = False
 
     @property
     def hypothesis_template(self) -> str:
@@ -175,8 +204,11 @@ class RCJConfig:
         check_choice("rcj.policy", self.policy, POLICIES)
         check_range("rcj.belief_prior_out", self.belief_prior_out, 0.0, 0.99)
         check_range("rcj.belief_out_yes", self.belief_out_yes, 0.0, 1.0)
+        check_choice("rcj.belief_out_likelihood", self.belief_out_likelihood, BELIEF_OUT_LIKELIHOODS)
         check_choice("rcj.belief_likelihood", self.belief_likelihood, BELIEF_LIKELIHOODS)
         check_range("rcj.belief_neutral_yes", self.belief_neutral_yes, 0.0, 1.0)
+        check_choice("rcj.belief_neutral_mode", self.belief_neutral_mode, BELIEF_NEUTRAL_MODES)
+        check_range("rcj.belief_caption_omit_rate", self.belief_caption_omit_rate, 0.0, 0.99)
         check_range("rcj.belief_epsilon", self.belief_epsilon, 0.0, 0.49)
         _check_bool("rcj.belief_estimate_epsilon", self.belief_estimate_epsilon)
         if not self.belief_epsilon_grid:
@@ -187,11 +219,14 @@ class RCJConfig:
         _check_bool("rcj.belief_skip_overlapping", self.belief_skip_overlapping)
         check_range("rcj.belief_stop_probability", self.belief_stop_probability, 0.0, 1.0)
         check_range("rcj.belief_min_gain", self.belief_min_gain, 0.0, 10.0)
+        _check_bool("rcj.belief_group_identical", self.belief_group_identical)
+        check_range("rcj.belief_min_error_reduction", self.belief_min_error_reduction, 0.0, 1.0)
         check_range("rcj.belief_resume_probability", self.belief_resume_probability, 0.0, 1.0)
         check_range("rcj.belief_active_min", self.belief_active_min, 0.0, 1.0)
         _check_int("rcj.belief_single_proposals", self.belief_single_proposals, 0, 100)
         _check_bool("rcj.belief_confirm", self.belief_confirm)
         check_range("rcj.belief_confirm_evidence", self.belief_confirm_evidence, 0.0, 1.0)
+        _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
 
 
 def _check_bool(name: str, value: object) -> None:

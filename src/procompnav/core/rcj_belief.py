@@ -39,15 +39,18 @@ import numpy as np
 
 from procompnav.core.attributes import contrast
 from procompnav.core.belief import (
+    expected_error_reduction,
     expected_information_gain,
     has_probability,
     marginal,
+    neutral_from_omission,
+    nli_probabilities,
     prior,
     update,
     yes_likelihood,
 )
 from procompnav.core.config import RCJConfig
-from procompnav.core.entailment import entailment_score, logit_matrix
+from procompnav.core.entailment import ENTAILMENT, entailment_score, logit_matrix
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
 from procompnav.core.questions import make_question
 from procompnav.core.rcj_driver import RCJResult, RCJStatus, RunState, ids_of, replace, with_answer
@@ -103,6 +106,7 @@ class BeliefStrategy:
         self.belief = prior(0, config.belief_prior_out, len(self.epsilons))
         self.confirm: str | None = None  # attribute to ask again in the next round
         self.confirmed: set[str] = set()
+        self.groups = np.zeros(1, dtype=np.int64)  # decision class of each hypothesis (see begin)
 
     # -- the driver's steps -------------------------------------------------------------------
 
@@ -113,6 +117,7 @@ class BeliefStrategy:
         """The prior over the pool, updated with the facts of earlier runs."""
         cfg = self.config
         self.belief = prior(len(run.cands), cfg.belief_prior_out, len(self.epsilons))
+        self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])
         for fact in run.facts:
             self.belief = update(self.belief, self._p_yes(fact.attribute), fact.answer)
@@ -129,15 +134,24 @@ class BeliefStrategy:
                 return decided
         active = self._active(run)
         before = self.belief
+        if self.confirm is not None and cfg.belief_confirm_if_best:
+            # the confirmation competes with the new questions on expected gain
+            attrs, sources = self._proposals(run, active)
+            best_new = max((self._gain(a) for a in attrs), default=0.0)
+            if self._gain(self.confirm) < best_new:
+                self.confirm = None
+                decided = self._decide(run)
+                if decided is not None:
+                    return decided
         if self.confirm is not None:
             attribute, kind, source = self.confirm, "confirmation", "confirmation"
-            gain = expected_information_gain(before, self._p_yes(attribute))
+            gain = self._gain(attribute)
             self.confirmed.add(attribute.strip().lower())
             self.confirm = None
             attrs, ranked = [attribute], [(attribute, gain)]
         else:
             attrs, sources = self._proposals(run, active)
-            ranked = [(a, expected_information_gain(before, self._p_yes(a))) for a in attrs]
+            ranked = [(a, self._gain(a)) for a in attrs]
             ranked.sort(key=lambda ag: -ag[1])  # stable: proposal order breaks ties
             if not ranked or ranked[0][1] <= cfg.belief_min_gain:
                 best = ranked[0][1] if ranked else 0.0
@@ -145,6 +159,14 @@ class BeliefStrategy:
                 return self._top(
                     run, "forced_choice", f"no question gains more than {cfg.belief_min_gain} bits"
                 )
+            if cfg.belief_min_error_reduction > 0.0:
+                value = max(expected_error_reduction(before, self._p_yes(a), self.groups) for a in attrs)
+                if value < cfg.belief_min_error_reduction:
+                    run.rounds.append(
+                        self._stop_round(run, active, attrs, ranked[0][1], ranked, "no question pays")
+                    )
+                    reason = f"no question lowers P(wrong choice) by {cfg.belief_min_error_reduction}"
+                    return self._top(run, "forced_choice", f"{reason} (best: {value:.3f})")
             if cfg.belief_question_rule == "contrast":
                 attribute = self._by_contrast(run, active, attrs)
                 kind = "contrast"
@@ -221,8 +243,15 @@ class BeliefStrategy:
             reason = f"P(target not in the pool) = {m[n]:.2f} >= {cfg.belief_resume_probability}"
             return run.result("need_more_candidates", None, self._active(run), reason)
         top = self._top_position(run)
-        if m[top] >= cfg.belief_stop_probability:
-            return self._top(run, "target_found", f"P(candidate {run.ids[top]}) = {m[top]:.2f}")
+        p_top = float(m[: n + 1][self.groups == self.groups[top]].sum())
+        if p_top >= cfg.belief_stop_probability:
+            same = int((self.groups[:n] == self.groups[top]).sum())
+            what = (
+                f"candidate {run.ids[top]}"
+                if same == 1
+                else f"candidate {run.ids[top]} and its {same - 1} twin(s)"
+            )
+            return self._top(run, "target_found", f"P({what}) = {p_top:.2f}")
         if budget and run.asked >= cfg.question_budget:
             return self._top(run, "forced_choice", "question budget exhausted")
         return None
@@ -233,9 +262,25 @@ class BeliefStrategy:
         return run.result(status, run.ids[top], self._active(run), reason, forced=status == "forced_choice")
 
     def _top_position(self, run: RunState) -> int:
-        """The most probable candidate (first = smallest id among ties)."""
-        m = marginal(self.belief)[: len(run.cands)]
-        return int(np.argmax(m))
+        """The most probable candidate (first = smallest id among ties), of the most probable group."""
+        n = len(run.cands)
+        m = marginal(self.belief)[:n]
+        if not self.config.belief_group_identical:
+            return int(np.argmax(m))
+        mass = np.bincount(self.groups[:n], weights=m)[self.groups[:n]]
+        return int(min(range(n), key=lambda i: (-round(mass[i], 12), -m[i], i)))
+
+    def _decision_classes(self, run: RunState) -> np.ndarray:
+        """Decision class of each hypothesis: twins (same description) share one when grouped."""
+        n = len(run.cands)
+        if not self.config.belief_group_identical:
+            return np.arange(n + 1)
+        first: dict[str, int] = {}
+        classes = [
+            first.setdefault(" ".join((c.description or "").lower().split()), i)
+            for i, c in enumerate(run.cands)
+        ]
+        return np.asarray([*classes, n], dtype=np.int64)
 
     def _active(self, run: RunState) -> list[int]:
         """Candidates with at least ``belief_active_min`` probability (all of them if none has)."""
@@ -301,12 +346,24 @@ class BeliefStrategy:
     def _has(self, attribute: str) -> np.ndarray:
         """P(target has ``attribute`` | candidate i), shape (n,)."""
         cfg = self.config
-        return has_probability(self.logits[attribute], cfg.belief_likelihood, cfg.belief_neutral_yes)
+        logits = self.logits[attribute]
+        neutral = cfg.belief_neutral_yes
+        if cfg.belief_neutral_mode == "omission":
+            neutral = neutral_from_omission(
+                nli_probabilities(logits)[:, ENTAILMENT], cfg.belief_caption_omit_rate
+            )
+        return has_probability(logits, cfg.belief_likelihood, neutral)
 
     def _p_yes(self, attribute: str) -> np.ndarray:
         """P(yes | hypothesis, ε), shape (n + 1, K); the last row is "not in the pool"."""
-        has = np.append(self._has(attribute), self.config.belief_out_yes)
+        has = self._has(attribute)
+        out = float(has.mean()) if self.config.belief_out_likelihood == "pool" and has.size else None
+        has = np.append(has, self.config.belief_out_yes if out is None else out)
         return yes_likelihood(has, self.epsilons)
+
+    def _gain(self, attribute: str) -> float:
+        """Expected information gain of asking ``attribute`` now, in bits."""
+        return expected_information_gain(self.belief, self._p_yes(attribute))
 
     def _p_answer_given(self, position: int, p_yes: np.ndarray, answer: bool) -> float:
         """P(answer | candidate ``position``), ε marginalised under the current belief of that row."""
@@ -333,7 +390,13 @@ class BeliefStrategy:
         run.belief = self._readable(run, self.belief)
 
     def _stop_round(
-        self, run: RunState, active: list[int], attrs: list[str], best: float, ranked: list[tuple[str, float]]
+        self,
+        run: RunState,
+        active: list[int],
+        attrs: list[str],
+        best: float,
+        ranked: list[tuple[str, float]],
+        note: str = "",
     ) -> Round:
         now = self._readable(run, self.belief)
         return Round(
@@ -342,7 +405,7 @@ class BeliefStrategy:
             remainder=(),
             attributes=tuple(attrs),
             pruned_pool=ids_of(run.ids, active),
-            note="no question worth asking" if attrs else "no attribute proposed",
+            note=note or ("no question worth asking" if attrs else "no attribute proposed"),
             belief=BeliefTrace(
                 before=now,
                 after=now,
