@@ -9,19 +9,25 @@ candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.cor
   counterpart of the paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
   and contradiction kept apart (neutral = the description is silent = ``rcj.belief_neutral_yes``,
-  not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or estimated from the
-  answers with ``rcj.belief_estimate_epsilon``). Bayes update after every answer.
+  or with ``belief_neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
+  pool's share of a; not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or
+  estimated from the answers with ``rcj.belief_estimate_epsilon``). "Not in the pool" answers with
+  ``belief_out_yes`` or, with ``belief_out_likelihood = "pool"``, like the pool's average
+  candidate. Bayes update after every answer.
 * **Questions**: the attributes the proposer offers for the core set of the likely candidates, for
   the whole likely set and for single likely candidates; the one with the largest expected
   information gain is asked (``rcj.belief_question_rule = "contrast"``: the paper's contrast rule).
 * **Stop** (at each round's head, in this order): P(not in pool) >= ``belief_resume_probability``
   -> ``"need_more_candidates"`` (the agent resumes exploration and calls again with the facts);
-  the top candidate's probability >= ``belief_stop_probability`` -> ``"target_found"``; the
-  budget used, or no question gains more than ``belief_min_gain`` bits, or ``max_rounds`` ->
-  ``"forced_choice"`` of the top candidate. Ties go to the smallest id.
+  the top candidate's probability (with ``belief_group_identical``, its group of candidates with
+  the same description, which no question can split) >= ``belief_stop_probability`` ->
+  ``"target_found"``; the budget used, or no question gains more than ``belief_min_gain`` bits, or
+  none lowers the probability of a wrong choice by ``belief_min_error_reduction``, or
+  ``max_rounds`` -> ``"forced_choice"`` of the top candidate. Ties go to the smallest id.
 * **Confirmation**: an answer that contradicts a top candidate held with at least
   ``belief_confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
-  as independent), if the budget allows.
+  as independent), if the budget allows and, with ``belief_confirm_if_best``, only if the repeat
+  gains at least as much as the best new question.
 * A user back-end failure ends the run with ``"user_error"`` and ``pool`` = the top candidate
   (the belief's choice); an unanswerable attribute is set aside, as in the paper strategy.
 
