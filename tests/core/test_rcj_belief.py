@@ -1,5 +1,6 @@
 """The belief policy of RCJ (rcj.policy = "belief"): unit and property tests."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -315,7 +316,8 @@ def test_a_truthful_user_with_exact_models_never_loses_the_target(ep):
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(2, 16), st.data())
-def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(n, data):
+@pytest.mark.parametrize("robust", [False, True])
+def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(robust, n, data):
     bits = max(1, math.ceil(math.log2(n)))
     codes = data.draw(st.permutations(range(2**bits)))[:n]
     target = data.draw(st.integers(0, n - 1))
@@ -323,6 +325,14 @@ def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(n, da
     descs = [f"cabinet {k}" for k in range(n)]
     stated = dict(zip(descs, sets, strict=True))
     cfg = RCJConfig(policy="belief", belief_epsilon=0.0, question_budget=20, max_rounds=20)
+    if robust:  # the options of presets/robust.yaml other than the estimated epsilon
+        cfg = dataclasses.replace(
+            cfg,
+            belief_out_likelihood="pool",
+            belief_neutral_mode="omission",
+            belief_group_identical=True,
+            belief_confirm_if_best=True,
+        )
     res = run_belief(cfg, plain(descs), stated, TruthfulUser(sets[target]), margin=60.0)
     assert res.status == "target_found" and res.selected == target
     assert res.questions_asked <= bits
