@@ -274,7 +274,7 @@ class BeliefStrategy:
         if not self.config.belief_group_identical:
             return int(np.argmax(m))
         mass = np.bincount(self.groups[:n], weights=m)[self.groups[:n]]
-        return int(min(range(n), key=lambda i: (-round(mass[i], 12), -m[i], i)))
+        return int(min(range(n), key=lambda i: (-round(float(mass[i]), 12), -float(m[i]), i)))
 
     def _decision_classes(self, run: RunState) -> np.ndarray:
         """Decision class of each hypothesis: twins (same description) share one when grouped."""
