@@ -202,7 +202,9 @@ def run_episode(
             the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
         timed_models = timed(models, timer)
         # one embodiment for both: the explorer drives the body the simulator moves and judges
-        explorer = Explorer(cfg.exploration, simulator.embodiment, timed_models.value_scorer, rng=explorer_rng)
+        explorer = Explorer(
+            cfg.exploration, simulator.embodiment, timed_models.value_scorer, rng=explorer_rng
+        )
         explorer.reset(episode.object_category)
         pool = CandidatePool(cfg.pool, episode.object_category)
         box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
