@@ -127,7 +127,7 @@ def test_incremental_inflation_equals_full_dilation():
 def test_inflation_of_added_cells_equals_full_dilation_in_small_and_large_batches(batch):
     """Few new cells are stamped one footprint each, many dilate a box: both give the full dilation."""
     cfg = ExplorationConfig(map_extent=3.0)
-    m = GridMap(cfg, (0.0, 0.0))
+    m = GridMap(cfg, (0.0, 0.0), BODY.agent_radius)
     rng = np.random.default_rng(batch)
     for _ in range(4):  # cells near the grid border too: footprints are clipped there
         cells = rng.integers(-2, m.size + 2, size=(batch, 2))
