@@ -308,3 +308,35 @@ def test_evaluate_reads_workers_and_agent_from_the_config(tmp_path):
     assert {json.loads(line)["agent"] for line in (tmp_path / "episodes.jsonl").read_text().splitlines()} == {
         "pooled"
     }
+
+
+def test_benchmark_and_demo_flags_are_aliases_of_set(monkeypatch):
+    from procompnav import cli
+    from procompnav.eval import benchmark, demo
+
+    seen = {}
+
+    def fake_run_matrix(agents, splits, presets, out, **kw):
+        seen.update(kw)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(benchmark, "run_matrix", fake_run_matrix)
+    argv = ["benchmark", "--agents", "procompnav", "--splits", "val_seen", "--out", "o"]
+    with pytest.raises(SystemExit):
+        cli.main([*argv, "--workers", "3", "--user", "llm", "--backend", "ray", "--set", "eval.workers=4"])
+    # every cell gets the flags as --sets, before the explicit ones (a later --set wins)
+    assert seen["overrides"] == ["user.kind=llm", "eval.workers=3", "eval.backend=ray", "eval.workers=4"]
+    assert not {"workers", "backend", "user"} & set(seen)
+    seen.clear()
+    with pytest.raises(SystemExit):
+        cli.main(argv)
+    assert seen["overrides"] == []  # no flag given: each cell's config decides
+
+    def fake_run_demo(cfg, out, **kw):
+        seen.update(cfg=cfg)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(demo, "run_demo", fake_run_demo)
+    with pytest.raises(SystemExit):
+        cli.main(["demo", "--user", "human", "--out", "d"])
+    assert seen["cfg"].user.kind == "human"

@@ -296,12 +296,23 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--episodes", type=int, default=0, help="first N episodes per split (0: all; >100 generates N)"
     )
     p.add_argument("--seed", type=int, default=0, help="run seed of every cell")
-    p.add_argument("--workers", type=int, default=1, help="parallel workers per cell")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="parallel workers per cell: --set eval.workers=N (default 1)",
+    )
     user_type, user_names = _plugin_flag("user", exclude=("human",))
     p.add_argument(
-        "--user", default=None, type=user_type, metavar="USER", help=f"user simulator kind: {user_names}"
+        "--user",
+        default=None,
+        type=user_type,
+        metavar="USER",
+        help=f"user simulator kind: {user_names}; --set user.kind=USER",
     )
-    p.add_argument("--backend", default="local", choices=("local", "ray"))
+    p.add_argument(
+        "--backend", default=None, choices=("local", "ray"), help="--set eval.backend=B (default local)"
+    )
     p.add_argument("--ray-address", default=None, help="Ray cluster address")
     p.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")
     p.add_argument("--scenes-dir", default=None, help="scene cache directory")
@@ -329,17 +340,15 @@ def _add_benchmark_parser(sub: Any) -> None:
 def _cmd_benchmark(args: argparse.Namespace) -> int:
     from procompnav.eval.benchmark import run_matrix
 
+    # the flags that name config fields are --sets on every cell (applied before the explicit ones)
     result = run_matrix(
         args.agents,
         args.splits,
         args.presets,
         args.out,
         episodes=args.episodes or None,
-        workers=args.workers,
         seed=args.seed,
-        overrides=args.overrides,
-        user=args.user,
-        backend=args.backend,
+        overrides=[*_aliases(args), *(args.overrides or [])],
         episodes_dir=args.episodes_dir,
         scenes_dir=args.scenes_dir,
         ray_address=args.ray_address,
@@ -378,8 +387,8 @@ def _add_verbose(parser: argparse.ArgumentParser) -> None:
                 _add_verbose(sub)
 
 
-# flags that name a config field are aliases of `--set FIELD=VALUE` (eval's flags; demo and
-# benchmark pass their --user to the library, benchmark runs several agents)
+# flags that name a config field are aliases of `--set FIELD=VALUE` (benchmark's --agents is a
+# list of cells, not one field, so it stays a flag of the matrix)
 _FLAG_FIELDS = {
     "eval": {
         "agent": "agent.name",
@@ -388,7 +397,17 @@ _FLAG_FIELDS = {
         "backend": "eval.backend",
         "gpus_per_worker": "eval.gpus_per_worker",
     },
+    "demo": {"user": "user.kind"},
+    "benchmark": {"user": "user.kind", "workers": "eval.workers", "backend": "eval.backend"},
 }
+
+
+def _aliases(args: argparse.Namespace) -> list[str]:
+    """The ``--set FIELD=VALUE`` of each flag of :data:`_FLAG_FIELDS` given on the command line."""
+    fields = _FLAG_FIELDS.get(getattr(args, "command", ""), {})
+    return [
+        f"{field}={getattr(args, flag)}" for flag, field in fields.items() if getattr(args, flag) is not None
+    ]
 
 
 def _config(args: argparse.Namespace, defaults: tuple[str, ...] = ()) -> Any:
@@ -399,11 +418,7 @@ def _config(args: argparse.Namespace, defaults: tuple[str, ...] = ()) -> Any:
     """
     from procompnav.config import load_config
 
-    fields = _FLAG_FIELDS.get(getattr(args, "command", ""), {})
-    aliases = [
-        f"{field}={getattr(args, flag)}" for flag, field in fields.items() if getattr(args, flag) is not None
-    ]
-    return load_config(args.preset, [*defaults, *aliases, *(args.overrides or [])])
+    return load_config(args.preset, [*defaults, *_aliases(args), *(args.overrides or [])])
 
 
 def _label(args: argparse.Namespace) -> str:

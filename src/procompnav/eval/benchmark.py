@@ -173,11 +173,11 @@ def run_matrix(
     out: str | Path,
     *,
     episodes: int | None = None,
-    workers: int = 1,
+    workers: int | None = None,
     seed: int = 0,
     overrides: Sequence[str] = (),
     user: str | None = None,
-    backend: str = "local",
+    backend: str | None = None,
     episodes_dir: str | Path | None = None,
     scenes_dir: str | Path | None = None,
     ray_address: str | None = None,
@@ -199,11 +199,12 @@ def run_matrix(
         presets: shipped preset names or YAML paths.
         out: the matrix directory.
         episodes: first N episodes of each split (``None``: all).
-        workers: parallel workers of each cell (cells run one after another).
+        workers: parallel workers of each cell (cells run one after another); ``None``: each
+            cell's config (``eval.workers``, which ``overrides`` may set).
         seed: run seed of every cell (each episode's seed derives from it and its id).
         overrides: ``--set`` overrides applied on top of every preset.
         user: user kind (``oracle``, ``vlm``); ``None``: the config's.
-        backend: ``local`` or ``ray``.
+        backend: ``local`` or ``ray``; ``None``: each cell's config (``eval.backend``).
         episodes_dir: episode files of ``coin:``/``textnav:`` specs.
         scenes_dir: scene cache directory.
         ray_address: Ray cluster address.
