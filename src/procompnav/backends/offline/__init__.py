@@ -7,8 +7,6 @@ user's knowledge of the target (``OracleKnowledge``) lives with the users, in
 :mod:`procompnav.users.knowledge`.
 """
 
-from typing import Any
-
 from procompnav.backends.offline.captioner import SceneGraphCaptioner
 from procompnav.backends.offline.detector import GroundTruthDetector
 from procompnav.backends.offline.embedders import (
@@ -32,6 +30,7 @@ from procompnav.backends.offline.proposer import OfflineAttributeProposer
 from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
 from procompnav.backends.offline.verifier import OfflineTextGoalVerifier
 from procompnav.backends.offline.vocabulary import Vocabulary, default_vocabulary
+from procompnav.plugins import moved_names
 
 __all__ = [
     "Claim",
@@ -60,16 +59,4 @@ __all__ = [
 # moved to procompnav.users.knowledge: the old name still resolves, with a DeprecationWarning
 _MOVED = {"OracleKnowledge": "procompnav.users.knowledge"}
 
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"procompnav.backends.offline.{name} moved to {_MOVED[name]}.{name}; import it from there",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved_names(__name__, _MOVED)

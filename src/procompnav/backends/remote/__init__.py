@@ -3,8 +3,6 @@
 The user simulators on this client (``VLMUser``, ``TextUser``) live in :mod:`procompnav.users.vlm`.
 """
 
-from typing import Any
-
 from procompnav.backends.remote.chat import ChatClient, ChatResult, ChatStats, Image, image_data_url
 from procompnav.backends.remote.config import ChatEndpointConfig
 from procompnav.backends.remote.llm import (
@@ -16,6 +14,7 @@ from procompnav.backends.remote.llm import (
     VLMCategoryVerifier,
 )
 from procompnav.backends.remote.parsing import YesNo, parse_attribute_lines, parse_yes_no
+from procompnav.plugins import moved_names
 
 __all__ = [
     "ChatClient",
@@ -39,16 +38,4 @@ __all__ = [
 # moved to procompnav.users.vlm: the old names still resolve, with a DeprecationWarning
 _MOVED = {"TextUser": "procompnav.users.vlm", "VLMUser": "procompnav.users.vlm"}
 
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        warnings.warn(
-            f"procompnav.backends.remote.{name} moved to {_MOVED[name]}.{name}; import it from there",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(_MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = moved_names(__name__, _MOVED)
