@@ -44,6 +44,25 @@ from procompnav.errors import ProCompNavError, UnknownPlugin, WorkerCrashed
 __all__ = ["build_parser", "main"]
 
 
+def _add_run_flags(p: argparse.ArgumentParser, workers_help: str) -> None:
+    """``--workers``, ``--user`` and ``--backend`` of ``eval`` and ``benchmark``: aliases of ``--set``."""
+    p.add_argument(
+        "--workers", type=int, default=None, help=f"{workers_help}: --set eval.workers=N (default 1)"
+    )
+    user_type, user_names = _plugin_flag("user", exclude=("human",))
+    p.add_argument(
+        "--user",
+        default=None,
+        type=user_type,
+        metavar="USER",
+        help=f"user simulator kind: {user_names} (--set user.kind=USER; llm: a text LLM reading the "
+        "target's description)",
+    )
+    p.add_argument(
+        "--backend", default=None, choices=("local", "ray"), help="--set eval.backend=B (default local)"
+    )
+
+
 def _plugin_flag(table: str, exclude: tuple[str, ...] = ()) -> tuple[Any, str]:
     """An argparse ``type`` taking a name of the plug-in ``table`` or a ``package.module:Name``, and its help.
 
@@ -151,21 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--episodes", type=int, default=0, help="first N episodes (0: all)")
     p.add_argument("--seed", type=int, default=0, help="run seed; episode seeds derive from it")
-    p.add_argument(
-        "--workers", type=int, default=None, help="parallel workers: --set eval.workers=N (default 1)"
-    )
-    user_type, user_names = _plugin_flag("user", exclude=("human",))
-    p.add_argument(
-        "--user",
-        default=None,
-        type=user_type,
-        metavar="USER",
-        help=f"user simulator kind: {user_names} (--set user.kind=USER; llm: a text LLM reading the "
-        "target's description)",
-    )
-    p.add_argument(
-        "--backend", default=None, choices=("local", "ray"), help="--set eval.backend=B (default local)"
-    )
+    _add_run_flags(p, "parallel workers")
     p.add_argument("--ray-address", default=None, help="Ray cluster address (default: a local Ray instance)")
     p.add_argument(
         "--gpus-per-worker",
@@ -296,23 +301,7 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--episodes", type=int, default=0, help="first N episodes per split (0: all; >100 generates N)"
     )
     p.add_argument("--seed", type=int, default=0, help="run seed of every cell")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        help="parallel workers per cell: --set eval.workers=N (default 1)",
-    )
-    user_type, user_names = _plugin_flag("user", exclude=("human",))
-    p.add_argument(
-        "--user",
-        default=None,
-        type=user_type,
-        metavar="USER",
-        help=f"user simulator kind: {user_names}; --set user.kind=USER",
-    )
-    p.add_argument(
-        "--backend", default=None, choices=("local", "ray"), help="--set eval.backend=B (default local)"
-    )
+    _add_run_flags(p, "parallel workers per cell")
     p.add_argument("--ray-address", default=None, help="Ray cluster address")
     p.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")
     p.add_argument("--scenes-dir", default=None, help="scene cache directory")
