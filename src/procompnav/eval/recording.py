@@ -106,6 +106,14 @@ FLUSH_STEPS = 64  # per-step rows buffered before one send per entity (bounds th
 MAX_CLOUD_POINTS = 1500  # per candidate and log call; the pool keeps at most pool.max_points
 
 
+def _thinned(points: Any) -> np.ndarray:
+    """A candidate's points as float32, every k-th one so that at most MAX_CLOUD_POINTS remain."""
+    pts = np.asarray(points, dtype=np.float32)
+    if len(pts) > MAX_CLOUD_POINTS:
+        pts = pts[:: int(np.ceil(len(pts) / MAX_CLOUD_POINTS))]
+    return pts
+
+
 def require_rerun() -> Any:
     """Import ``rerun`` or raise :class:`~procompnav.errors.DependencyNotInstalled` with the pip command."""
     return require_package("rerun", "viz", "episode recordings (.rrd)")
@@ -534,9 +542,7 @@ class EpisodeRecorder:
             if self._detections.get(cid) == n and self._roles.get(cid) == role:
                 continue
             desc = state.descriptions.get(cid) or pc.description
-            pts = np.asarray(pc.points, dtype=np.float32)
-            if len(pts) > MAX_CLOUD_POINTS:
-                pts = pts[:: int(np.ceil(len(pts) / MAX_CLOUD_POINTS))]
+            pts = _thinned(pc.points)
             rec.log(
                 f"world/candidates/{cid}",
                 rr.Points3D(
@@ -703,9 +709,7 @@ class EpisodeRecorder:
             if pool_obj is None or cid not in self._detections:
                 continue
             side = "G_c" if cid in g_c else ("G_r" if cid in g_r else "out")
-            pts = np.asarray(pool_obj.get(cid).points, dtype=np.float32)
-            if len(pts) > MAX_CLOUD_POINTS:
-                pts = pts[:: int(np.ceil(len(pts) / MAX_CLOUD_POINTS))]
+            pts = _thinned(pool_obj.get(cid).points)
             score = f" s={scores[cid]:.2f}" if cid in scores else ""
             rec.log(
                 f"world/rcj/{cid}",

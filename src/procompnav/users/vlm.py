@@ -110,14 +110,22 @@ class VLMUser:
             if question.kind == "yes_no":
                 return self._yes_no(question, [self._encoded])
             prompt = prompts.USER_OPEN_ANSWER.format(category=question.category, question=question.text)
-            result = self.client.complete(prompt, [self._encoded])
+            return self._open_answer(prompt, [self._encoded])
         except BackendError as exc:
-            logger.warning("user simulator failed: %s", exc)
-            return Answer(text="", value=None, tokens=0, error=f"{type(exc).__name__}: {exc}")
+            return self._failed(exc)
+
+    def _open_answer(self, prompt: str, images: Sequence[Image]) -> Answer:
+        """An open answer: the reply's text (reasoning stripped), no yes/no value."""
+        result = self.client.complete(prompt, images)
         text = strip_reasoning(result.text)
         return Answer(
             text=text, value=None, tokens=self._tokens(result.completion_tokens, result.usage_reported, text)
         )
+
+    def _failed(self, exc: BackendError) -> Answer:
+        """A failed call as an answer that carries the error (never a yes/no value)."""
+        logger.warning("%s simulator failed: %s", type(self).__name__, exc)
+        return Answer(text="", value=None, tokens=0, error=f"{type(exc).__name__}: {exc}")
 
     def _yes_no(self, question: Question, images: Sequence[Image], context: str = "") -> Answer:
         if question.attribute:
@@ -210,11 +218,6 @@ class TextUser(VLMUser):
             prompt = context + prompts.USER_OPEN_ANSWER_FROM_TEXT.format(
                 category=question.category, question=question.text
             )
-            result = self.client.complete(prompt)
+            return self._open_answer(prompt, ())
         except BackendError as exc:
-            logger.warning("text user simulator failed: %s", exc)
-            return Answer(text="", value=None, tokens=0, error=f"{type(exc).__name__}: {exc}")
-        text = strip_reasoning(result.text)
-        return Answer(
-            text=text, value=None, tokens=self._tokens(result.completion_tokens, result.usage_reported, text)
-        )
+            return self._failed(exc)
