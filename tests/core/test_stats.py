@@ -6,9 +6,11 @@ import pytest
 from procompnav.core.stats import (
     Interval,
     bootstrap_mean,
+    complete_pairs,
     discordant_pairs,
     mcnemar_exact,
     paired_bootstrap_diff,
+    paired_summary,
     sign_flip_test,
 )
 
@@ -129,3 +131,31 @@ def test_interval_helpers():
     iv = Interval(0.5, 0.4, 0.7, 10)
     assert iv.half_width == pytest.approx(0.15)
     assert iv.scaled(100) == Interval(50.0, 40.0, 70.0, 10)
+
+
+def test_paired_summary_known_answer_leaves_out_incomplete_pairs():
+    # pairs 1 and 3 have a missing side; the complete ones are (4, 1), (6, 2), (5, 3), (3, 3)
+    a = [4.0, None, 6.0, 7.0, 5.0, 3.0]
+    b = [1.0, 2.0, 2.0, math.nan, 3.0, 3.0]
+    s = paired_summary(a, b, resamples=500, seed=2)
+    assert (s.a.n, s.b.n, s.diff.n) == (4, 4, 4)
+    assert s.a.estimate == 4.5 and s.b.estimate == 2.25
+    assert s.diff.estimate == 2.25  # (3 + 4 + 2 + 0) / 4
+    # the difference's interval is the library's on the complete pairs, with the same seed
+    assert s.diff == paired_bootstrap_diff([4, 6, 5, 3], [1, 2, 3, 3], resamples=500, seed=2)
+    assert s.a == bootstrap_mean([4, 6, 5, 3], resamples=500, seed=2)
+    # d = (3, 4, 2, 0): |sum| = 9 is reached only by the sign vectors +++? and ---? -> 4 of 16
+    assert s.p == 4 / 16
+    # a missing value is never read as 0: the same data with 0 in its place differs
+    assert paired_summary([4.0, 0.0], [1.0, 2.0]).diff.estimate == 0.5  # (3 - 2) / 2
+    assert paired_summary([4.0, None], [1.0, 2.0]).diff.estimate == 3.0
+
+
+def test_paired_summary_without_complete_pairs_is_undefined_not_zero():
+    s = paired_summary([None, 1.0], [2.0, None])
+    assert (s.a.n, s.b.n, s.diff.n, s.p) == (0, 0, 0, 1.0)
+    assert all(math.isnan(v) for iv in (s.a, s.b, s.diff) for v in (iv.estimate, iv.lo, iv.hi))
+    xa, xb = complete_pairs([1, None, math.nan], [None, 2, 3])
+    assert xa.shape == xb.shape == (0,)
+    with pytest.raises(ValueError, match="differ in length"):
+        complete_pairs([1.0], [1.0, 2.0])

@@ -97,4 +97,4 @@ def test_report_adds_the_table_only_for_records_with_pool_quality():
     assert "table_pool_quality" in render_tables([with_q])
     assert "table_pool_quality" not in render_tables([without])
     md = table_pool_quality([with_q]).to_markdown()
-    assert "Target chosen | in pool" in md and "| procompnav | 1.0 | 100.0 | 100.0 |" in md
+    assert r"Target chosen \| in pool" in md and "| procompnav | 1.0 | 100.0 | 100.0 |" in md

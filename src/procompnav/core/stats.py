@@ -14,6 +14,9 @@ numbers on every run and platform (numpy's PCG64 stream).
 * :func:`sign_flip_test` — the paired permutation (sign-flip) test of a mean difference
   (Fisher 1935; Good 2005, "Permutation, Parametric and Bootstrap Tests of Hypotheses", ch. 3):
   exact enumeration of all 2^n sign vectors for small n, Monte Carlo otherwise.
+* :func:`paired_summary` — both means, their paired difference and its sign-flip p-value over the
+  complete pairs: a pair with a missing value (``None`` or NaN) on either side is left out
+  (complete-case analysis), never read as 0.
 
 A percentile interval of a proportion collapses to a point when every episode succeeds (or none
 does), and it undercovers for small n: it says how much the episodes at hand vary, not more.
@@ -34,10 +37,13 @@ __all__ = [
     "DEFAULT_RESAMPLES",
     "EXACT_SIGN_FLIP_MAX_N",
     "Interval",
+    "PairedSummary",
     "bootstrap_mean",
+    "complete_pairs",
     "discordant_pairs",
     "mcnemar_exact",
     "paired_bootstrap_diff",
+    "paired_summary",
     "sign_flip_test",
 ]
 
@@ -268,3 +274,75 @@ def sign_flip_test(
         signs = rng.choice(np.array([1.0, -1.0]), size=(count, n))
         hits += int(np.count_nonzero(np.abs(signs @ d) >= observed - tol))
     return (1 + hits) / (1 + resamples)
+
+
+@dataclass(frozen=True)
+class PairedSummary:
+    """Two methods' means over the same episodes, and their paired difference.
+
+    Attributes:
+        a: mean of the first method's values with its bootstrap interval (``n``: complete pairs).
+        b: the same for the second method.
+        diff: ``mean(a - b)`` with its paired bootstrap interval.
+        p: two-sided sign-flip p-value of ``diff`` (1.0 with no pairs).
+    """
+
+    a: Interval
+    b: Interval
+    diff: Interval
+    p: float
+
+
+def complete_pairs(a: Sequence[float | None], b: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(a[i], b[i])`` where neither value is missing (``None`` or NaN), as two arrays.
+
+    Raises:
+        ValueError: ``a`` and ``b`` differ in length.
+
+    Example:
+        >>> complete_pairs([1.0, None, 3.0, 4.0], [0.0, 2.0, float("nan"), 1.0])
+        (array([1., 4.]), array([0., 1.]))
+    """
+    if len(a) != len(b):
+        raise ValueError(f"paired samples differ in length: {len(a)} and {len(b)}")
+    keep = [
+        (float(x), float(y))
+        for x, y in zip(a, b, strict=True)
+        if x is not None and y is not None and not math.isnan(x) and not math.isnan(y)
+    ]
+    xa = np.array([x for x, _ in keep], dtype=np.float64)
+    xb = np.array([y for _, y in keep], dtype=np.float64)
+    return xa, xb
+
+
+def paired_summary(
+    a: Sequence[float | None],
+    b: Sequence[float | None],
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+    sign_flip_resamples: int = 10_000,
+) -> PairedSummary:
+    """Means of ``a`` and ``b`` and of ``a - b`` over their complete pairs, with intervals.
+
+    ``a[i]`` and ``b[i]`` are two methods' values on episode ``i``; ``None`` or NaN marks a value
+    that was not recorded or is undefined (e.g. no comparison, so no pool), and leaves the pair
+    out of all three means. Every interval uses ``seed``, so the difference's interval is the one
+    :func:`paired_bootstrap_diff` gives on the complete pairs.
+
+    Returns:
+        :class:`PairedSummary`; NaN intervals with ``n == 0`` and ``p == 1.0`` when no pair is
+        complete.
+
+    Example:
+        >>> s = paired_summary([2.0, 3.0, None, 5.0], [1.0, 1.0, 9.0, 2.0], seed=0)
+        >>> s.a.estimate, s.b.estimate, s.diff.estimate, s.diff.n, s.p
+        (3.3333333333333335, 1.3333333333333333, 2.0, 3, 0.25)
+    """
+    xa, xb = complete_pairs(a, b)
+    return PairedSummary(
+        a=bootstrap_mean(xa, resamples=resamples, level=level, seed=seed),
+        b=bootstrap_mean(xb, resamples=resamples, level=level, seed=seed),
+        diff=paired_bootstrap_diff(xa, xb, resamples=resamples, level=level, seed=seed),
+        p=sign_flip_test(xa - xb, resamples=sign_flip_resamples, seed=seed),
+    )

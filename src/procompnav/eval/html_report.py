@@ -113,7 +113,11 @@ def markdown_table_html(markdown: str) -> str:
     lines = [ln for ln in markdown.strip().splitlines() if ln.strip()]
     title = lines[0].strip("* ") if lines and lines[0].startswith("**") else ""
     rows = [ln.strip().strip("|").split(" | ") for ln in lines if ln.lstrip().startswith("|")]
-    rows = [[c.strip() for c in r] for r in rows if not re.fullmatch(r"[:\-| ]+", "|".join(r))]
+    rows = [
+        [c.strip().replace("\\|", "|") for c in r]  # an escaped | is part of the cell
+        for r in rows
+        if not re.fullmatch(r"[:\-| ]+", "|".join(r))
+    ]
     if not rows:
         return f"<pre>{_e(markdown)}</pre>"
     out = [f"<h3>{_e(title)}</h3>" if title else "", "<table><thead><tr>"]

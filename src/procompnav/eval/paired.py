@@ -29,7 +29,7 @@ from procompnav.core.stats import (
 from procompnav.errors import EvaluationError
 from procompnav.eval.tables import Column, Intervals, Run, Table
 
-__all__ = ["PairedComparison", "paired_comparisons", "table_paired"]
+__all__ = ["MatchedSplit", "PairedComparison", "matched_splits", "paired_comparisons", "table_paired"]
 
 # random sign vectors of the sign-flip test when a split has more than 16 pairs
 SIGN_FLIP_RESAMPLES = 10_000
@@ -92,53 +92,111 @@ def _episode_identity(record: dict[str, Any]) -> tuple[Any, ...]:
     )
 
 
-def _pair(run: Run, ref: Run, split: str, ci: Intervals) -> tuple[PairedComparison | None, str]:
+# a pair of records of one episode: (the run's, the reference's)
+EpisodePair = tuple[dict[str, Any], dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class MatchedSplit:
+    """The episodes of one split that a run and the reference both recorded, in episode-id order.
+
+    Attributes:
+        run: the compared run.
+        ref: the reference run.
+        split: the split.
+        pairs: (run's record, reference's record) per shared episode, sorted by episode id.
+    """
+
+    run: Run
+    ref: Run
+    split: str
+    pairs: list[EpisodePair]
+
+
+def _shared(run: Run, ref: Run, split: str) -> tuple[list[EpisodePair], str]:
     mine, problem = _by_episode(run, split)
     theirs, problem_ref = _by_episode(ref, split)
     if problem or problem_ref:
-        return None, problem or problem_ref
+        return [], problem or problem_ref
     shared = sorted(eid for eid in theirs if eid in mine)  # sorted: independent of record order
     if not shared:
-        return None, f"{run.label!r} and {ref.label!r} share no episode of {split}"
+        return [], f"{run.label!r} and {ref.label!r} share no episode of {split}"
     for eid in shared:
         if _episode_identity(mine[eid]) != _episode_identity(theirs[eid]):
-            return None, (
+            return [], (
                 f"episode {eid!r} of {split} is not the same episode in {run.label!r} and "
                 f"{ref.label!r} (scene, category, start or goal differ: another dataset?)"
             )
-    won = [bool(mine[e].get("success")) for e in shared]
-    won_ref = [bool(theirs[e].get("success")) for e in shared]
-    spl = [float(mine[e].get("spl") or 0.0) for e in shared]
-    spl_ref = [float(theirs[e].get("spl") or 0.0) for e in shared]
+    return [(mine[e], theirs[e]) for e in shared], ""
+
+
+def matched_splits(runs: Sequence[Run], baseline: str | None = None) -> tuple[list[MatchedSplit], list[str]]:
+    """Every run against the reference run, per split, on the episodes both recorded.
+
+    Args:
+        runs: labelled runs (:func:`procompnav.eval.report.load_runs`).
+        baseline: the reference run's label (default: the first run).
+
+    Returns:
+        (matches, notes): one match per run and split with shared episodes, and one note per
+        pair of run and split that could not be compared, saying why.
+
+    Raises:
+        EvaluationError: ``baseline`` is not one of the runs' labels.
+    """
+    if not runs:
+        return [], []
+    labels = [r.label for r in runs]
+    if baseline is not None and baseline not in labels:
+        raise EvaluationError(f"--baseline {baseline!r} is not a run label; the labels are {labels}")
+    ref = runs[labels.index(baseline)] if baseline is not None else runs[0]
+    ref_splits = set(ref.splits())
+    matches: list[MatchedSplit] = []
+    notes: list[str] = []
+    for run in runs:
+        if run is ref:
+            continue
+        for split in run.splits():
+            if split not in ref_splits:
+                notes.append(f"{run.label!r}: the reference {ref.label!r} has no {split} episodes")
+                continue
+            pairs, why = _shared(run, ref, split)
+            if pairs:
+                matches.append(MatchedSplit(run, ref, split, pairs))
+            else:
+                notes.append(why)
+    return matches, notes
+
+
+def _compare(match: MatchedSplit, ci: Intervals) -> PairedComparison:
+    won = [bool(mine.get("success")) for mine, _ in match.pairs]
+    won_ref = [bool(theirs.get("success")) for _, theirs in match.pairs]
+    spl = [float(mine.get("spl") or 0.0) for mine, _ in match.pairs]
+    spl_ref = [float(theirs.get("spl") or 0.0) for _, theirs in match.pairs]
     b, c = discordant_pairs(won, won_ref)
 
     def diff(x: list[float], y: list[float]) -> Interval:
         return paired_bootstrap_diff(x, y, resamples=ci.resamples, level=ci.level, seed=ci.seed)
 
-    sr_diff = diff([float(x) for x in won], [float(x) for x in won_ref])
-    spl_diff = diff(spl, spl_ref)
-    n = len(shared)
-    return (
-        PairedComparison(
-            label=run.label,
-            reference=ref.label,
-            split=split,
-            sr=sum(won) / n,
-            sr_ref=sum(won_ref) / n,
-            sr_diff=sr_diff,
-            run_only=b,
-            ref_only=c,
-            mcnemar_p=mcnemar_exact(b, c),
-            spl=sum(spl) / n,
-            spl_ref=sum(spl_ref) / n,
-            spl_diff=spl_diff,
-            spl_p=sign_flip_test(
-                [x - y for x, y in zip(spl, spl_ref, strict=True)],
-                resamples=SIGN_FLIP_RESAMPLES,
-                seed=ci.seed,
-            ),
+    n = len(match.pairs)
+    return PairedComparison(
+        label=match.run.label,
+        reference=match.ref.label,
+        split=match.split,
+        sr=sum(won) / n,
+        sr_ref=sum(won_ref) / n,
+        sr_diff=diff([float(x) for x in won], [float(x) for x in won_ref]),
+        run_only=b,
+        ref_only=c,
+        mcnemar_p=mcnemar_exact(b, c),
+        spl=sum(spl) / n,
+        spl_ref=sum(spl_ref) / n,
+        spl_diff=diff(spl, spl_ref),
+        spl_p=sign_flip_test(
+            [x - y for x, y in zip(spl, spl_ref, strict=True)],
+            resamples=SIGN_FLIP_RESAMPLES,
+            seed=ci.seed,
         ),
-        "",
     )
 
 
@@ -154,34 +212,15 @@ def paired_comparisons(
 
     Returns:
         (comparisons, notes): one comparison per run and split with shared episodes, and one
-        note per pair of run and split that could not be compared, saying why.
+        note per pair of run and split that could not be compared, saying why
+        (:func:`matched_splits`).
 
     Raises:
         EvaluationError: ``baseline`` is not one of the runs' labels.
     """
     ci = ci or Intervals()
-    if not runs:
-        return [], []
-    labels = [r.label for r in runs]
-    if baseline is not None and baseline not in labels:
-        raise EvaluationError(f"--baseline {baseline!r} is not a run label; the labels are {labels}")
-    ref = runs[labels.index(baseline)] if baseline is not None else runs[0]
-    ref_splits = set(ref.splits())
-    comparisons: list[PairedComparison] = []
-    notes: list[str] = []
-    for run in runs:
-        if run is ref:
-            continue
-        for split in run.splits():
-            if split not in ref_splits:
-                notes.append(f"{run.label!r}: the reference {ref.label!r} has no {split} episodes")
-                continue
-            cmp, why = _pair(run, ref, split, ci)
-            if cmp is None:
-                notes.append(why)
-            else:
-                comparisons.append(cmp)
-    return comparisons, notes
+    matches, notes = matched_splits(runs, baseline)
+    return [_compare(m, ci) for m in matches], notes
 
 
 def table_paired(comparisons: Sequence[PairedComparison]) -> Table:

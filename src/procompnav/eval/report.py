@@ -10,6 +10,10 @@ Output directory layout::
     table_cost.{csv,tex}            paper App. I layout: per-episode seconds by component
     paired.{md,csv,tex}             each run against the reference on the same episodes: ΔSR and
                                     ΔSPL with paired bootstrap intervals, McNemar and sign-flip p
+                                    (paired.md also holds paired_metrics)
+    paired_metrics.{csv,tex}        the same pairs, one row per metric: SR, SPL, NQ, RL, steps,
+                                    target in pool, false / pool, trigger step (both means and
+                                    the paired difference with intervals), target chosen | in final pool
     table_pool_quality.{csv,tex}    the pool at the comparison trigger (eval/pool_tables.py)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
     sr_vs_rl.png                    SR against RL per method and split
@@ -31,6 +35,7 @@ from procompnav.eval.config import EvalConfig
 from procompnav.eval.html_report import INDEX_FILE, write_html_report
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.paired import paired_comparisons, table_paired
+from procompnav.eval.paired_metrics import paired_metrics, table_paired_metrics
 from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
 from procompnav.eval.pool_tables import has_pool_quality, table_pool_quality
 from procompnav.eval.records import RECORDS_FILE, read_records, record_key
@@ -268,17 +273,39 @@ def write_report(
             files[f"{stem}.{ext}"] = path
     if len(runs) > 1:
         paired = table_paired(comparisons)
+        per_metric = table_paired_metrics(paired_metrics(runs, baseline, ci)[0])
         legend = (
             "Δ = run - reference on the episodes both ran (matched on split and episode id); "
             "b: episodes the run succeeded in and the reference failed, c: the reverse; "
             "McNemar p: exact two-sided McNemar test of SR; sign-flip p: paired permutation "
             "test of SPL. A difference whose interval contains 0 is not established."
         )
-        text = paired.to_markdown() + "\n" + legend + "\n" + "".join(f"\n- not compared: {n}" for n in notes)
+        legend_metrics = (
+            "Each row over the shared episodes where both runs recorded the metric (n); '-': not "
+            "recorded (records without extra.pool_quality: older runs, agents without a pool) "
+            "or no episode qualifies. NQ counts every episode (0 without a question); target in "
+            "pool is at the first comparison trigger (never compared: not in pool); target chosen | in "
+            "final pool is each run's own share over its episodes whose final candidates hold the "
+            "target, not paired. sign-flip p: paired permutation test of Δ."
+        )
+        text = (
+            paired.to_markdown()
+            + "\n"
+            + legend
+            + "\n\n"
+            + per_metric.to_markdown()
+            + "\n"
+            + legend_metrics
+            + "\n"
+            + "".join(f"\n- not compared: {n}" for n in notes)
+        )
         md += [text]
         for ext, body in (("md", text), ("csv", paired.to_csv()), ("tex", paired.to_latex())):
             files[f"paired.{ext}"] = out / f"paired.{ext}"
             files[f"paired.{ext}"].write_text(body, encoding="utf-8")
+        for ext, body in (("csv", per_metric.to_csv()), ("tex", per_metric.to_latex())):
+            files[f"paired_metrics.{ext}"] = out / f"paired_metrics.{ext}"
+            files[f"paired_metrics.{ext}"].write_text(body, encoding="utf-8")
     files["tables.md"] = out / "tables.md"
     files["tables.md"].write_text("\n".join(md), encoding="utf-8")
     files["termination_steps.png"] = plot_termination_histogram(runs, out / "termination_steps.png", step_bin)

@@ -15,6 +15,7 @@ sizes in a trailing ``%`` comment, so the paper's layout is kept.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 import re
@@ -28,6 +29,7 @@ from procompnav.eval.metrics import aggregate, metric_intervals
 
 __all__ = [
     "AGENT_TRAITS",
+    "Cell",
     "Column",
     "Intervals",
     "Run",
@@ -121,10 +123,34 @@ class Column:
     name: str
     key: str  # CSV column name
     # "pct" (fraction printed x100), "dpct" (a signed difference of fractions, x100), "num",
-    # "num2" (2 decimals), "int", "p" (a p-value), "mark" (bool), "text"
+    # "num2" (2 decimals), "dnum"/"dnum2" (a signed difference, 1/2 decimals), "int",
+    # "p" (a p-value), "mark" (bool), "text"; a Cell value overrides it for one cell
     kind: str = "num"
     better: str = ""  # "up", "down" or ""
     n_key: str = ""  # CSV column of the cells' sample size; set: cells are Intervals
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A value printed with its own kind instead of its column's (a table with one metric per row).
+
+    Attributes:
+        value: the raw value (an :class:`~procompnav.core.stats.Interval`, a number or None).
+        kind: a :class:`Column` kind, e.g. ``"pct"`` for a rate in a row of rates.
+    """
+
+    value: Any
+    kind: str
+
+
+def _unwrap(col: Column, value: Any) -> tuple[Column, Any]:
+    if isinstance(value, Cell):
+        return dataclasses.replace(col, kind=value.kind), value.value
+    return col, value
+
+
+_SIGNED = ("dpct", "dnum", "dnum2")  # kinds of a difference: printed with their sign
+_TWO_DECIMALS = ("num2", "dnum2")
 
 
 @dataclass
@@ -139,6 +165,7 @@ class Table:
     # -- cell formatting -------------------------------------------------------------------------
     @staticmethod
     def _fmt(col: Column, value: Any, latex: bool = False) -> str:
+        col, value = _unwrap(col, value)
         if col.kind == "mark":
             if latex:
                 return r"\cmark" if value else r"\xmark"
@@ -151,8 +178,8 @@ class Table:
             iv = value.scaled(100.0) if col.kind in ("pct", "dpct") else value
             if math.isnan(iv.estimate):
                 return "--" if latex else "-"
-            digits = 2 if col.kind == "num2" else 1
-            sign = "+" if col.kind == "dpct" else ""  # a difference shows its sign
+            digits = 2 if col.kind in _TWO_DECIMALS else 1
+            sign = "+" if col.kind in _SIGNED else ""  # a difference shows its sign
             ends = f"[{iv.lo:{sign}.{digits}f}, {iv.hi:{sign}.{digits}f}]"
             if latex:
                 return rf"{iv.estimate:{sign}.{digits}f} {{\scriptsize {ends}}}"
@@ -163,8 +190,9 @@ class Table:
             return str(int(value))
         if col.kind == "p":  # a p-value: three significant digits, tiny ones as < 0.001
             return ("$<$0.001" if latex else "<0.001") if value < 1e-3 else f"{float(value):.3g}"
-        v = 100.0 * float(value) if col.kind == "pct" else float(value)
-        return f"{v:.2f}" if col.kind == "num2" else f"{v:.1f}"
+        v = 100.0 * float(value) if col.kind in ("pct", "dpct") else float(value)
+        sign = "+" if col.kind in _SIGNED else ""
+        return f"{v:{sign}.{2 if col.kind in _TWO_DECIMALS else 1}f}"
 
     def _header(self, col: Column, latex: bool) -> str:
         arrow = {"up": (" ↑", r" $\uparrow$"), "down": (" ↓", r" $\downarrow$")}.get(col.better, ("", ""))
@@ -176,11 +204,11 @@ class Table:
         heads = [self.label_header] + [
             (f"{c.group} " if c.group else "") + self._header(c, latex=False) for c in self.columns
         ]
-        lines = [f"**{self.title}**", "", "| " + " | ".join(heads) + " |"]
+        lines = [f"**{self.title}**", "", "| " + " | ".join(_md_escape(h) for h in heads) + " |"]
         lines.append("|" + "|".join([":---"] + [":---:"] * len(self.columns)) + "|")
         for label, values in self.rows:
             cells = [label] + [self._fmt(c, v) for c, v in zip(self.columns, values, strict=True)]
-            lines.append("| " + " | ".join(cells) + " |")
+            lines.append("| " + " | ".join(_md_escape(c) for c in cells) + " |")
         return "\n".join(lines) + "\n"
 
     def to_csv(self) -> str:
@@ -203,6 +231,7 @@ class Table:
             out: list[Any] = []
             seen = set()
             for c, v in zip(self.columns, values, strict=True):
+                v = v.value if isinstance(v, Cell) else v
                 if c.n_key:
                     iv = v if isinstance(v, Interval) else Interval(math.nan, math.nan, math.nan, 0)
                     if c.n_key not in seen:
@@ -249,12 +278,18 @@ class Table:
             cells = [esc(label)] + [self._fmt(c, v, latex=True) for c, v in pairs]
             sizes: dict[str, int] = {}
             for c, v in pairs:
+                v = v.value if isinstance(v, Cell) else v
                 if c.n_key and isinstance(v, Interval):
                     sizes.setdefault(c.n_key, v.n)
             note = (" % " + ", ".join(f"{k}={n}" for k, n in sizes.items())) if sizes else ""
             lines.append(" & ".join(cells) + r" \\" + note)
         lines += [r"\bottomrule", r"\end{tabular}"]
         return "\n".join(lines) + "\n"
+
+
+def _md_escape(cell: str) -> str:
+    r"""A Markdown table cell: a literal ``|`` (e.g. "chosen | in pool") as ``\|``, not a new cell."""
+    return cell.replace("|", r"\|")
 
 
 def _csv_value(v: Any) -> Any:
