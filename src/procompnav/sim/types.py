@@ -14,9 +14,10 @@ Frames and units (every simulator adapter converts to these):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -27,6 +28,7 @@ __all__ = [
     "AgentPose",
     "CameraIntrinsics",
     "CameraSpec",
+    "DeferredRGBObservation",
     "Episode",
     "Goal",
     "NavigationMeasures",
@@ -109,6 +111,73 @@ class Observation:
     step: int = 0
     collided: bool = False
     instance_ids: np.ndarray | None = None
+
+
+class DeferredRGBObservation(Observation):
+    """An :class:`Observation` whose ``rgb`` is rendered only when something reads it.
+
+    Mapping and the ground-truth detector use only depth and instance ids; the RGB frame is read
+    on the few frames with a detection (candidate views), by recorders and by image models.
+    A callable ``rgb`` is called at most once, on the first read, and must give the frame of the
+    same camera pose as an eager render would have (the simulator renders it again from that
+    pose). Pickling gives a plain :class:`Observation` with the frame rendered;
+    :func:`dataclasses.replace` renders it too.
+
+    Args:
+        rgb: the (H, W, 3) uint8 frame, or a zero-argument callable that renders it.
+        depth, pose, camera_to_world, intrinsics, step, collided, instance_ids: as in
+            :class:`Observation`.
+    """
+
+    def __init__(
+        self,
+        rgb: np.ndarray | Callable[[], np.ndarray],
+        depth: np.ndarray,
+        pose: AgentPose,
+        camera_to_world: np.ndarray,
+        intrinsics: CameraIntrinsics,
+        step: int = 0,
+        collided: bool = False,
+        instance_ids: np.ndarray | None = None,
+    ) -> None:
+        # the dataclass is frozen: fields are set like its own __init__ does
+        values = (depth, pose, camera_to_world, intrinsics, step, collided, instance_ids)
+        names = ("depth", "pose", "camera_to_world", "intrinsics", "step", "collided", "instance_ids")
+        for name, value in zip(names, values, strict=True):
+            object.__setattr__(self, name, value)
+        deferred = callable(rgb)
+        object.__setattr__(self, "_render_rgb", rgb if deferred else None)
+        object.__setattr__(self, "_rgb", None if deferred else rgb)
+
+    @property
+    def rgb(self) -> np.ndarray:
+        """(H, W, 3) uint8, rendered on the first read."""
+        frame: np.ndarray | None = self.__dict__["_rgb"]
+        if frame is None:
+            frame = self.__dict__["_render_rgb"]()
+            object.__setattr__(self, "_rgb", frame)
+            object.__setattr__(self, "_render_rgb", None)  # release the renderer reference
+        return frame
+
+    @property
+    def rgb_rendered(self) -> bool:
+        """Whether ``rgb`` was read (and so rendered) already."""
+        return self.__dict__["_rgb"] is not None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (
+            Observation,
+            (
+                self.rgb,
+                self.depth,
+                self.pose,
+                self.camera_to_world,
+                self.intrinsics,
+                self.step,
+                self.collided,
+                self.instance_ids,
+            ),
+        )
 
 
 @dataclass(frozen=True)

@@ -75,6 +75,19 @@ void main() {
 }
 """
 
+# The same vertex shader without the colour output: depth and ids only (the colour target is
+# most of the fragment writes left once the triangles are set up). Same rasterisation and
+# interpolation, so the same depth and ids bit for bit (tests/sim/test_render_deferred.py).
+_FS_ZID = """
+#version 330
+flat in float v_id;
+in float v_z;
+layout(location = 0) out vec2 f_zid;
+void main() {
+    f_zid = vec2(v_z, v_id);
+}
+"""
+
 _CONTEXT: dict[int, object] = {}  # pid -> moderngl context: one per process, created after fork
 
 
@@ -146,8 +159,15 @@ class ModernGLRenderer:
         self.vao = self.ctx.vertex_array(
             self.prog, [(self.vbo, "3f 3f 1f", "in_pos", "in_col", "in_id")], self.ibo
         )
+        self.prog_zid = self.ctx.program(vertex_shader=_VS, fragment_shader=_FS_ZID)
+        # in_col is unused by that program (optimised out): skip its 12 bytes per vertex
+        self.vao_zid = self.ctx.vertex_array(
+            self.prog_zid, [(self.vbo, "3f 12x 1f", "in_pos", "in_id")], self.ibo
+        )
         self._fbos: dict[tuple[int, int], Any] = {}
+        self._fbos_zid: dict[tuple[int, int], Any] = {}
         self._moderngl = moderngl
+        self.released = False
 
     def _fbo(self, w: int, h: int):
         fbo = self._fbos.get((w, h))
@@ -163,21 +183,59 @@ class ModernGLRenderer:
             self._fbos[(w, h)] = fbo
         return fbo
 
+    def _fbo_zid(self, w: int, h: int):
+        fbo = self._fbos_zid.get((w, h))
+        if fbo is None:
+            ctx = self.ctx
+            fbo = ctx.framebuffer(
+                color_attachments=[ctx.renderbuffer((w, h), 2, dtype="f4")],
+                depth_attachment=ctx.depth_renderbuffer((w, h)),
+            )
+            self._fbos_zid[(w, h)] = fbo
+        return fbo
+
+    def _draw(self, fbo: Any, prog: Any, vao: Any, camera_to_world: np.ndarray, K: CameraIntrinsics) -> None:
+        if self.released:
+            raise SimulatorError(
+                "this house's renderer was released (scene cache eviction or close()): an "
+                "observation's RGB frame must be read before its simulator moves on to other houses"
+            )
+        fbo.use()
+        self.ctx.enable(self._moderngl.DEPTH_TEST)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        w2c = np.linalg.inv(np.asarray(camera_to_world, dtype=np.float64))
+        prog["w2c"].write(w2c.T.astype("f4").tobytes())  # GLSL matrices are column-major
+        prog["K"].value = (K.fx, K.fy, K.cx, K.cy)
+        prog["size"].value = (float(K.width), float(K.height))
+        prog["nf"].value = (_NEAR, _FAR)
+        vao.render(self._moderngl.TRIANGLES)
+
+    def _depth_ids(self, zid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        depth = np.empty(zid.shape[:2], dtype=np.float32)
+        depth[...] = zid[..., 0]
+        depth[depth > np.float32(self.depth_max)] = 0.0  # beyond the sensor range: no return
+        # ids are integers below 2^24, stored exactly in float32: the cast is exact
+        ids = zid[..., 1].astype(np.int32)
+        return depth, ids
+
+    def render_depth_ids(
+        self, camera_to_world: np.ndarray, K: CameraIntrinsics
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Depth and ids of one frame without its RGB (the same arrays as :meth:`render`'s)."""
+        w, h = K.width, K.height
+        fbo = self._fbo_zid(w, h)
+        self._draw(fbo, self.prog_zid, self.vao_zid, camera_to_world, K)
+        zid = np.empty((h, w, 2), dtype=np.float32)
+        fbo.read_into(zid, components=2, attachment=0, dtype="f4")
+        return self._depth_ids(zid)
+
     def render(
         self, camera_to_world: np.ndarray, K: CameraIntrinsics
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Render one frame; see the module docstring for the outputs."""
         w, h = K.width, K.height
         fbo = self._fbo(w, h)
-        fbo.use()
-        self.ctx.enable(self._moderngl.DEPTH_TEST)
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        w2c = np.linalg.inv(np.asarray(camera_to_world, dtype=np.float64))
-        self.prog["w2c"].write(w2c.T.astype("f4").tobytes())  # GLSL matrices are column-major
-        self.prog["K"].value = (K.fx, K.fy, K.cx, K.cy)
-        self.prog["size"].value = (float(w), float(h))
-        self.prog["nf"].value = (_NEAR, _FAR)
-        self.vao.render(self._moderngl.TRIANGLES)
+        self._draw(fbo, self.prog, self.vao, camera_to_world, K)
         # RGBA reads are ~20x faster than RGB on llvmpipe (no repacking); read into fresh buffers
         rgba = bytearray(w * h * 4)
         fbo.read_into(rgba, components=4, attachment=0)
@@ -187,20 +245,20 @@ class ModernGLRenderer:
             rgb[..., c] = src[..., c]
         zid = np.empty((h, w, 2), dtype=np.float32)
         fbo.read_into(zid, components=2, attachment=1, dtype="f4")
-        depth = np.empty((h, w), dtype=np.float32)
-        depth[...] = zid[..., 0]
-        depth[depth > np.float32(self.depth_max)] = 0.0  # beyond the sensor range: no return
-        # ids are integers below 2^24, stored exactly in float32: the cast is exact
-        ids = zid[..., 1].astype(np.int32)
+        depth, ids = self._depth_ids(zid)
         return rgb, depth, ids
 
     def release(self) -> None:
         """Free the GL objects (the per-process context stays)."""
-        for fbo in self._fbos.values():
+        if self.released:
+            return
+        for fbo in (*self._fbos.values(), *self._fbos_zid.values()):
             fbo.release()
         self._fbos.clear()
-        for obj in (self.vao, self.vbo, self.ibo, self.prog):
+        self._fbos_zid.clear()
+        for obj in (self.vao, self.vao_zid, self.vbo, self.ibo, self.prog, self.prog_zid):
             obj.release()
+        self.released = True
 
 
 class RaycastRenderer:

@@ -17,11 +17,19 @@ from procompnav.sim.prochouse.config import ProcHouseConfig
 from procompnav.sim.prochouse.generator import generate_house, seed_of_scene
 from procompnav.sim.prochouse.house import House
 from procompnav.sim.prochouse.navgrid import NavGrid, point_rect_distance
-from procompnav.sim.prochouse.render import camera_to_world, check_renderer, make_renderer
+from procompnav.sim.prochouse.render import ModernGLRenderer, camera_to_world, check_renderer, make_renderer
 from procompnav.sim.prochouse.scene_io import load_scene
 from procompnav.sim.prochouse.topdown import TopDownMap, topdown_map
 from procompnav.sim.scenegraph import SceneGraph
-from procompnav.sim.types import Action, AgentPose, CameraIntrinsics, Episode, NavigationMeasures, Observation
+from procompnav.sim.types import (
+    Action,
+    AgentPose,
+    CameraIntrinsics,
+    DeferredRGBObservation,
+    Episode,
+    NavigationMeasures,
+    Observation,
+)
 
 __all__ = ["ProcHouseSimulator", "build_prochouse_simulator", "scene_basename"]
 
@@ -290,13 +298,26 @@ class ProcHouseSimulator:
         return self._require_scene().renderer.render(c2w, K or self.intrinsics)
 
     def observe(self) -> Observation:
-        """The observation at the current pose (no action)."""
+        """The observation at the current pose (no action).
+
+        With the moderngl renderer the RGB frame is deferred (:class:`DeferredRGBObservation`):
+        depth and ids are rasterised now, the RGB frame of the same pose on its first read (most
+        frames are never looked at in colour), the same pixels as one render of all three.
+        """
         body = self.embodiment
         c2w = camera_to_world(
             (self._pos[0], self._pos[1], body.camera_height), self._yaw, math.radians(body.camera_pitch_deg)
         )
-        rgb, depth, ids = self.render(c2w)
-        return Observation(rgb, depth, self.pose, c2w, self.intrinsics, self._steps, self._collided, ids)
+        renderer, K = self._require_scene().renderer, self.intrinsics
+        if isinstance(renderer, ModernGLRenderer):
+            depth, ids = renderer.render_depth_ids(c2w, K)
+
+            def rgb() -> np.ndarray:
+                return renderer.render(c2w, K)[0]
+
+            return DeferredRGBObservation(rgb, depth, self.pose, c2w, K, self._steps, self._collided, ids)
+        frame, depth, ids = renderer.render(c2w, K)
+        return Observation(frame, depth, self.pose, c2w, K, self._steps, self._collided, ids)
 
     def render_target_image(self, episode: Episode, width: int = 512, height: int = 512) -> np.ndarray:
         """The target image from ``episode.camera_spec`` (house of the episode), (H, W, 3) uint8.
