@@ -9,6 +9,7 @@ needs an explored cell. Diagonal moves need both side neighbours free, so paths 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -25,7 +26,9 @@ from procompnav.sim.types import Action, AgentPose
 __all__ = ["GridPlan", "action_towards", "approach_goal", "plan_from", "wrap_angle"]
 
 _SQUARE = ndimage.generate_binary_structure(2, 2)
-_NEIGHBOURS = ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2.0)), (1, -1, math.sqrt(2.0)))
+# (row step, column step, length in blocks) of the edges from a block to its later neighbours,
+# in increasing node id (row-major): right, lower left, below, lower right (see _graph)
+_NEIGHBOURS = ((0, 1, 1.0), (1, -1, math.sqrt(2.0)), (1, 0, 1.0), (1, 1, math.sqrt(2.0)))
 
 
 def wrap_angle(a: float) -> float:
@@ -44,26 +47,83 @@ def _shift(a: np.ndarray, dr: int, dc: int) -> tuple[slice, slice, slice, slice]
     return rs, cs, rd, cd
 
 
+def _blocks(a: np.ndarray, k: int, op: np.ufunc) -> np.ndarray:
+    """``op`` (``np.logical_and`` / ``np.logical_or``) over each k x k block of the bool grid ``a``.
+
+    Equal to ``a.reshape(h, k, w, k).all/any(axis=(1, 3))``; reducing over two strided axes is
+    about 30 times slower in numpy than these k + k - 2 elementwise passes over strided views.
+    """
+    rows = a[0::k].copy()
+    for i in range(1, k):
+        op(rows, a[i::k], out=rows)
+    out = rows[:, 0::k].copy()
+    for j in range(1, k):
+        op(out, rows[:, j::k], out=out)
+    return out
+
+
 def _graph(
     trav: np.ndarray, step: float, node_cost: np.ndarray | None = None
 ) -> tuple[csr_matrix, np.ndarray]:
+    """The 8-connected graph of the traversable blocks as a canonical CSR matrix, and node ids.
+
+    Each edge is stored once, from its first block in row-major order (``directed=False``
+    makes it two-way). Node ids follow row-major order, and a block's neighbours after it are,
+    in increasing id: right, lower left, below, lower right. Stacking the four edge masks in
+    that order and flattening lists the edges sorted by (source, target), i.e. the canonical
+    CSR layout that building from COO triplets produced (same indptr, indices and data), without
+    the triplets' sort.
+    """
+    h, w = trav.shape
     idx = np.full(trav.shape, -1, dtype=np.int64)
-    n = int(trav.sum())
-    idx[trav] = np.arange(n)
-    src, dst, wts = [], [], []
-    for dr, dc, w in _NEIGHBOURS:
-        rs, cs, rd, cd = _shift(trav, dr, dc)
-        ok = trav[rs, cs] & trav[rd, cd]
+    pos = np.flatnonzero(trav)  # node id -> flat block index
+    n = pos.size
+    idx.ravel()[pos] = np.arange(n)
+    row, col = np.divmod(pos, w)
+    flat_trav = trav.ravel()
+    cost = None if node_cost is None else np.asarray(node_cost, dtype=np.float64).ravel()
+    ok = np.zeros((n, 4), dtype=bool)
+    dst = np.zeros((n, 4), dtype=np.int64)
+    wts = np.zeros((n, 4))
+    for slot, (dr, dc, wgt) in enumerate(_NEIGHBOURS):
+        inside = (row + dr < h) & (col + dc >= 0) & (col + dc < w)
+        nb = np.where(inside, pos + dr * w + dc, 0)
+        sel = inside & flat_trav[nb]
         if dr and dc:  # no corner cutting: both orthogonal neighbours must be free too
-            ok &= trav[rd, cs] & trav[rs, cd]
-        src.append(idx[rs, cs][ok])
-        dst.append(idx[rd, cd][ok])
-        if node_cost is None:
-            wts.append(np.full(int(ok.sum()), w * step))
+            sel &= flat_trav[np.where(inside, pos + dr * w, 0)] & flat_trav[np.where(inside, pos + dc, 0)]
+        ok[:, slot] = sel
+        dst[:, slot] = idx.ravel()[nb]
+        if cost is None:
+            wts[:, slot] = wgt * step
         else:  # mean of the two blocks' cost multipliers
-            wts.append(w * step * 0.5 * (node_cost[rs, cs][ok] + node_cost[rd, cd][ok]))
-    s, d, ww = np.concatenate(src), np.concatenate(dst), np.concatenate(wts)
-    return csr_matrix((ww, (s, d)), shape=(n, n)), idx
+            wts[:, slot] = wgt * step * 0.5 * (cost[pos] + cost[nb])
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(ok.sum(axis=1), out=indptr[1:])
+    indices = dst[ok]
+    data = wts[ok]
+    return csr_matrix((data, indices, indptr), shape=(n, n)), idx
+
+
+def _dilate_square(a: np.ndarray, iterations: int) -> np.ndarray:
+    """``ndimage.binary_dilation(a, 3 x 3 square, iterations)`` by shifted ORs (outside = empty)."""
+    out = a.copy()
+    for _ in range(iterations):
+        rows = out.copy()
+        rows[1:] |= out[:-1]
+        rows[:-1] |= out[1:]
+        out = rows.copy()
+        out[:, 1:] |= rows[:, :-1]
+        out[:, :-1] |= rows[:, 1:]
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _offset_lengths(radius: int) -> np.ndarray:
+    """(2r+1, 2r+1) ``hypot(dy, dx)`` of the block offsets within ``radius`` (read-only)."""
+    yy, xx = np.mgrid[-radius : radius + 1, -radius : radius + 1]
+    out = np.hypot(yy, xx)
+    out.flags.writeable = False
+    return out
 
 
 @dataclass
@@ -111,13 +171,16 @@ class GridPlan:
         if r0 >= r1 or c0 >= c1:
             return None
         win = self.dist[r0:r1, c0:c1]
-        if not np.isfinite(win).any():
+        finite = np.isfinite(win)
+        if not finite.any():
             return None
-        yy, xx = np.mgrid[r0:r1, c0:c1]
         # Prefer the geometrically closest reachable block, then the shorter path.
-        score = np.where(np.isfinite(win), np.hypot(yy - r, xx - c) * 1e3 + win, np.inf)
+        offsets = _offset_lengths(radius_blocks)[
+            r0 - r + radius_blocks : r1 - r + radius_blocks, c0 - c + radius_blocks : c1 - c + radius_blocks
+        ]
+        score = np.where(finite, offsets * 1e3 + win, np.inf)
         j = int(np.argmin(score))
-        return (int(yy.ravel()[j]), int(xx.ravel()[j]))
+        return (r0 + j // (c1 - c0), c0 + j % (c1 - c0))
 
     def distances(self, xy: np.ndarray, snap: float = 0.25) -> np.ndarray:
         """Path lengths (metres) to world points (K, 2), ``inf`` where unreachable.
@@ -196,11 +259,11 @@ def plan_from(
     r1, c1 = min(r0 + h * k, gmap.size), min(c0 + w * k, gmap.size)
     nav = np.zeros((h * k, w * k), dtype=bool)
     nav[: r1 - r0, : c1 - c0] = ~gmap.inflated[r0:r1, c0:c1]
-    trav: np.ndarray = np.asarray(nav.reshape(h, k, w, k).all(axis=(1, 3)))
+    trav = _blocks(nav, k, np.logical_and)
     if not unknown_traversable:
         exp = np.zeros_like(nav)
         exp[: r1 - r0, : c1 - c0] = gmap.explored[r0:r1, c0:c1]
-        trav &= exp.reshape(h, k, w, k).any(axis=(1, 3))
+        trav &= _blocks(exp, k, np.logical_or)
     plan = GridPlan(gmap, r0, c0, k, trav, np.full((h, w), np.inf), np.full((h, w), -1, dtype=np.int64), None)
     sb = plan.block_of(np.asarray(start_xy, dtype=np.float64))
     start: tuple[int, int] | None = None
@@ -220,12 +283,12 @@ def plan_from(
     node_cost = None
     n_clear = int(round(clearance / (k * gmap.resolution)))
     if n_clear > 0 and clearance_penalty > 0:
-        near = ndimage.binary_dilation(~trav, structure=_SQUARE, iterations=n_clear)
+        near = _dilate_square(~trav, n_clear)
         node_cost = 1.0 + clearance_penalty * near
     if unseen_penalty > 0:
         seen = np.zeros_like(nav)
         seen[: r1 - r0, : c1 - c0] = gmap.seen[r0:r1, c0:c1]
-        unseen = ~seen.reshape(h, k, w, k).any(axis=(1, 3))
+        unseen = ~_blocks(seen, k, np.logical_or)
         node_cost = (1.0 if node_cost is None else node_cost) + unseen_penalty * unseen
     graph, idx = _graph(trav, k * gmap.resolution, node_cost)
     dist, pred = dijkstra(graph, directed=False, indices=int(idx[start]), return_predecessors=True)
