@@ -75,7 +75,10 @@ class SeenInstances:
         ids = np.asarray(ids)
         need = max(1.0, self.min_fraction * ids.size)
         todo = [int(i) for i in self.ids if int(i) not in self.first_step]
-        hit = np.isin(ids, todo)
+        # one comparison per instance still to see (a few): several times faster than np.isin
+        hit = ids == todo[0]
+        for i in todo[1:]:
+            hit |= ids == i
         if not hit.any():
             return
         vals, counts = np.unique(ids[hit], return_counts=True)
