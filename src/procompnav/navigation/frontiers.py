@@ -58,7 +58,8 @@ def extract_frontiers(
         The frontiers, waypoints in crop (row, col) cells.
     """
     unexplored = ~explored
-    pockets, n = ndimage.label(unexplored, structure=_CROSS)
+    # intp labels: bincount and the gathers below take them without a converting copy
+    pockets, n = ndimage.label(unexplored, structure=_CROSS, output=np.intp)
     if n:
         sizes = np.bincount(pockets.ravel(), minlength=n + 1)
         small = sizes < min_area_cells
@@ -76,7 +77,7 @@ def extract_frontiers(
     near_unknown[:, 1:] |= open_unknown[:, :-1]
     near_unknown[:, :-1] |= open_unknown[:, 1:]
     cells = near_unknown & ~unexplored & navigable
-    labels, k = ndimage.label(cells, structure=_SQUARE)
+    labels, k = ndimage.label(cells, structure=_SQUARE, output=np.intp)
     if k == 0:
         empty = np.zeros((0, 2), dtype=np.int64)
         return Frontiers(empty, np.zeros(0, dtype=np.int64), labels.astype(np.int32), unexplored)

@@ -33,6 +33,21 @@ __all__ = ["GridMap", "disk"]
 _FEW_NEW_CELLS = 64
 
 
+def _unwrap(p: np.ndarray) -> np.ndarray:
+    """``np.unwrap(p)`` of a 1-D array, without its arithmetic when no step reaches pi.
+
+    Then np.unwrap adds a cumulative correction of zeros to ``p[1:]``; adding 0.0 here gives
+    the same array (signed zeros included). Otherwise (or with NaNs) np.unwrap itself.
+    """
+    if p.size > 1:
+        dd = np.diff(p)
+        if float(np.abs(dd).max()) < math.pi:
+            up = p.copy()
+            up[1:] = p[1:] + 0.0
+            return up
+    return np.unwrap(p)
+
+
 def disk(radius_cells: float) -> np.ndarray:
     """Boolean disk footprint with the given radius in cells, shape (2k+1, 2k+1)."""
     k = int(math.floor(radius_cells))
@@ -80,9 +95,29 @@ class GridMap:
         self.bbox: tuple[int, int, int, int] | None = None
         self.version = 0  # bumped whenever obstacles are added
         empty = np.zeros(0, dtype=np.int64)
-        # Cells revealed by the last frame and their ray angles (radians; see update()).
-        self.last_visible: tuple[np.ndarray, np.ndarray, np.ndarray] = (empty, empty, np.zeros(0))
+        # Cells revealed by the last frame, each one's ray azimuth (radians) and the optical
+        # axis' azimuth; last_visible turns them into angles from the axis when it is read
+        # (only the value map reads them).
+        self._visible: tuple[np.ndarray, np.ndarray, np.ndarray, float | None] = (
+            empty,
+            empty,
+            np.zeros(0),
+            None,
+        )
+        self._visible_rel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.last_half_fov = 0.0
+
+    @property
+    def last_visible(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows, columns and ray angle from the optical axis (radians) of the cells the last frame revealed."""
+        if self._visible_rel is None:
+            rows, cols, ray_az, axis = self._visible
+            if axis is None:  # only _reveal ran: the rays' azimuths themselves
+                rel = ray_az
+            else:
+                rel = (ray_az - axis + math.pi) % (2.0 * math.pi) - math.pi
+            self._visible_rel = (rows, cols, rel)
+        return self._visible_rel
 
     # ------------------------------------------------------------------ coordinates
     def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
@@ -258,9 +293,10 @@ class GridMap:
         wy = rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * dc + t[1]
         wz = rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * dc + t[2]
         is_obs = valid & ~far & (wz >= cfg.obstacle_min_height) & (wz <= cfg.obstacle_max_height)
-        cells_r = np.floor((wy - self.origin[1]) / self.resolution).astype(np.int64)
-        cells_c = np.floor((wx - self.origin[0]) / self.resolution).astype(np.int64)
-        self.add_obstacles(cells_r[is_obs], cells_c[is_obs])
+        # cells of the obstacle points only (the same values as the whole grid's, selected)
+        cells_r = np.floor((wy[is_obs] - self.origin[1]) / self.resolution).astype(np.int64)
+        cells_c = np.floor((wx[is_obs] - self.origin[0]) / self.resolution).astype(np.int64)
+        self.add_obstacles(cells_r, cells_c)
 
         # Per-column free range (horizontal distance from the camera).
         hdist = np.hypot(wx - t[0], wy - t[1])
@@ -273,16 +309,14 @@ class GridMap:
         # Horizontal azimuth of each column's central ray (the ray at image row cy).
         dir_x = rot[0, 0] * rx + rot[0, 2]
         dir_y = rot[1, 0] * rx + rot[1, 2]
-        az = np.unwrap(np.arctan2(dir_y, dir_x))
+        az = _unwrap(np.arctan2(dir_y, dir_x))
         # Nearest return per column: closer cells are below the view (the camera's blind zone).
         near = np.where(valid, hdist, np.inf).min(axis=0)
         near = np.where(np.isfinite(near), near, col_range)
         self._reveal(t[0], t[1], az, col_range, near)
         # For the value map: each visible cell's ray angle from the optical axis, half the FOV.
-        axis = math.atan2(rot[1, 2], rot[0, 2])
-        rows, cols, ray_az = self.last_visible
-        rel = (ray_az - axis + math.pi) % (2.0 * math.pi) - math.pi
-        self.last_visible = (rows, cols, rel)
+        rows, cols, ray_az, _ = self._visible
+        self._visible = (rows, cols, ray_az, math.atan2(rot[1, 2], rot[0, 2]))
         self.last_half_fov = abs(float(az[-1] - az[0])) / 2.0
 
     def _reveal(
@@ -312,6 +346,8 @@ class GridMap:
             ray_near = np.maximum(near_sorted[j - 1], near_sorted[j])
         step = res / 2.0
         s = np.arange(0.0, cfg.max_depth + step, step)
+        # Samples beyond every ray's range are never visible (the test below): leave them out.
+        s = s[: int(np.searchsorted(s, float(ray_rng.max()) + 0.5 * res, side="right"))]
         rows = np.floor((y + np.sin(ray_az)[:, None] * s[None, :] - self.origin[1]) / res).astype(np.int64)
         cols = np.floor((x + np.cos(ray_az)[:, None] * s[None, :] - self.origin[0]) / res).astype(np.int64)
         inside = (rows >= 0) & (rows < self.size) & (cols >= 0) & (cols < self.size)
@@ -326,5 +362,8 @@ class GridMap:
         self.explored.ravel()[flat[vis]] = True
         seen = vis & (s[None, :] >= ray_near[:, None] - 0.5 * res)
         self.seen.ravel()[flat[seen]] = True
-        self._grow_bbox(rows[vis], cols[vis])
-        self.last_visible = (rows[vis], cols[vis], np.broadcast_to(ray_az[:, None], vis.shape)[vis])
+        vis_rows, vis_cols = rows[vis], cols[vis]
+        self._grow_bbox(vis_rows, vis_cols)
+        # the rays' azimuths per visible cell: ray i's samples are consecutive in ``vis``
+        self._visible = (vis_rows, vis_cols, np.repeat(ray_az, vis.sum(axis=1)), None)
+        self._visible_rel = None
