@@ -109,3 +109,17 @@ def test_deferred_observation_with_an_array():
     assert lazy.rgb is rgb and lazy.rgb is rgb and calls == [1]
     with pytest.raises(dataclasses.FrozenInstanceError):
         lazy.depth = None  # type: ignore[misc]
+
+
+def test_camera_to_world_equals_the_np_cross_construction():
+    rng = np.random.default_rng(0)
+    for i in range(2000):
+        pos = rng.uniform(-20.0, 20.0, 3)
+        yaw = (i * math.radians(30.0)) % (2 * math.pi) if i % 2 else rng.uniform(-7.0, 7.0)
+        pitch = rng.uniform(-1.5, 1.5) if i % 3 else 0.0
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        f = np.array([math.cos(yaw) * cp, math.sin(yaw) * cp, sp])
+        r = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
+        want = np.eye(4)
+        want[:3, 0], want[:3, 1], want[:3, 2], want[:3, 3] = r, np.cross(f, r), f, pos
+        assert camera_to_world(pos, yaw, pitch).tobytes() == want.tobytes()

@@ -102,9 +102,11 @@ def camera_to_world(
         pitch: radians, positive looks up.
     """
     cp, sp = math.cos(pitch), math.sin(pitch)
-    f = np.array([math.cos(yaw) * cp, math.sin(yaw) * cp, sp])
-    r = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
-    d = np.cross(f, r)
+    f = (math.cos(yaw) * cp, math.sin(yaw) * cp, sp)
+    r = (math.sin(yaw), -math.cos(yaw), 0.0)
+    # d = f x r, term by term as np.cross computes it (a product each, then the difference), in
+    # Python floats: np.cross's axis handling costs ~0.1 ms per call, once per rendered frame
+    d = (f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0])
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = r, d, f, np.asarray(position, dtype=np.float64)
     return m
