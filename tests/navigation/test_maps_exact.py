@@ -86,3 +86,23 @@ def test_unwrap_is_numpys():
         got, want = maps._unwrap(p), np.unwrap(p)
         np.testing.assert_array_equal(got, want)
         assert np.array_equal(np.signbit(got), np.signbit(want))
+
+
+@pytest.mark.parametrize("radius", [0.0, 1.0, 2.5, 4.1, 6.0])
+def test_dilate_rows_equals_binary_dilation(radius):
+    from scipy import ndimage
+
+    fp = maps.disk(radius)
+    rows = maps._row_half_widths(fp)
+    assert rows is not None
+    rng = np.random.default_rng(int(radius * 10))
+    for h, w in ((1, 1), (2, 9), (7, 3), (40, 55)):
+        for p in (0.0, 0.02, 0.3):
+            seed = rng.random((h, w)) < p
+            want = ndimage.binary_dilation(seed, structure=fp)
+            np.testing.assert_array_equal(maps.dilate_rows(seed, rows), want)
+
+
+def test_row_half_widths_refuses_a_footprint_with_gaps():
+    assert maps._row_half_widths(np.array([[1, 0, 1]], dtype=bool)) is None
+    assert maps._row_half_widths(np.array([[0, 1, 1]], dtype=bool)) is None

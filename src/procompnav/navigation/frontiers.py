@@ -81,7 +81,8 @@ def extract_frontiers(
     if k == 0:
         empty = np.zeros((0, 2), dtype=np.int64)
         return Frontiers(empty, np.zeros(0, dtype=np.int64), labels.astype(np.int32), unexplored)
-    rr, cc = np.nonzero(cells)  # the labelled cells, in the same row-major order
+    # the labelled cells, in the same row-major order (2-D np.nonzero is ~7x slower than this)
+    rr, cc = np.divmod(np.flatnonzero(cells), cells.shape[1])
     lab = labels[rr, cc]
     counts = np.bincount(lab, minlength=k + 1)
     mean_r = np.bincount(lab, weights=rr, minlength=k + 1) / np.maximum(counts, 1)

@@ -140,10 +140,12 @@ def openness(
         k = int(math.ceil(max_range / resolution))
         ra, rb = max(r0 - k, 0), min(r0 + k + 1, occupied.shape[0])
         ca, cb = max(c0 - k, 0), min(c0 + k + 1, occupied.shape[1])
-        rr, cc = np.nonzero(occupied[ra:rb, ca:cb])
+        window = occupied[ra:rb, ca:cb]
+        # = np.nonzero(window), which is several times slower for 2-D arrays
+        rr, cc = np.divmod(np.flatnonzero(window), max(window.shape[1], 1))
         rr, cc = rr + ra, cc + ca
     else:
-        rr, cc = np.nonzero(occupied)
+        rr, cc = np.divmod(np.flatnonzero(occupied), max(occupied.shape[1], 1))
     dy = (rr - r0).astype(np.float64)
     dx = (cc - c0).astype(np.float64)
     keep = (dx != 0) | (dy != 0)

@@ -48,6 +48,50 @@ def _unwrap(p: np.ndarray) -> np.ndarray:
     return np.unwrap(p)
 
 
+def dilate_rows(seed: np.ndarray, half_widths: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """Binary dilation of ``seed`` by a footprint given as one centred run of cells per row.
+
+    ``half_widths`` holds ``(dy, hw)``: row ``dy`` of the footprint (relative to its centre)
+    covers columns ``-hw .. hw``, as every row of a :func:`disk` does. The result equals
+    ``ndimage.binary_dilation(seed, structure=footprint)`` (outside the array counts as empty):
+    the union over the rows of the seed dilated horizontally by ``hw`` and shifted by ``dy``,
+    a few shifted ORs per row instead of a pass over the footprint per cell.
+    """
+    h, _ = seed.shape
+    out = np.zeros_like(seed)
+    across: dict[int, np.ndarray] = {}
+    for dy, hw in half_widths:
+        if abs(dy) >= h:
+            continue
+        row = across.get(hw)
+        if row is None:
+            row = seed.copy()
+            for dx in range(1, hw + 1):
+                row[:, dx:] |= seed[:, :-dx]
+                row[:, :-dx] |= seed[:, dx:]
+            across[hw] = row
+        if dy >= 0:
+            out[dy:] |= row[: h - dy]
+        else:
+            out[:dy] |= row[-dy:]
+    return out
+
+
+def _row_half_widths(footprint: np.ndarray) -> tuple[tuple[int, int], ...] | None:
+    """``(dy, hw)`` per non-empty row of a centred footprint whose rows are centred runs, else None."""
+    k = footprint.shape[0] // 2
+    out = []
+    for i, line in enumerate(footprint):
+        cols = np.flatnonzero(line) - footprint.shape[1] // 2
+        if cols.size == 0:
+            continue
+        hw = int(cols.max())
+        if cols.size != 2 * hw + 1 or int(cols.min()) != -hw:
+            return None
+        out.append((i - k, hw))
+    return tuple(out)
+
+
 def disk(radius_cells: float) -> np.ndarray:
     """Boolean disk footprint with the given radius in cells, shape (2k+1, 2k+1)."""
     k = int(math.floor(radius_cells))
@@ -87,6 +131,7 @@ class GridMap:
         self._inflate_radius = (agent_radius + config.clearance_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
+        self._inflate_rows = _row_half_widths(self._inflate_fp)  # a disk: always runs per row
         fr, fc = np.nonzero(self._inflate_fp)
         self._inflate_offsets = (fr - self._pad, fc - self._pad)  # footprint cells around its centre
         self._disk_offsets: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> disk offsets
@@ -202,9 +247,15 @@ class GridMap:
         # Dilating only the new cells inside their padded box is exact: dilation is a union.
         seed = np.zeros((r1 - r0, c1 - c0), dtype=bool)
         seed[rows - r0, cols - c0] = True
-        grown = ndimage.binary_dilation(seed, structure=self._inflate_fp)
+        grown = self._inflate(seed)
         self.inflated[r0:r1, c0:c1] |= grown
         self.version += 1
+
+    def _inflate(self, seed: np.ndarray) -> np.ndarray:
+        """``seed`` dilated by the inflation footprint (same cells as ndimage.binary_dilation)."""
+        if self._inflate_rows is None:
+            return np.asarray(ndimage.binary_dilation(seed, structure=self._inflate_fp))
+        return dilate_rows(seed, self._inflate_rows)
 
     def remove_obstacles(self, rows: np.ndarray, cols: np.ndarray) -> None:
         """Clear obstacle cells and recompute the inflation around them (local)."""
@@ -219,7 +270,7 @@ class GridMap:
         # Recomputing the padded box needs the obstacles up to one more radius around it.
         a0, a1 = max(r0 - p, 0), min(r1 + p, self.size)
         b0, b1 = max(c0 - p, 0), min(c1 + p, self.size)
-        grown = ndimage.binary_dilation(self.obstacle[a0:a1, b0:b1], structure=self._inflate_fp)
+        grown = self._inflate(self.obstacle[a0:a1, b0:b1])
         self.inflated[r0:r1, c0:c1] = grown[r0 - a0 : r1 - a0, c0 - b0 : c1 - b0]
         self.version += 1
 
@@ -233,7 +284,7 @@ class GridMap:
         out = np.full(xy.shape[0], max_range)
         if r0 >= r1 or c0 >= c1:
             return out
-        rr, cc = np.nonzero(self.obstacle[r0:r1, c0:c1])
+        rr, cc = np.divmod(np.flatnonzero(self.obstacle[r0:r1, c0:c1]), c1 - c0)  # = np.nonzero, faster
         if rr.size == 0:
             return out
         centres = self.cell_to_world(np.stack([rr + r0, cc + c0], axis=1))

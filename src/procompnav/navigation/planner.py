@@ -82,6 +82,7 @@ def _graph(
     row, col = np.divmod(pos, w)
     flat_trav = trav.ravel()
     cost = None if node_cost is None else np.asarray(node_cost, dtype=np.float64).ravel()
+    cost_pos = None if cost is None else cost[pos]
     ok = np.zeros((n, 4), dtype=bool)
     dst = np.zeros((n, 4), dtype=np.int64)
     wts = np.zeros((n, 4))
@@ -93,12 +94,16 @@ def _graph(
             sel &= flat_trav[np.where(inside, pos + dr * w, 0)] & flat_trav[np.where(inside, pos + dc, 0)]
         ok[:, slot] = sel
         dst[:, slot] = idx.ravel()[nb]
-        if cost is None:
+        if cost is None or cost_pos is None:
             wts[:, slot] = wgt * step
         else:  # mean of the two blocks' cost multipliers
-            wts[:, slot] = wgt * step * 0.5 * (cost[pos] + cost[nb])
+            wts[:, slot] = wgt * step * 0.5 * (cost_pos + cost[nb])
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(ok.sum(axis=1), out=indptr[1:])
+    # edges per node: four int additions (a bool sum along the short axis is ~10x slower)
+    counts = ok[:, 0].astype(np.int64)
+    for slot in range(1, 4):
+        counts += ok[:, slot]
+    np.cumsum(counts, out=indptr[1:])
     indices = dst[ok]
     data = wts[ok]
     return csr_matrix((data, indices, indptr), shape=(n, n)), idx
@@ -311,7 +316,7 @@ def approach_goal(plan: GridPlan, points: np.ndarray, cfg: ExplorationConfig) ->
     reach = np.isfinite(plan.dist)
     if not reach.any():
         return None
-    rr, cc = np.nonzero(reach)
+    rr, cc = np.divmod(np.flatnonzero(reach), reach.shape[1])  # = np.nonzero, faster
     centres = plan.block_centre(np.stack([rr, cc], axis=1))
     if cfg.approach_mode == "reference":
         return centres[int(np.argmin(np.hypot(*(centres - points.mean(axis=0)).T)))]
