@@ -106,3 +106,32 @@ def test_dilate_rows_equals_binary_dilation(radius):
 def test_row_half_widths_refuses_a_footprint_with_gaps():
     assert maps._row_half_widths(np.array([[1, 0, 1]], dtype=bool)) is None
     assert maps._row_half_widths(np.array([[0, 1, 1]], dtype=bool)) is None
+
+
+def test_cell_conversions_equal_the_stacked_forms():
+    m = GridMap(ExplorationConfig(), (3.3, -1.7), BODY.agent_radius)
+    rng = np.random.default_rng(0)
+    for shape in ((2,), (1, 2), (5, 2), (3, 4, 2), (0, 2)):
+        xy = rng.uniform(-30.0, 30.0, shape)
+        col = np.floor((xy[..., 0] - m.origin[0]) / m.resolution).astype(np.int64)
+        row = np.floor((xy[..., 1] - m.origin[1]) / m.resolution).astype(np.int64)
+        got = m.world_to_cell(xy)
+        assert got.dtype == np.int64 and got.shape == shape
+        np.testing.assert_array_equal(got, np.stack([row, col], axis=-1))
+        cells = rng.integers(-10, 900, shape).astype(np.float64)
+        x = m.origin[0] + (cells[..., 1] + 0.5) * m.resolution
+        y = m.origin[1] + (cells[..., 0] + 0.5) * m.resolution
+        assert m.cell_to_world(cells).tobytes() == np.stack([x, y], axis=-1).tobytes()
+
+
+def test_marking_the_same_disk_again_changes_nothing_and_a_new_one_marks():
+    m = GridMap(ExplorationConfig(), (0.0, 0.0), BODY.agent_radius)
+    m.mark_explored_disk((0.0, 0.0), 0.18)
+    once, box = m.explored.copy(), m.bbox
+    m.mark_explored_disk((0.001, 0.0), 0.18)  # same cell
+    np.testing.assert_array_equal(m.explored, once)
+    assert m.bbox == box
+    m.mark_explored_disk((1.0, 0.0), 0.18)
+    assert m.explored.sum() == 2 * once.sum() and m.bbox != box
+    m.mark_explored_disk((0.0, 0.0), 0.4)  # same cell, larger radius
+    assert m.explored.sum() > 2 * once.sum()

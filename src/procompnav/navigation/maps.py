@@ -135,6 +135,7 @@ class GridMap:
         fr, fc = np.nonzero(self._inflate_fp)
         self._inflate_offsets = (fr - self._pad, fc - self._pad)  # footprint cells around its centre
         self._disk_offsets: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> disk offsets
+        self._last_disk: tuple[int, int, float] | None = None  # (row, col, radius) last marked
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # Bounding box (r0, r1, c0, c1), half-open, of every cell touched so far.
         self.bbox: tuple[int, int, int, int] | None = None
@@ -168,16 +169,19 @@ class GridMap:
     def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
         """World points (..., 2) -> integer cells (..., 2) as (row, col); may be out of range."""
         xy = np.asarray(xy, dtype=np.float64)
-        col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
-        row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
-        return np.stack([row, col], axis=-1)
+        # written into one array (the same values as stacking the two; np.stack costs more here)
+        out = np.empty((*xy.shape[:-1], 2), dtype=np.int64)
+        out[..., 0] = np.floor((xy[..., 1] - self.origin[1]) / self.resolution)
+        out[..., 1] = np.floor((xy[..., 0] - self.origin[0]) / self.resolution)
+        return out
 
     def cell_to_world(self, cells: np.ndarray) -> np.ndarray:
         """Cells (..., 2) as (row, col) -> world xy (..., 2) of the cell centres."""
         cells = np.asarray(cells, dtype=np.float64)
-        x = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
-        y = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
-        return np.stack([x, y], axis=-1)
+        out = np.empty((*cells.shape[:-1], 2))
+        out[..., 0] = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
+        out[..., 1] = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
+        return out
 
     def in_bounds(self, cells: np.ndarray) -> np.ndarray:
         """Boolean mask of the cells (..., 2) that lie on the grid."""
@@ -294,6 +298,10 @@ class GridMap:
     def mark_explored_disk(self, xy: tuple[float, float], radius: float) -> None:
         """Mark the cells within ``radius`` of ``xy`` as explored (the agent's own footprint)."""
         cell = self.world_to_cell(np.asarray(xy))
+        key = (int(cell[0]), int(cell[1]), float(radius))
+        if key == self._last_disk:
+            return  # the same disk as the last call (turns in place): explored cells stay explored
+        self._last_disk = key
         offsets = self._disk_offsets.get(radius)
         if offsets is None:
             fp = disk(radius / self.resolution)
@@ -399,8 +407,18 @@ class GridMap:
         s = np.arange(0.0, cfg.max_depth + step, step)
         # Samples beyond every ray's range are never visible (the test below): leave them out.
         s = s[: int(np.searchsorted(s, float(ray_rng.max()) + 0.5 * res, side="right"))]
-        rows = np.floor((y + np.sin(ray_az)[:, None] * s[None, :] - self.origin[1]) / res).astype(np.int64)
-        cols = np.floor((x + np.cos(ray_az)[:, None] * s[None, :] - self.origin[0]) / res).astype(np.int64)
+        # floor((y + sin * s - y0) / res) per sample, in place in one buffer (same operations in
+        # the same order; y + p equals p + y)
+        buf = np.multiply.outer(np.sin(ray_az), s)
+        buf += y
+        buf -= self.origin[1]
+        buf /= res
+        rows = np.floor(buf, out=buf).astype(np.int64)
+        np.multiply.outer(np.cos(ray_az), s, out=buf)
+        buf += x
+        buf -= self.origin[0]
+        buf /= res
+        cols = np.floor(buf, out=buf).astype(np.int64)
         inside = (rows >= 0) & (rows < self.size) & (cols >= 0) & (cols < self.size)
         # Flat cell index per sample (0 outside the grid, masked by ``inside``); the grids are
         # C-contiguous, so ``ravel()`` is a view and writing through it marks the grid itself.
