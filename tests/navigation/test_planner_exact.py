@@ -98,3 +98,53 @@ def test_snap_matches_the_window_search():
         block = rng.integers(-4, 30, 2)
         radius = int(rng.integers(0, 5))
         assert plan._snap(block, radius) == _snap_reference(dist, block, radius)
+
+
+def _approach_goal_reference(plan, points, cfg):
+    """approach_goal's paper mode querying every reachable block (the former construction)."""
+    from scipy.spatial import cKDTree
+
+    reach = np.isfinite(plan.dist)
+    rr, cc = np.nonzero(reach)
+    centres = plan.block_centre(np.stack([rr, cc], axis=1))
+    obj_d, _ = cKDTree(points).query(centres, k=1)
+    inside = obj_d <= cfg.stop_radius - cfg.map_resolution * cfg.planner_downsample
+    if inside.any():
+        j = np.nonzero(inside)[0]
+        return centres[j[int(np.argmin(plan.dist[rr[j], cc[j]]))]]
+    return centres[int(np.argmin(obj_d))]
+
+
+def test_approach_goal_and_path_match_the_plain_search():
+    from procompnav.navigation.config import ExplorationConfig
+    from procompnav.navigation.maps import GridMap
+
+    cfg = ExplorationConfig()
+    gmap = GridMap(cfg, (0.0, 0.0), 0.18)
+    rng = np.random.default_rng(3)
+    for trial in range(150):
+        h, w = (int(v) for v in rng.integers(5, 60, 2))
+        trav = rng.random((h, w)) > 0.2
+        graph, idx = planner._graph(trav, 0.1)
+        start = tuple(int(v) for v in np.argwhere(trav)[0])
+        dist, pred = dijkstra(graph, directed=False, indices=int(idx[start]), return_predecessors=True)
+        nodes = np.flatnonzero(trav)
+        plan = GridPlan(gmap, 390, 395, 2, trav, np.full((h, w), np.inf), np.full((h, w), -1), start)
+        plan.dist.ravel()[nodes] = dist
+        plan.pred.ravel()[nodes] = np.where(pred >= 0, nodes[np.maximum(pred, 0)], -1)
+        # candidate points near, inside or far outside the planned crop
+        centre = plan.block_centre(np.array([rng.uniform(-10, h + 10), rng.uniform(-10, w + 10)]))
+        points = centre + rng.normal(scale=rng.choice([0.05, 0.5, 2.0]), size=(int(rng.integers(1, 40)), 2))
+        got = planner.approach_goal(plan, points, cfg)
+        want = _approach_goal_reference(plan, points, cfg)
+        assert got is not None and got.tobytes() == want.tobytes(), trial
+        path = plan.path_to(got, snap=0.0)
+        chain_end = plan.block_of(got)
+        node = int(chain_end[0]) * w + int(chain_end[1])
+        chain = [node]
+        while plan.pred.ravel()[node] >= 0:
+            node = int(plan.pred.ravel()[node])
+            chain.append(node)
+        chain.reverse()
+        want_path = plan.block_centre(np.stack([np.asarray(chain) // w, np.asarray(chain) % w], axis=1))
+        assert path is not None and path.tobytes() == want_path.tobytes()

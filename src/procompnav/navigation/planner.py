@@ -210,9 +210,11 @@ class GridPlan:
         w = self.dist.shape[1]
         node = goal[0] * w + goal[1]
         chain = [node]
-        while self.pred.ravel()[node] >= 0:
-            node = int(self.pred.ravel()[node])
+        pred = self.pred.ravel()
+        node = int(pred[node])
+        while node >= 0:
             chain.append(node)
+            node = int(pred[node])
         chain.reverse()
         blocks = np.stack([np.asarray(chain) // w, np.asarray(chain) % w], axis=1)
         return self.block_centre(blocks)
@@ -320,11 +322,20 @@ def approach_goal(plan: GridPlan, points: np.ndarray, cfg: ExplorationConfig) ->
     centres = plan.block_centre(np.stack([rr, cc], axis=1))
     if cfg.approach_mode == "reference":
         return centres[int(np.argmin(np.hypot(*(centres - points.mean(axis=0)).T)))]
-    obj_d, _ = cKDTree(points).query(centres, k=1)
-    inside = obj_d <= cfg.stop_radius - cfg.map_resolution * cfg.planner_downsample
-    if inside.any():
-        j = np.nonzero(inside)[0]
-        return centres[j[int(np.argmin(plan.dist[rr[j], cc[j]]))]]
+    tree = cKDTree(points)
+    limit = cfg.stop_radius - cfg.map_resolution * cfg.planner_downsample
+    # Only blocks within ``limit`` of the points' bounding box (plus a margin far above rounding)
+    # can be within ``limit`` of a point: query those first, the same distances as querying all
+    # (each query is answered on its own), in the same order, so the same block wins.
+    lo = points.min(axis=0) - (limit + 1e-6)
+    hi = points.max(axis=0) + (limit + 1e-6)
+    near = np.flatnonzero(np.all((centres >= lo) & (centres <= hi), axis=1))
+    if near.size:
+        near_d, _ = tree.query(centres[near], k=1)
+        j = near[near_d <= limit]
+        if j.size:
+            return centres[j[int(np.argmin(plan.dist[rr[j], cc[j]]))]]
+    obj_d, _ = tree.query(centres, k=1)  # none within reach: the nearest reachable block
     return centres[int(np.argmin(obj_d))]
 
 
