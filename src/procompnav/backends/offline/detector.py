@@ -142,8 +142,10 @@ class GroundTruthDetector:
         hw = ids.shape[0] * ids.shape[1]
         min_px = max(1.0, self.min_area_frac * hw)
         wanted = self.vocab.category(category)
-        vals, counts = np.unique(ids, return_counts=True)
-        present = [int(v) for v, c in zip(vals, counts, strict=True) if v > 0 and c >= min_px]
+        # instances only (id > 0): structure and background, often half the frame, are never
+        # detected, and leaving them out of the sort halves np.unique's work
+        vals, counts = np.unique(ids[ids > 0], return_counts=True)
+        present = [v for v, c in zip(vals.tolist(), counts.tolist(), strict=True) if c >= min_px]
         p = observation.pose
         frame_key = (self._scene.scene_id, observation.step, round(p.x, 3), round(p.y, 3), round(p.yaw, 4))
         area = dict(zip(vals.tolist(), counts.tolist(), strict=True))
