@@ -280,3 +280,32 @@ def test_approach_keeps_its_plan_for_candidates_with_many_points():
             break
         obs = sim.step(a)
     assert 1 <= len(plans) <= 12 // cfg.replan_period + 2
+
+
+def test_frontiers_read_late_are_those_of_the_observed_frame():
+    from procompnav.navigation.frontiers import extract_frontiers
+
+    sim = BoxSim(two_rooms(), width=64, height=64)
+    obs = sim.reset(2.0, 2.5, 0.0)
+    ex = Explorer(CFG, BODY, rng=np.random.default_rng(0))
+    ex.reset("cabinet")
+    for action in (Action.TURN_LEFT, Action.TURN_LEFT, Action.MOVE_FORWARD):
+        ex.observe(obs)
+        obs = sim.step(action)
+    ex.observe(obs)
+    r0, r1, c0, c1 = ex.map.crop(2)
+    res = CFG.map_resolution
+    want = extract_frontiers(
+        ex.map.explored[r0:r1, c0:c1].copy(),
+        ~ex.map.inflated[r0:r1, c0:c1],
+        CFG.frontier_min_area / res**2,
+        CFG.frontier_min_length / res,
+    )
+    # the map changes before anything reads the frontiers: they stay those of the last frame
+    ex.map.add_obstacles(np.arange(r0, r1), np.full(r1 - r0, (c0 + c1) // 2))
+    ex.map.explored[r0:r1, c0:c1] = True
+    got = ex._frontiers
+    assert got is not None and len(got) == len(want) > 0
+    for a, b in ((got.waypoints, want.waypoints), (got.sizes, want.sizes), (got.labels, want.labels)):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(ex._frontier_xy, ex.map.cell_to_world(want.waypoints + np.array([r0, c0])))

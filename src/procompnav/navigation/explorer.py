@@ -98,9 +98,12 @@ class Explorer:
         self._pose: AgentPose | None = None
         self._step = 0
         self._last_action: Action | None = None
-        self._frontiers: Frontiers | None = None
         self._extract_frontiers = FrontierCache()  # same result while the map crop is unchanged
-        self._frontier_xy = np.zeros((0, 2))
+        # The last frame's frontier inputs (explored and navigable crops, crop corner), extracted
+        # on first read: about half the frames are queued turns that never look at them.
+        self._frontier_inputs: tuple[np.ndarray, np.ndarray, tuple[int, int]] | None = None
+        self._frontiers_now: Frontiers | None = None
+        self._frontier_xy_now = np.zeros((0, 2))
         self._plan: GridPlan | None = None
         self._path: np.ndarray | None = None
         self._target: np.ndarray | None = None
@@ -179,17 +182,41 @@ class Explorer:
             self._loop.update(pose.xy)
         r0, r1, c0, c1 = self.map.crop(2)
         self._crop = (r0, c0)
-        res2 = cfg.map_resolution**2
-        self._frontiers = self._extract_frontiers(
-            self.map.explored[r0:r1, c0:c1],
+        # this frame's crops, copied: the frontiers are extracted from them when first read
+        self._frontier_inputs = (
+            self.map.explored[r0:r1, c0:c1].copy(),
             ~self.map.inflated[r0:r1, c0:c1],
-            cfg.frontier_min_area / res2,
-            cfg.frontier_min_length / cfg.map_resolution,
+            (r0, c0),
         )
-        cells = self._frontiers.waypoints + np.array([r0, c0])
-        self._frontier_xy = self.map.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
         self._trace.poses.append((pose.x, pose.y, pose.yaw))
         self._trace.loop_scores.append(self._loop.loop)
+
+    def _resolve_frontiers(self) -> None:
+        """Extract the last observed frame's frontiers if nothing has read them yet."""
+        if self._frontier_inputs is None:
+            return
+        assert self.map is not None
+        explored, navigable, (r0, c0) = self._frontier_inputs
+        self._frontier_inputs = None
+        cfg = self.config
+        res2 = cfg.map_resolution**2
+        self._frontiers_now = self._extract_frontiers(
+            explored, navigable, cfg.frontier_min_area / res2, cfg.frontier_min_length / cfg.map_resolution
+        )
+        cells = self._frontiers_now.waypoints + np.array([r0, c0])
+        self._frontier_xy_now = self.map.cell_to_world(cells) if len(cells) else np.zeros((0, 2))
+
+    @property
+    def _frontiers(self) -> Frontiers | None:
+        """The frontiers of the map after the last :meth:`observe` (None before the first)."""
+        self._resolve_frontiers()
+        return self._frontiers_now
+
+    @property
+    def _frontier_xy(self) -> np.ndarray:
+        """(K, 2) world waypoints of :attr:`_frontiers`."""
+        self._resolve_frontiers()
+        return self._frontier_xy_now
 
     def _mark_collision(self, pose: AgentPose) -> None:
         """Blocked forward move: mark the cell just ahead as an obstacle, back off by turning."""
