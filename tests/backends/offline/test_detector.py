@@ -84,3 +84,17 @@ def test_mask_box():
     m = np.zeros((5, 6), bool)
     m[1:3, 2:5] = True
     assert mask_box(m) == (2, 1, 5, 3)
+
+
+def test_id_counts_equal_np_unique():
+    from procompnav.backends.offline.detector import _id_counts
+
+    rng = np.random.default_rng(0)
+    for top in (1, 5, 300, 10**5, 10**7):
+        for n in (0, 1, 17, 4000):
+            ids = rng.integers(1, top + 1, n).astype(np.int32)
+            vals, counts = _id_counts(ids)
+            want_vals, want_counts = np.unique(ids, return_counts=True)
+            assert vals.dtype == want_vals.dtype and counts.dtype == want_counts.dtype
+            np.testing.assert_array_equal(vals, want_vals)
+            np.testing.assert_array_equal(counts, want_counts)

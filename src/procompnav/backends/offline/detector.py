@@ -55,6 +55,22 @@ def _despeckle(mask: np.ndarray, min_px: int) -> np.ndarray:
     return out
 
 
+def _id_counts(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(ids, return_counts=True)`` of non-negative ids: by bincount when they are small.
+
+    Instance ids are small integers, so counting into an array indexed by id (a linear pass) is
+    cheaper than np.unique's sort; the nonzero counts, in id order, are the same arrays.
+    """
+    if ids.size == 0:
+        return np.unique(ids, return_counts=True)
+    top = int(ids.max())
+    if top > 4 * ids.size + 4096:  # sparse large ids: the sort is cheaper
+        return np.unique(ids, return_counts=True)
+    counts = np.bincount(ids.ravel(), minlength=top + 1)
+    vals = np.flatnonzero(counts)
+    return vals.astype(ids.dtype), counts[vals]
+
+
 def _bounds(mask: np.ndarray) -> tuple[int, int, int, int]:
     rows = np.flatnonzero(mask.any(axis=1))
     cols = np.flatnonzero(mask.any(axis=0))
@@ -144,7 +160,7 @@ class GroundTruthDetector:
         wanted = self.vocab.category(category)
         # instances only (id > 0): structure and background, often half the frame, are never
         # detected, and leaving them out of the sort halves np.unique's work
-        vals, counts = np.unique(ids[ids > 0], return_counts=True)
+        vals, counts = _id_counts(ids[ids > 0])
         present = [v for v, c in zip(vals.tolist(), counts.tolist(), strict=True) if c >= min_px]
         p = observation.pose
         frame_key = (self._scene.scene_id, observation.step, round(p.x, 3), round(p.y, 3), round(p.yaw, 4))
