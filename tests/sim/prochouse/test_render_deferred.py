@@ -123,3 +123,36 @@ def test_camera_to_world_equals_the_np_cross_construction():
         want = np.eye(4)
         want[:3, 0], want[:3, 1], want[:3, 2], want[:3, 3] = r, np.cross(f, r), f, pos
         assert camera_to_world(pos, yaw, pitch).tobytes() == want.tobytes()
+
+
+def test_frames_after_a_read_one_are_rendered_in_one_pass(make_box_house, has_egl, sim_config, monkeypatch):
+    if not has_egl:
+        pytest.skip("no headless EGL here")
+    sim, episode = _sim(sim_config, make_box_house)
+    renderer = sim._load("box-house").renderer
+    calls: list[str] = []
+    for name in ("render", "render_depth_ids"):
+        original = getattr(renderer, name)
+
+        def counted(*args, _original=original, _name=name):
+            calls.append(_name)
+            return _original(*args)
+
+        monkeypatch.setattr(renderer, name, counted)
+    obs = sim.reset(episode)
+    frames = [obs]
+    for _ in range(3):  # a recorder: reads every frame
+        _ = frames[-1].rgb
+        frames.append(sim.step(Action.TURN_LEFT))
+    # the first frame's deferred RGB, then one full pass per frame and no second pass
+    assert calls == ["render_depth_ids", "render", "render", "render", "render"]
+    frames.append(sim.step(Action.TURN_LEFT))  # the last frame was not read: deferred again
+    frames.append(sim.step(Action.TURN_LEFT))
+    assert calls[5:] == ["render_depth_ids", "render_depth_ids"]
+    monkeypatch.undo()
+    for o in frames:
+        rgb, depth, ids = sim.render(o.camera_to_world)
+        np.testing.assert_array_equal(o.rgb, rgb)
+        np.testing.assert_array_equal(o.depth, depth)
+        np.testing.assert_array_equal(o.instance_ids, ids)
+    sim.close()

@@ -92,6 +92,8 @@ class ProcHouseSimulator:
         self._scene: _Scene | None = None
         self._episode: Episode | None = None
         self._over = True
+        # the last observation returned: whether its RGB frame was read decides this one's pass
+        self._last_obs: DeferredRGBObservation | None = None
 
     # ---- scenes ------------------------------------------------------------------------------
     def _load(self, scene_id: str) -> _Scene:
@@ -171,6 +173,7 @@ class ProcHouseSimulator:
         """
         scene = self._load(episode.scene_id)
         self._scene, self._episode = scene, episode
+        self._last_obs = None
         grid, cfg = scene.grid, self.config
         vps = np.asarray(episode.goal.view_points, dtype=np.float64).reshape(-1, 2)
         if len(vps) == 0 and scene.house.scene_graph.get(episode.goal.object_id) is not None:
@@ -302,22 +305,33 @@ class ProcHouseSimulator:
 
         With the moderngl renderer the RGB frame is deferred (:class:`DeferredRGBObservation`):
         depth and ids are rasterised now, the RGB frame of the same pose on its first read (most
-        frames are never looked at in colour), the same pixels as one render of all three.
+        frames are never looked at in colour), the same pixels as one render of all three. When
+        the previous frame's RGB was read (a recorder reads every frame; detections come in runs
+        of frames), all three are rendered now in one pass, as without deferral: the same arrays.
         """
         body = self.embodiment
         c2w = camera_to_world(
             (self._pos[0], self._pos[1], body.camera_height), self._yaw, math.radians(body.camera_pitch_deg)
         )
         renderer, K = self._require_scene().renderer, self.intrinsics
-        if isinstance(renderer, ModernGLRenderer):
+        if not isinstance(renderer, ModernGLRenderer):
+            frame, depth, ids = renderer.render(c2w, K)
+            return Observation(frame, depth, self.pose, c2w, K, self._steps, self._collided, ids)
+        last = self._last_obs
+        if last is not None and last.rgb_rendered:
+            full, depth, ids = renderer.render(c2w, K)
+
+            def rgb() -> np.ndarray:
+                return full
+        else:
             depth, ids = renderer.render_depth_ids(c2w, K)
 
             def rgb() -> np.ndarray:
                 return renderer.render(c2w, K)[0]
 
-            return DeferredRGBObservation(rgb, depth, self.pose, c2w, K, self._steps, self._collided, ids)
-        frame, depth, ids = renderer.render(c2w, K)
-        return Observation(frame, depth, self.pose, c2w, K, self._steps, self._collided, ids)
+        obs = DeferredRGBObservation(rgb, depth, self.pose, c2w, K, self._steps, self._collided, ids)
+        self._last_obs = obs
+        return obs
 
     def render_target_image(self, episode: Episode, width: int = 512, height: int = 512) -> np.ndarray:
         """The target image from ``episode.camera_spec`` (house of the episode), (H, W, 3) uint8.
