@@ -58,7 +58,8 @@ def extract_frontiers(
         The frontiers, waypoints in crop (row, col) cells.
     """
     unexplored = ~explored
-    pockets, n = ndimage.label(unexplored, structure=_CROSS)
+    # intp labels: bincount and the gathers below take them without a converting copy
+    pockets, n = ndimage.label(unexplored, structure=_CROSS, output=np.intp)
     if n:
         sizes = np.bincount(pockets.ravel(), minlength=n + 1)
         small = sizes < min_area_cells
@@ -76,11 +77,12 @@ def extract_frontiers(
     near_unknown[:, 1:] |= open_unknown[:, :-1]
     near_unknown[:, :-1] |= open_unknown[:, 1:]
     cells = near_unknown & ~unexplored & navigable
-    labels, k = ndimage.label(cells, structure=_SQUARE)
+    labels, k = ndimage.label(cells, structure=_SQUARE, output=np.intp)
     if k == 0:
         empty = np.zeros((0, 2), dtype=np.int64)
         return Frontiers(empty, np.zeros(0, dtype=np.int64), labels.astype(np.int32), unexplored)
-    rr, cc = np.nonzero(cells)  # the labelled cells, in the same row-major order
+    # the labelled cells, in the same row-major order (2-D np.nonzero is ~7x slower than this)
+    rr, cc = np.divmod(np.flatnonzero(cells), cells.shape[1])
     lab = labels[rr, cc]
     counts = np.bincount(lab, minlength=k + 1)
     mean_r = np.bincount(lab, weights=rr, minlength=k + 1) / np.maximum(counts, 1)

@@ -33,6 +33,65 @@ __all__ = ["GridMap", "disk"]
 _FEW_NEW_CELLS = 64
 
 
+def _unwrap(p: np.ndarray) -> np.ndarray:
+    """``np.unwrap(p)`` of a 1-D array, without its arithmetic when no step reaches pi.
+
+    Then np.unwrap adds a cumulative correction of zeros to ``p[1:]``; adding 0.0 here gives
+    the same array (signed zeros included). Otherwise (or with NaNs) np.unwrap itself.
+    """
+    if p.size > 1:
+        dd = np.diff(p)
+        if float(np.abs(dd).max()) < math.pi:
+            up = p.copy()
+            up[1:] = p[1:] + 0.0
+            return up
+    return np.unwrap(p)
+
+
+def dilate_rows(seed: np.ndarray, half_widths: tuple[tuple[int, int], ...]) -> np.ndarray:
+    """Binary dilation of ``seed`` by a footprint given as one centred run of cells per row.
+
+    ``half_widths`` holds ``(dy, hw)``: row ``dy`` of the footprint (relative to its centre)
+    covers columns ``-hw .. hw``, as every row of a :func:`disk` does. The result equals
+    ``ndimage.binary_dilation(seed, structure=footprint)`` (outside the array counts as empty):
+    the union over the rows of the seed dilated horizontally by ``hw`` and shifted by ``dy``,
+    a few shifted ORs per row instead of a pass over the footprint per cell.
+    """
+    h, _ = seed.shape
+    out = np.zeros_like(seed)
+    across: dict[int, np.ndarray] = {}
+    for dy, hw in half_widths:
+        if abs(dy) >= h:
+            continue
+        row = across.get(hw)
+        if row is None:
+            row = seed.copy()
+            for dx in range(1, hw + 1):
+                row[:, dx:] |= seed[:, :-dx]
+                row[:, :-dx] |= seed[:, dx:]
+            across[hw] = row
+        if dy >= 0:
+            out[dy:] |= row[: h - dy]
+        else:
+            out[:dy] |= row[-dy:]
+    return out
+
+
+def _row_half_widths(footprint: np.ndarray) -> tuple[tuple[int, int], ...] | None:
+    """``(dy, hw)`` per non-empty row of a centred footprint whose rows are centred runs, else None."""
+    k = footprint.shape[0] // 2
+    out = []
+    for i, line in enumerate(footprint):
+        cols = np.flatnonzero(line) - footprint.shape[1] // 2
+        if cols.size == 0:
+            continue
+        hw = int(cols.max())
+        if cols.size != 2 * hw + 1 or int(cols.min()) != -hw:
+            return None
+        out.append((i - k, hw))
+    return tuple(out)
+
+
 def disk(radius_cells: float) -> np.ndarray:
     """Boolean disk footprint with the given radius in cells, shape (2k+1, 2k+1)."""
     k = int(math.floor(radius_cells))
@@ -72,32 +131,57 @@ class GridMap:
         self._inflate_radius = (agent_radius + config.clearance_margin) / self.resolution
         self._inflate_fp = disk(self._inflate_radius)
         self._pad = self._inflate_fp.shape[0] // 2
+        self._inflate_rows = _row_half_widths(self._inflate_fp)  # a disk: always runs per row
         fr, fc = np.nonzero(self._inflate_fp)
         self._inflate_offsets = (fr - self._pad, fc - self._pad)  # footprint cells around its centre
         self._disk_offsets: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # radius -> disk offsets
+        self._last_disk: tuple[int, int, float] | None = None  # (row, col, radius) last marked
         self._ray_cache: dict[tuple[object, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # Bounding box (r0, r1, c0, c1), half-open, of every cell touched so far.
         self.bbox: tuple[int, int, int, int] | None = None
         self.version = 0  # bumped whenever obstacles are added
         empty = np.zeros(0, dtype=np.int64)
-        # Cells revealed by the last frame and their ray angles (radians; see update()).
-        self.last_visible: tuple[np.ndarray, np.ndarray, np.ndarray] = (empty, empty, np.zeros(0))
+        # Cells revealed by the last frame, each one's ray azimuth (radians) and the optical
+        # axis' azimuth; last_visible turns them into angles from the axis when it is read
+        # (only the value map reads them).
+        self._visible: tuple[np.ndarray, np.ndarray, np.ndarray, float | None] = (
+            empty,
+            empty,
+            np.zeros(0),
+            None,
+        )
+        self._visible_rel: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.last_half_fov = 0.0
+
+    @property
+    def last_visible(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rows, columns and ray angle from the optical axis (radians) of the cells the last frame revealed."""
+        if self._visible_rel is None:
+            rows, cols, ray_az, axis = self._visible
+            if axis is None:  # only _reveal ran: the rays' azimuths themselves
+                rel = ray_az
+            else:
+                rel = (ray_az - axis + math.pi) % (2.0 * math.pi) - math.pi
+            self._visible_rel = (rows, cols, rel)
+        return self._visible_rel
 
     # ------------------------------------------------------------------ coordinates
     def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
         """World points (..., 2) -> integer cells (..., 2) as (row, col); may be out of range."""
         xy = np.asarray(xy, dtype=np.float64)
-        col = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
-        row = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
-        return np.stack([row, col], axis=-1)
+        # written into one array (the same values as stacking the two; np.stack costs more here)
+        out = np.empty((*xy.shape[:-1], 2), dtype=np.int64)
+        out[..., 0] = np.floor((xy[..., 1] - self.origin[1]) / self.resolution)
+        out[..., 1] = np.floor((xy[..., 0] - self.origin[0]) / self.resolution)
+        return out
 
     def cell_to_world(self, cells: np.ndarray) -> np.ndarray:
         """Cells (..., 2) as (row, col) -> world xy (..., 2) of the cell centres."""
         cells = np.asarray(cells, dtype=np.float64)
-        x = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
-        y = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
-        return np.stack([x, y], axis=-1)
+        out = np.empty((*cells.shape[:-1], 2))
+        out[..., 0] = self.origin[0] + (cells[..., 1] + 0.5) * self.resolution
+        out[..., 1] = self.origin[1] + (cells[..., 0] + 0.5) * self.resolution
+        return out
 
     def in_bounds(self, cells: np.ndarray) -> np.ndarray:
         """Boolean mask of the cells (..., 2) that lie on the grid."""
@@ -167,9 +251,15 @@ class GridMap:
         # Dilating only the new cells inside their padded box is exact: dilation is a union.
         seed = np.zeros((r1 - r0, c1 - c0), dtype=bool)
         seed[rows - r0, cols - c0] = True
-        grown = ndimage.binary_dilation(seed, structure=self._inflate_fp)
+        grown = self._inflate(seed)
         self.inflated[r0:r1, c0:c1] |= grown
         self.version += 1
+
+    def _inflate(self, seed: np.ndarray) -> np.ndarray:
+        """``seed`` dilated by the inflation footprint (same cells as ndimage.binary_dilation)."""
+        if self._inflate_rows is None:
+            return np.asarray(ndimage.binary_dilation(seed, structure=self._inflate_fp))
+        return dilate_rows(seed, self._inflate_rows)
 
     def remove_obstacles(self, rows: np.ndarray, cols: np.ndarray) -> None:
         """Clear obstacle cells and recompute the inflation around them (local)."""
@@ -184,7 +274,7 @@ class GridMap:
         # Recomputing the padded box needs the obstacles up to one more radius around it.
         a0, a1 = max(r0 - p, 0), min(r1 + p, self.size)
         b0, b1 = max(c0 - p, 0), min(c1 + p, self.size)
-        grown = ndimage.binary_dilation(self.obstacle[a0:a1, b0:b1], structure=self._inflate_fp)
+        grown = self._inflate(self.obstacle[a0:a1, b0:b1])
         self.inflated[r0:r1, c0:c1] = grown[r0 - a0 : r1 - a0, c0 - b0 : c1 - b0]
         self.version += 1
 
@@ -198,7 +288,7 @@ class GridMap:
         out = np.full(xy.shape[0], max_range)
         if r0 >= r1 or c0 >= c1:
             return out
-        rr, cc = np.nonzero(self.obstacle[r0:r1, c0:c1])
+        rr, cc = np.divmod(np.flatnonzero(self.obstacle[r0:r1, c0:c1]), c1 - c0)  # = np.nonzero, faster
         if rr.size == 0:
             return out
         centres = self.cell_to_world(np.stack([rr + r0, cc + c0], axis=1))
@@ -208,6 +298,10 @@ class GridMap:
     def mark_explored_disk(self, xy: tuple[float, float], radius: float) -> None:
         """Mark the cells within ``radius`` of ``xy`` as explored (the agent's own footprint)."""
         cell = self.world_to_cell(np.asarray(xy))
+        key = (int(cell[0]), int(cell[1]), float(radius))
+        if key == self._last_disk:
+            return  # the same disk as the last call (turns in place): explored cells stay explored
+        self._last_disk = key
         offsets = self._disk_offsets.get(radius)
         if offsets is None:
             fp = disk(radius / self.resolution)
@@ -258,9 +352,10 @@ class GridMap:
         wy = rot[1, 0] * px + rot[1, 1] * py + rot[1, 2] * dc + t[1]
         wz = rot[2, 0] * px + rot[2, 1] * py + rot[2, 2] * dc + t[2]
         is_obs = valid & ~far & (wz >= cfg.obstacle_min_height) & (wz <= cfg.obstacle_max_height)
-        cells_r = np.floor((wy - self.origin[1]) / self.resolution).astype(np.int64)
-        cells_c = np.floor((wx - self.origin[0]) / self.resolution).astype(np.int64)
-        self.add_obstacles(cells_r[is_obs], cells_c[is_obs])
+        # cells of the obstacle points only (the same values as the whole grid's, selected)
+        cells_r = np.floor((wy[is_obs] - self.origin[1]) / self.resolution).astype(np.int64)
+        cells_c = np.floor((wx[is_obs] - self.origin[0]) / self.resolution).astype(np.int64)
+        self.add_obstacles(cells_r, cells_c)
 
         # Per-column free range (horizontal distance from the camera).
         hdist = np.hypot(wx - t[0], wy - t[1])
@@ -273,16 +368,14 @@ class GridMap:
         # Horizontal azimuth of each column's central ray (the ray at image row cy).
         dir_x = rot[0, 0] * rx + rot[0, 2]
         dir_y = rot[1, 0] * rx + rot[1, 2]
-        az = np.unwrap(np.arctan2(dir_y, dir_x))
+        az = _unwrap(np.arctan2(dir_y, dir_x))
         # Nearest return per column: closer cells are below the view (the camera's blind zone).
         near = np.where(valid, hdist, np.inf).min(axis=0)
         near = np.where(np.isfinite(near), near, col_range)
         self._reveal(t[0], t[1], az, col_range, near)
         # For the value map: each visible cell's ray angle from the optical axis, half the FOV.
-        axis = math.atan2(rot[1, 2], rot[0, 2])
-        rows, cols, ray_az = self.last_visible
-        rel = (ray_az - axis + math.pi) % (2.0 * math.pi) - math.pi
-        self.last_visible = (rows, cols, rel)
+        rows, cols, ray_az, _ = self._visible
+        self._visible = (rows, cols, ray_az, math.atan2(rot[1, 2], rot[0, 2]))
         self.last_half_fov = abs(float(az[-1] - az[0])) / 2.0
 
     def _reveal(
@@ -312,8 +405,20 @@ class GridMap:
             ray_near = np.maximum(near_sorted[j - 1], near_sorted[j])
         step = res / 2.0
         s = np.arange(0.0, cfg.max_depth + step, step)
-        rows = np.floor((y + np.sin(ray_az)[:, None] * s[None, :] - self.origin[1]) / res).astype(np.int64)
-        cols = np.floor((x + np.cos(ray_az)[:, None] * s[None, :] - self.origin[0]) / res).astype(np.int64)
+        # Samples beyond every ray's range are never visible (the test below): leave them out.
+        s = s[: int(np.searchsorted(s, float(ray_rng.max()) + 0.5 * res, side="right"))]
+        # floor((y + sin * s - y0) / res) per sample, in place in one buffer (same operations in
+        # the same order; y + p equals p + y)
+        buf = np.multiply.outer(np.sin(ray_az), s)
+        buf += y
+        buf -= self.origin[1]
+        buf /= res
+        rows = np.floor(buf, out=buf).astype(np.int64)
+        np.multiply.outer(np.cos(ray_az), s, out=buf)
+        buf += x
+        buf -= self.origin[0]
+        buf /= res
+        cols = np.floor(buf, out=buf).astype(np.int64)
         inside = (rows >= 0) & (rows < self.size) & (cols >= 0) & (cols < self.size)
         # Flat cell index per sample (0 outside the grid, masked by ``inside``); the grids are
         # C-contiguous, so ``ravel()`` is a view and writing through it marks the grid itself.
@@ -326,5 +431,8 @@ class GridMap:
         self.explored.ravel()[flat[vis]] = True
         seen = vis & (s[None, :] >= ray_near[:, None] - 0.5 * res)
         self.seen.ravel()[flat[seen]] = True
-        self._grow_bbox(rows[vis], cols[vis])
-        self.last_visible = (rows[vis], cols[vis], np.broadcast_to(ray_az[:, None], vis.shape)[vis])
+        vis_rows, vis_cols = rows[vis], cols[vis]
+        self._grow_bbox(vis_rows, vis_cols)
+        # the rays' azimuths per visible cell: ray i's samples are consecutive in ``vis``
+        self._visible = (vis_rows, vis_cols, np.repeat(ray_az, vis.sum(axis=1)), None)
+        self._visible_rel = None
