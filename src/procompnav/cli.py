@@ -192,6 +192,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--retry-errors", action="store_true", help="run errored episodes again")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--prefix-cache",
+        default=None,
+        metavar="DIR",
+        help="procompnav and pooled: leave each episode's state where their common pool stage ends "
+        "in DIR, or play on from one left there by the other (the same records; 10-15 MB a file)",
+    )
     p.add_argument("--out", required=True, help="run directory")
     _add_config_args(p)
 
@@ -315,6 +322,12 @@ def _add_benchmark_parser(sub: Any) -> None:
     p.add_argument("--retry-errors", action="store_true", help="run errored episodes again")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument(
+        "--no-share-prefix",
+        action="store_true",
+        help="play every episode of pooled from its start, not on from procompnav's state where their "
+        "common pool stage ends (the same records, about 40%% more time for the two)",
+    )
+    p.add_argument(
         "--set",
         dest="overrides",
         action="append",
@@ -347,6 +360,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         report=not args.no_report,
         baseline=args.baseline,
         maps=args.maps,
+        share_prefix=not args.no_share_prefix,
     )
     for cell, summary in result.summaries:
         print(
@@ -464,6 +478,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         label=_label(args),
         progress=False if args.no_progress else None,
         on_start=_print_eval_header,
+        prefix_cache=args.prefix_cache,
     )
     print(
         f"{summary.episodes} episodes: SR {_pct(summary.sr)}  SPL {_pct(summary.spl)}  "

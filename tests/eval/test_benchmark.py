@@ -114,3 +114,40 @@ def test_dataset_spec_asks_for_a_large_enough_split():
     assert dataset_spec("val_seen", 100) == "prochouse:val_seen"
     assert dataset_spec("val_seen", 300) == "prochouse:val_seen?n=300"
     assert dataset_spec("prochouse:textnav", 300) == "prochouse:textnav"
+
+
+def test_only_agents_with_a_partner_of_their_prefix_share():
+    from procompnav.eval.benchmark import _sharing_agents
+
+    assert _sharing_agents(["procompnav", "pooled", "aiuta", "first-detection"]) == {"procompnav", "pooled"}
+    assert _sharing_agents(["procompnav", "aiuta"]) == set()  # nobody to play the saved steps on
+
+
+def test_real_matrix_shares_the_pool_stage_with_the_same_records_and_cleans_up(tmp_path):
+    """ProcHouse, offline models: pooled resumes from procompnav's saved states (small frames)."""
+    kw = dict(
+        episodes=2,
+        seed=1,
+        overrides=["sim.width=96", "sim.height=96", "agent.trigger_step=60"],
+        scenes_dir=tmp_path / "scenes",
+        dataset_fn=lambda split, episodes: f"prochouse:{split}?n=2",
+        progress=False,
+        report=False,
+    )
+    shared = run_matrix(["procompnav", "pooled"], ["val_seen"], ["paper"], tmp_path / "a", **kw)
+    alone = run_matrix(
+        ["procompnav", "pooled"], ["val_seen"], ["paper"], tmp_path / "b", share_prefix=False, **kw
+    )
+    assert not (tmp_path / "a" / "prefix-cache" / "paper" / "val_seen").exists()  # removed when done
+
+    def stable(root, agent):
+        recs = read_records(root / "runs" / "paper" / "val_seen" / agent)
+        return {
+            r["episode_id"]: {k: v for k, v in r.items() if k not in ("timings", "runtime")} for r in recs
+        }
+
+    for agent in ("procompnav", "pooled"):
+        assert stable(tmp_path / "a", agent) == stable(tmp_path / "b", agent)
+    pooled = read_records(tmp_path / "a" / "runs" / "paper" / "val_seen" / "pooled")
+    assert any("prefix_shared" in r["timings"] for r in pooled)
+    assert all(s.episodes == 2 and s.errors == 0 for _, s in [*shared.summaries, *alone.summaries])

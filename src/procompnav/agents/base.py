@@ -93,6 +93,9 @@ class EpisodeState:
     # called with every observation (the runner's ground-truth bookkeeping for the record)
     on_observation: Callable[[Observation], None] | None = None
     observer: StepObserver | None = None
+    # called once where the pool stage first ends, before the agent's own decision (the prefix
+    # cache saves the state there; see Agent.prefix)
+    on_prefix_end: Callable[[EpisodeState], None] | None = None
 
     @property
     def category(self) -> str:
@@ -121,6 +124,15 @@ class Agent:
     """
 
     name: ClassVar[str] = ""
+    #: The stage an agent's ``decide`` consists of until it first ends, when agents share one:
+    #: agents declaring the same prefix act alike up to that step (given the same config apart from
+    #: ``agent.name``), so one may resume from the other's state there (``agents/prefix_cache.py``).
+    #: ``"pool_stage"``: ``decide`` is :meth:`pool_stage` until it first returns ``None``, then
+    #: :meth:`after_pool_stage`. ``None``: no shared prefix.
+    prefix: ClassVar[str | None] = None
+    #: Keys of ``state.notes`` that :meth:`begin` creates: a shared prefix's saved state leaves
+    #: them out, and :meth:`resume` creates them again through ``begin``.
+    own_notes: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, cfg: Config) -> None:
         self.cfg = cfg
@@ -133,36 +145,66 @@ class Agent:
         """Return this step's action; ``changed`` = pool ids created or updated this step."""
         raise NotImplementedError
 
+    def after_pool_stage(self, state: EpisodeState) -> Action:
+        """The agent's own decision in the step where the shared pool stage first ends.
+
+        Only agents that declare :attr:`prefix` implement it: up to this call their ``decide`` is
+        ``pool_stage`` and nothing else, so the prefix cache (``agents/prefix_cache.py``) may
+        resume them here from another agent's state.
+        """
+        raise NotImplementedError(f"{type(self).__name__} declares no shared prefix")
+
     # --- the loop -----------------------------------------------------------------------------
     def run(self, state: EpisodeState) -> None:
         """Step until STOP or the episode's step limit; fills ``state`` for the record."""
         self.begin(state)
         self._setup_options(state)
-        timer = state.timer
         state.trajectory.append(_pose(state.obs))
+        self._loop(state)
+
+    def resume(self, state: EpisodeState, detections: Sequence[Any] = ()) -> None:
+        """Go on from a state restored where the pool stage first ended (see :attr:`prefix`).
+
+        ``state`` is mid-step: observed, detected and pool-updated, and ``pool_stage`` has just
+        returned ``None``; ``detections`` are that step's (for the observer; a saved prefix is
+        only used without one).
+        """
+        prefix_notes, state.notes = state.notes, {}
+        self.begin(state)
+        state.notes.update(prefix_notes)  # begin's keys first, as in an episode run from its start
+        self._setup_options(state)
+        self._loop(state, pending=(self._checked(state, self.after_pool_stage(state)), detections))
+
+    @staticmethod
+    def _checked(state: EpisodeState, action: Action) -> Action:
+        return Action.STOP if state.stop_now else action
+
+    def _loop(self, state: EpisodeState, pending: tuple[Action, Sequence[Any]] | None = None) -> None:
+        timer = state.timer
         last_action: Action | None = None
         while state.step < state.max_steps:
-            obs = state.obs
-            if state.on_observation is not None:
-                state.on_observation(obs)
-            with timer("mapping"):
-                # the action sent, which may not be the explorer's own (e.g. a turn while exhausted)
-                state.explorer.observe(obs, last_action=last_action)
-            with timer("detection"):
-                detections = state.models.detector.detect(obs, state.category)
-            with timer("pool_update"):
-                changed = state.pool.update(obs, detections)
-            if state.vetting is not None:
-                with timer("pool_verification"):
-                    state.vetting.update(state.pool, state.models.category_verifier, state.step)
-            if state.stop_now:
-                action = Action.STOP
-            elif state.target is not None:
-                action = self.approach(state, state.target)
+            if pending is not None:  # the rest of a step begun before a resume
+                (action, detections), pending = pending, None
             else:
-                action = self.decide(state, list(changed))
+                obs = state.obs
+                if state.on_observation is not None:
+                    state.on_observation(obs)
+                with timer("mapping"):
+                    # the action sent, which may not be the explorer's own (e.g. a turn while exhausted)
+                    state.explorer.observe(obs, last_action=last_action)
+                with timer("detection"):
+                    detections = state.models.detector.detect(obs, state.category)
+                with timer("pool_update"):
+                    changed = state.pool.update(obs, detections)
+                if state.vetting is not None:
+                    with timer("pool_verification"):
+                        state.vetting.update(state.pool, state.models.category_verifier, state.step)
                 if state.stop_now:
                     action = Action.STOP
+                elif state.target is not None:
+                    action = self.approach(state, state.target)
+                else:
+                    action = self._checked(state, self.decide(state, list(changed)))
             if state.observer is not None:
                 state.observer.on_step(state, action, detections)
             with timer("render"):
@@ -341,6 +383,8 @@ class Agent:
             state.notes.setdefault("triggers", []).append(note)
             if state.pool_at_trigger is None:
                 self._snapshot_pool(state, reason)
+                if state.on_prefix_end is not None:  # the shared prefix ends here (prefix cache)
+                    state.on_prefix_end(state)
             return None
         if reason is not None:  # triggered with no candidate at all
             if self.cfg.agent.zero_candidate_policy == "stop" or self.exhausted(state):

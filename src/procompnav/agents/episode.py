@@ -16,6 +16,7 @@ from procompnav.agents import make_agent
 from procompnav.agents.base import EpisodeState, StepObserver
 from procompnav.agents.dialogue import Dialogue, ProgressFn
 from procompnav.agents.models import Models, timed
+from procompnav.agents.prefix_cache import PrefixCache
 from procompnav.agents.record import EpisodeRecord, jsonable, link_to_dialogue
 from procompnav.agents.timing import Timer
 from procompnav.core import metrics
@@ -147,6 +148,7 @@ def run_episode(
     seed: int = 0,
     progress: ProgressFn | None = None,
     observer: StepObserver | None = None,
+    prefix_cache: PrefixCache | None = None,
 ) -> EpisodeRecord:
     """Run ``cfg.agent.name`` on ``episode`` and return its record.
 
@@ -167,12 +169,14 @@ def run_episode(
             ``episode_end``.
         observer: optional :class:`~procompnav.agents.base.StepObserver` shown every step
             (read-only: the record is the same with or without it).
+        prefix_cache: share the steps up to the end of the pool stage with agents of the same
+            :attr:`~procompnav.agents.base.Agent.prefix` (see :mod:`procompnav.agents.prefix_cache`):
+            resume from their saved state, or save ours there. Not used with ``user``,
+            ``progress`` or ``observer``. The record is the same with or without it.
 
     Returns:
         The filled :class:`EpisodeRecord`; identical for the same seed apart from ``timings``.
     """
-    from procompnav.navigation.explorer import Explorer
-    from procompnav.perception.pool import CandidatePool
     from procompnav.users import make_user
 
     record = EpisodeRecord(
@@ -201,38 +205,39 @@ def run_episode(
         scene = getattr(simulator, "scene_graph", None)
         if scene is not None:
             models.set_scene(scene)
-        if the_user is None:
-            the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
-        timed_models = timed(models, timer)
-        # one embodiment for both: the explorer drives the body the simulator moves and judges
-        explorer = Explorer(
-            cfg.exploration, simulator.embodiment, timed_models.value_scorer, rng=explorer_rng
+        share = (
+            prefix_cache is not None
+            and user is None
+            and progress is None
+            and observer is None
+            and PrefixCache.shares(agent, simulator)
         )
-        explorer.reset(episode.object_category)
-        pool = CandidatePool(cfg.pool, episode.object_category)
-        box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
-        dialogue = Dialogue(the_user, timer, step=lambda: box[0].step if box else 0, progress=progress)
-        state = EpisodeState(
-            cfg=cfg,
-            episode=episode,
-            simulator=simulator,
-            models=timed_models,
-            dialogue=dialogue,
-            explorer=explorer,
-            pool=pool,
-            timer=timer,
-            obs=obs,
-            progress=progress,
-            observer=observer,
-        )
-        box.append(state)
-        if getattr(obs, "instance_ids", None) is not None:
-            seen = SeenInstances(
-                (episode.goal.object_id, *episode.goal.distractor_ids),
-                cfg.models.offline.detector_min_area_frac,
+        key = PrefixCache.key(agent, cfg, episode, seed) if share else ""
+        restored = prefix_cache.load(key, cfg, episode, simulator, models) if share and prefix_cache else None
+        if restored is not None:  # another agent played the shared steps: go on from there
+            state = restored.state
+            here = sum(timer.seconds.values())  # the reset above
+            timer = state.timer  # holds the shared steps' spans
+            timer.seconds["prefix_load"] += restored.load_s + here
+            timer.seconds["prefix_shared"] += restored.prefix_wall_s
+            t0 -= restored.prefix_wall_s  # "total" covers the episode as if played here alone
+            dialogue, pool, the_user = state.dialogue, state.pool, state.dialogue.user
+            seen = state.on_observation if isinstance(state.on_observation, SeenInstances) else None
+            agent.resume(state)
+        else:
+            if the_user is None:
+                the_user = make_user(cfg.user, episode, simulator, models=models, rng=user_rng)
+            state, dialogue, pool, seen = _new_state(
+                cfg, episode, simulator, models, obs, timer, the_user, explorer_rng, progress, observer
             )
-            state.on_observation = seen
-        agent.run(state)
+            if share and prefix_cache is not None:
+                cache, started = prefix_cache, t0
+
+                def save(at: EpisodeState) -> None:
+                    cache.save(key, agent, at, models, time.perf_counter() - started)
+
+                state.on_prefix_end = save
+            agent.run(state)
         record.termination = state.termination
     except DatasetError:  # an unreadable scene file: every episode of that scene fails alike
         raise
@@ -259,6 +264,53 @@ def run_episode(
             },
         )
     return record
+
+
+def _new_state(
+    cfg: Any,
+    episode: Episode,
+    simulator: Simulator,
+    models: Models,
+    obs: Any,
+    timer: Timer,
+    the_user: Any,
+    explorer_rng: np.random.Generator,
+    progress: ProgressFn | None,
+    observer: StepObserver | None,
+) -> tuple[EpisodeState, Dialogue, Any, SeenInstances | None]:
+    """The state of an episode at its start: explorer, pool, dialogue and ground-truth bookkeeping."""
+    from procompnav.navigation.explorer import Explorer
+    from procompnav.perception.pool import CandidatePool
+
+    timed_models = timed(models, timer)
+    # one embodiment for both: the explorer drives the body the simulator moves and judges
+    explorer = Explorer(cfg.exploration, simulator.embodiment, timed_models.value_scorer, rng=explorer_rng)
+    explorer.reset(episode.object_category)
+    pool = CandidatePool(cfg.pool, episode.object_category)
+    box: list[EpisodeState] = []  # the dialogue reads the step of the state built next
+    dialogue = Dialogue(the_user, timer, step=lambda: box[0].step if box else 0, progress=progress)
+    state = EpisodeState(
+        cfg=cfg,
+        episode=episode,
+        simulator=simulator,
+        models=timed_models,
+        dialogue=dialogue,
+        explorer=explorer,
+        pool=pool,
+        timer=timer,
+        obs=obs,
+        progress=progress,
+        observer=observer,
+    )
+    box.append(state)
+    seen = None
+    if getattr(obs, "instance_ids", None) is not None:
+        seen = SeenInstances(
+            (episode.goal.object_id, *episode.goal.distractor_ids),
+            cfg.models.offline.detector_min_area_frac,
+        )
+        state.on_observation = seen
+    return state, dialogue, pool, seen
 
 
 def _fill(

@@ -26,6 +26,7 @@ class PooledMatchingAgent(Agent):
     """The "Pooled Independent Matching" baseline (paper Table 1 (b), App. A)."""
 
     name = "pooled"
+    prefix = "pool_stage"  # ProCompNav's pool construction (App. A) until the first trigger
 
     def begin(self, state: EpisodeState) -> None:
         self.facts = state.episode.text_goal.text if state.episode.text_goal is not None else ""
@@ -35,6 +36,10 @@ class PooledMatchingAgent(Agent):
         action = self.pool_stage(state)
         if action is not None:
             return action
+        return self.after_pool_stage(state)
+
+    def after_pool_stage(self, state: EpisodeState) -> Action:
+        """Match the pool once the pool stage ends: open questions, then scores (App. A)."""
         cands = self.candidates(state)
         state.dialogue.show_candidates(cands)
         chosen = self._match(state, cands)

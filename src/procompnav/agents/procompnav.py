@@ -42,6 +42,8 @@ class ProCompNavAgent(Agent):
     """Pool construction + RCJ (paper Sec. 4); the TextNav variant on episodes with a text goal."""
 
     name = "procompnav"
+    prefix = "pool_stage"  # pool construction (Sec. 4.2) until the first trigger, as pooled matching
+    own_notes = ("rcj_runs",)
 
     def begin(self, state: EpisodeState) -> None:
         self.facts: tuple[Fact, ...] = ()
@@ -64,6 +66,10 @@ class ProCompNavAgent(Agent):
             action = self.pool_stage(state)
             if action is not None:
                 return action
+        return self._compare(state)
+
+    def after_pool_stage(self, state: EpisodeState) -> Action:
+        """Stage 2 where the pool stage first ends (a resume from the prefix cache)."""
         return self._compare(state)
 
     # -- stage 2 ---------------------------------------------------------------------------------

@@ -48,6 +48,8 @@ class Timed:
         return self._inner
 
     def __getattr__(self, name: str) -> Any:
+        if name in ("_inner", "_timer", "_key"):  # not set yet (while unpickling): no recursion
+            raise AttributeError(name)
         attr = getattr(self._inner, name)
         if not callable(attr) or name.startswith("_"):
             return attr

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import logging
 import re
+import shutil
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -145,6 +147,25 @@ def check_matrix(presets: Sequence[str], overrides: Sequence[str] = ()) -> dict[
     return configs
 
 
+def _sharing_agents(agents: Sequence[str]) -> set[str]:
+    """The agents of the matrix that share a prefix with another of its agents (``Agent.prefix``)."""
+    prefixes: dict[str, str] = {}
+    for name in agents:
+        try:
+            prefix = getattr(plugins.load("agent", name), "prefix", None)
+        except Exception:  # noqa: BLE001 - an agent that does not load fails in its own cell
+            continue
+        if prefix is not None:
+            prefixes[name] = str(prefix)
+    counts = Counter(prefixes.values())
+    return {name for name, prefix in prefixes.items() if counts[prefix] > 1}
+
+
+def _prefix_dir(out: Path, cell: MatrixCell) -> Path:
+    """Where the cells of one preset and split keep their shared prefixes."""
+    return out / "prefix-cache" / _slug(cell.preset) / _slug(cell.split)
+
+
 def _merge_rows(cells: Sequence[MatrixCell], out: Path) -> list[Run]:
     """One report row per (agent, preset): its cells' records, one split each."""
     from procompnav.eval.report import load_runs
@@ -189,6 +210,7 @@ def run_matrix(
     maps: int = 0,
     intervals: Intervals | None = None,
     dataset_fn: Callable[[str, int | None], Any] = dataset_spec,
+    share_prefix: bool = True,
     **evaluate_kw: Any,
 ) -> MatrixResult:
     """Evaluate every cell of agents x splits x presets into ``out/runs/...`` and report them.
@@ -216,6 +238,10 @@ def run_matrix(
         maps: per-episode maps per row in the report.
         intervals: bootstrap settings of the report.
         dataset_fn: ``(split, episodes) -> dataset spec or object`` (tests pass fakes).
+        share_prefix: when two agents of the matrix share the pool stage (procompnav and pooled),
+            the second plays each episode on from the state the first saved where that stage
+            ended (``agents.prefix_cache``, under ``out/prefix-cache/PRESET/SPLIT``, removed once
+            the preset and split are done): the same records, about half the cost of the two.
         **evaluate_kw: passed to :func:`procompnav.eval.runner.evaluate` (``episode_fn``, ...).
 
     Returns:
@@ -233,9 +259,11 @@ def run_matrix(
     configs = check_matrix(presets, overrides)
     out = Path(out)
     result = MatrixResult()
+    sharing = _sharing_agents(agents) if share_prefix else set()
     for i, cell in enumerate(cells, start=1):
         run_dir = cell.run_dir(out)
         logger.info("benchmark cell %d/%d: %s on %s -> %s", i, len(cells), cell.label, cell.split, run_dir)
+        prefix_dir = _prefix_dir(out, cell) if cell.agent in sharing else None
         summary = evaluate(
             configs[cell.preset],
             dataset_fn(cell.split, episodes),
@@ -253,9 +281,15 @@ def run_matrix(
             retry_errors=retry_errors,
             label=cell.label,
             progress=progress,
+            prefix_cache=prefix_dir,
             **evaluate_kw,
         )
         result.summaries.append((cell, summary))
+        later = cells[i:]
+        if prefix_dir is not None and not any(
+            c.agent in sharing and (c.preset, c.split) == (cell.preset, cell.split) for c in later
+        ):
+            shutil.rmtree(prefix_dir, ignore_errors=True)  # every agent sharing it has played
     if report:
         result.report_dir = out / "report"
         result.report = write_report(

@@ -192,6 +192,7 @@ def evaluate(
     episode_fn: Callable[..., Any] | None = None,
     models_fn: Callable[..., Any] | None = None,
     on_start: Callable[[dict[str, Any]], None] | None = None,
+    prefix_cache: str | Path | None = None,
 ) -> Summary:
     """Evaluate ``agent`` on a dataset's episodes and write/resume the run directory ``out_dir``.
 
@@ -222,6 +223,9 @@ def evaluate(
         on_start: called once before the first episode runs with ``agent``, ``dataset``,
             ``selected`` (episodes in the selection), ``done`` (already recorded), ``to_run``,
             ``workers`` (those that will start), ``backend`` and ``out`` (the CLI's header line).
+        prefix_cache: a directory where agents sharing the pool stage (procompnav and pooled)
+            leave and find the episode state at its end (``agents.prefix_cache``): the second of
+            them plays only its own decision. The records are the same without it.
 
     Returns:
         The :class:`Summary` of the selected episodes (also in ``out_dir/summary.json``).
@@ -267,6 +271,7 @@ def evaluate(
         user=None if isinstance(user, str) else user,
         episode_fn=episode_fn,
         models_fn=models_fn,
+        prefix_cache=None if prefix_cache is None else str(prefix_cache),
         **_recording_spec(cfg, out, selected),
     )
     show = cfg.eval.progress if progress is None else progress

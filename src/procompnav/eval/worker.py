@@ -81,6 +81,8 @@ class WorkerSpec:
         rrd_dir: where Rerun recordings go (``eval.write_rrd``); ``None``: none.
         rrd_episodes: ids of the episodes to record into ``rrd_dir``; their ``episode_fn`` gets
             ``observer`` and ``progress`` keyword arguments.
+        prefix_cache: directory of shared pool-stage prefixes (``agents.prefix_cache``), passed
+            to ``run_episode`` as a ``PrefixCache``; ``None``: none.
     """
 
     cfg: Any
@@ -93,6 +95,7 @@ class WorkerSpec:
     models_fn: Callable[..., Any] | None = None
     rrd_dir: str | None = None
     rrd_episodes: frozenset[str] = frozenset()
+    prefix_cache: str | None = None
 
 
 class _State:
@@ -342,6 +345,10 @@ def run_task(episode: Any, seed: int) -> dict[str, Any]:
         recorder = _recorder(spec, episode)
         if recorder is not None:
             kwargs.update(observer=recorder, progress=recorder.on_event)
+        elif spec.prefix_cache is not None and spec.episode_fn is None:
+            from procompnav.agents.prefix_cache import PrefixCache
+
+            kwargs["prefix_cache"] = PrefixCache(spec.prefix_cache)
         record = _to_dict(fn(spec.cfg, episode, _STATE.simulator, _STATE.models, **kwargs))
         if recorder is not None:
             _finish_recording(recorder, record, episode)

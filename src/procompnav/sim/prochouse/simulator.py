@@ -262,6 +262,41 @@ class ProcHouseSimulator:
             self._over = True
         return self.observe()
 
+    #: the attributes that change during an episode (``reset`` sets them, ``step`` moves them)
+    _MOVING = ("_pos", "_yaw", "_path", "_steps", "_stop", "_over", "_collided")
+
+    def checkpoint(self) -> dict[str, Any]:
+        """The episode's moving state (pose, path length, steps, flags), for :meth:`restore`.
+
+        Raises:
+            SimulatorError: before ``reset``.
+        """
+        if self._episode is None:
+            raise SimulatorError("checkpoint() called before reset()")
+        state = {name: getattr(self, name) for name in self._MOVING}
+        state["_pos"] = np.array(self._pos, dtype=np.float64)
+        return {"episode_id": str(self._episode.episode_id), **state}
+
+    def restore(self, checkpoint: dict[str, Any]) -> Observation:
+        """Put the episode reset last back into a :meth:`checkpoint` of it; return that frame.
+
+        The frame is rendered again: the same arrays as at the checkpoint (rendering is
+        deterministic).
+
+        Raises:
+            SimulatorError: no episode was reset, or the checkpoint is of another episode.
+        """
+        if self._episode is None or checkpoint.get("episode_id") != str(self._episode.episode_id):
+            raise SimulatorError(
+                f"restore(): the checkpoint is of episode {checkpoint.get('episode_id')!r}, the "
+                f"simulator was reset to {getattr(self._episode, 'episode_id', None)!r}"
+            )
+        for name in self._MOVING:
+            setattr(self, name, checkpoint[name])
+        self._pos = np.array(checkpoint["_pos"], dtype=np.float64)
+        self._last_obs = None
+        return self.observe()
+
     def measure(self) -> NavigationMeasures:
         """Navigation measures of the episode so far (habitat-lab definitions, grid geodesics).
 

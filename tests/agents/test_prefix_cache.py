@@ -1,0 +1,133 @@
+"""The shared pool stage: an agent resumed from another's saved state writes its own record."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+import pytest
+
+from procompnav.agents import make_agent
+from procompnav.agents.episode import run_episode
+from procompnav.agents.models import build_models
+from procompnav.agents.prefix_cache import PrefixCache
+from procompnav.config import load_config
+from procompnav.sim.datasets import load_dataset
+from procompnav.sim.prochouse.simulator import ProcHouseSimulator
+
+# small frames and a short horizon (RCJ forced at step 100) keep the file to seconds
+FAST = ["sim.width=96", "sim.height=96", "agent.trigger_step=100"]
+N_EPISODES = 3
+MAX_STEPS = 160
+
+
+def _cfg(agent: str, *extra: str):
+    return load_config(None, [*FAST, f"agent.name={agent}", *extra])
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    cfg = _cfg("procompnav")
+    ds = load_dataset(f"prochouse:val_seen?n={N_EPISODES}", cache_dir=tmp_path_factory.mktemp("datasets"))
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    episodes = [dataclasses.replace(ep, max_steps=MAX_STEPS) for ep in ds.episodes]
+    return episodes, sim, build_models(cfg)
+
+
+def _stable(rec) -> dict:
+    d = rec.to_dict()
+    d.pop("timings")
+    return d
+
+
+@pytest.fixture(scope="module")
+def solo(world):
+    """Each agent's records played from the start, without a cache."""
+    episodes, sim, models = world
+    return {
+        agent: [run_episode(_cfg(agent), ep, sim, models, seed=3) for ep in episodes]
+        for agent in ("procompnav", "pooled")
+    }
+
+
+@pytest.mark.parametrize("first,second", [("procompnav", "pooled"), ("pooled", "procompnav")])
+def test_the_second_agent_resumes_and_writes_the_record_of_a_run_from_the_start(
+    world, solo, tmp_path, first, second
+):
+    episodes, sim, models = world
+    cache = PrefixCache(tmp_path / "prefixes")
+    resumed = 0
+    for i, ep in enumerate(episodes):
+        saver = run_episode(_cfg(first), ep, sim, models, seed=3, prefix_cache=cache)
+        assert _stable(saver) == _stable(solo[first][i])  # saving changes nothing either
+        rec = run_episode(_cfg(second), ep, sim, models, seed=3, prefix_cache=cache)
+        assert rec.error is None, rec.error
+        assert _stable(rec) == _stable(solo[second][i])
+        if "prefix_shared" in rec.timings:
+            resumed += 1
+            # the saved steps count in the resumed record's time, as if played here
+            assert rec.timings["total"] >= rec.timings["prefix_shared"] > 0
+    assert resumed >= 2, "the test episodes should reach the trigger; lower agent.trigger_step"
+    assert len(list((tmp_path / "prefixes").glob("*.pkl"))) == resumed
+
+
+def test_only_agents_of_one_prefix_and_config_share(world):
+    episodes, sim, _ = world
+    ep = episodes[0]
+    pcn, pooled = make_agent("procompnav", _cfg("procompnav")), make_agent("pooled", _cfg("pooled"))
+    assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) == PrefixCache.key(pooled, _cfg("pooled"), ep, 3)
+    assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 4)
+    # any other field (here one that only acts after the trigger) makes another key
+    other = _cfg("procompnav", "rcj.tau=0.7")
+    assert PrefixCache.key(pcn, other, ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 3)
+    # the eval section (workers, output) does not act on the episode
+    assert PrefixCache.key(pcn, _cfg("procompnav", "eval.workers=4"), ep, 3) == PrefixCache.key(
+        pcn, _cfg("procompnav"), ep, 3
+    )
+    for agent in ("aiuta", "first-detection"):
+        assert not PrefixCache.shares(make_agent(agent, _cfg(agent)), sim)
+    assert PrefixCache.shares(pcn, sim) and not PrefixCache.shares(pcn, object())
+
+
+def test_a_damaged_file_is_ignored_and_the_episode_played_from_its_start(world, solo, tmp_path, caplog):
+    episodes, sim, models = world
+    cache = PrefixCache(tmp_path)
+    run_episode(_cfg("procompnav"), episodes[0], sim, models, seed=3, prefix_cache=cache)
+    (saved,) = tmp_path.glob("*.pkl")
+    saved.write_bytes(saved.read_bytes()[: saved.stat().st_size // 2])
+    with caplog.at_level(logging.WARNING, logger="procompnav.agents.prefix_cache"):
+        rec = run_episode(_cfg("pooled"), episodes[0], sim, models, seed=3, prefix_cache=cache)
+    assert "playing the episode from its start" in caplog.text
+    assert "prefix_shared" not in rec.timings
+    assert _stable(rec) == _stable(solo["pooled"][0])
+
+
+def test_with_an_observer_nothing_is_saved_or_read(world, tmp_path):
+    episodes, sim, models = world
+    steps = []
+
+    class Watch:
+        def on_step(self, state, action, detections):
+            steps.append(state.step)
+
+    cache = PrefixCache(tmp_path)
+    run_episode(_cfg("procompnav"), episodes[0], sim, models, seed=3, prefix_cache=cache, observer=Watch())
+    assert steps and not list(tmp_path.glob("*.pkl"))
+
+
+def test_simulator_checkpoint_restores_pose_measures_and_frame(world):
+    episodes, sim, _ = world
+    ep = episodes[0]
+    sim.reset(ep)
+    for action in (2, 1, 1, 3, 1):
+        obs = sim.step(action)
+    cp, before = sim.checkpoint(), sim.measure()
+    sim.reset(ep)
+    again = sim.restore(cp)
+    assert sim.measure() == before and again.step == obs.step == 5
+    assert np.array_equal(again.depth, obs.depth) and np.array_equal(again.instance_ids, obs.instance_ids)
+    assert np.array_equal(again.rgb, obs.rgb)
+    with pytest.raises(Exception, match="checkpoint is of episode"):
+        sim.reset(episodes[1])
+        sim.restore(cp)
