@@ -10,7 +10,10 @@ inflate the way they inflate wall time), and extrapolates the matrix
     T = sum over agents and splits of full_episodes x (CPU s per episode) / workers
         + cells x (per-cell start-up: worker spawn, imports, GL context, models)
 
-A split that was not sampled takes the agent's mean over the sampled ones. Dataset generation
+A split that was not sampled takes the agent's mean over the sampled ones. The sample runs as
+``procompnav benchmark`` does, with the pool stage shared between procompnav and pooled
+(``--no-share-prefix``: each plays every episode from its start), so pooled's CPU seconds are
+those of the episodes it really played: its own decision and approach after loading the state. Dataset generation
 (once per split size, cached) is not included. Usage::
 
     nice python benchmarks/bench_matrix.py --episodes 5                 # 4 agents, val_seen
@@ -83,6 +86,11 @@ def main() -> int:
     ap.add_argument("--budget-min", type=float, default=60.0, help="the matrix's time budget, minutes")
     ap.add_argument("--out", default=None, help="sample matrix directory (default: a temporary one)")
     ap.add_argument(
+        "--no-share-prefix",
+        action="store_true",
+        help="pooled plays every episode from its start (not on from procompnav's saved pool stage)",
+    )
+    ap.add_argument(
         "--from-runs",
         nargs="+",
         default=None,
@@ -115,6 +123,7 @@ def main() -> int:
             overrides=args.overrides,
             progress=False,
             report=False,
+            share_prefix=not args.no_share_prefix,
         )
         for cell in matrix_cells(args.agents, args.splits, [args.preset]):
             dirs.append(cell.run_dir(out))
