@@ -325,7 +325,7 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--no-share-prefix",
         action="store_true",
         help="play every episode of pooled from its start, not on from procompnav's state where their "
-        "common pool stage ends (the same records, about 40%% more time for the two)",
+        "common pool stage ends (the same records; pooled then costs about as much as procompnav, not a fifth)",
     )
     p.add_argument(
         "--set",

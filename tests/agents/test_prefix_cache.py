@@ -101,6 +101,60 @@ def test_a_damaged_file_is_ignored_and_the_episode_played_from_its_start(world, 
     assert "playing the episode from its start" in caplog.text
     assert "prefix_shared" not in rec.timings
     assert _stable(rec) == _stable(solo["pooled"][0])
+    # the unusable file was replaced by pooled's own state at the end of its pool stage
+    again = run_episode(_cfg("procompnav"), episodes[0], sim, models, seed=3, prefix_cache=cache)
+    assert "prefix_shared" in again.timings and _stable(again) == _stable(solo["procompnav"][0])
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [["pool.verification.enabled=true"], ["agent.trigger=adaptive"], ["user.error_rate=0.2"]],
+    ids=["verified_pool", "adaptive_trigger", "user_errors"],
+)
+def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra):
+    episodes, sim, models = world
+    cache = PrefixCache(tmp_path)
+    resumed = 0
+    for ep in episodes[:2]:
+        alone = run_episode(_cfg("pooled", *extra), ep, sim, models, seed=5)
+        run_episode(_cfg("procompnav", *extra), ep, sim, models, seed=5, prefix_cache=cache)
+        rec = run_episode(_cfg("pooled", *extra), ep, sim, models, seed=5, prefix_cache=cache)
+        resumed += "prefix_shared" in rec.timings
+        assert _stable(rec) == _stable(alone)
+    assert resumed >= 1
+
+
+def test_textnav_episodes_share_alike(tmp_path_factory, tmp_path):
+    cfg = load_config("textnav", FAST)
+    ds = load_dataset("prochouse:textnav?n=2", cache_dir=tmp_path_factory.mktemp("textnav"))
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    models = build_models(cfg)
+    cache = PrefixCache(tmp_path)
+    resumed = 0
+    for ep in [dataclasses.replace(e, max_steps=MAX_STEPS) for e in ds.episodes]:
+        cfgs = {a: load_config("textnav", [*FAST, f"agent.name={a}"]) for a in ("procompnav", "pooled")}
+        alone = run_episode(cfgs["procompnav"], ep, sim, models, seed=1)
+        run_episode(cfgs["pooled"], ep, sim, models, seed=1, prefix_cache=cache)
+        rec = run_episode(cfgs["procompnav"], ep, sim, models, seed=1, prefix_cache=cache)
+        resumed += "prefix_shared" in rec.timings
+        assert rec.error is None and _stable(rec) == _stable(alone)
+    assert resumed >= 1
+
+
+def test_a_subclass_shares_only_when_it_declares_the_prefix_itself(world):
+    from procompnav.agents.procompnav import ProCompNavAgent
+
+    _, sim, _ = world
+
+    class Eager(ProCompNavAgent):  # a plug-in that may act otherwise before the trigger
+        pass
+
+    class Declared(ProCompNavAgent):
+        prefix = "pool_stage"
+
+    cfg = _cfg("procompnav")
+    assert not PrefixCache.shares(Eager(cfg), sim)
+    assert PrefixCache.shares(Declared(cfg), sim)
 
 
 def test_with_an_observer_nothing_is_saved_or_read(world, tmp_path):
@@ -131,3 +185,6 @@ def test_simulator_checkpoint_restores_pose_measures_and_frame(world):
     with pytest.raises(Exception, match="checkpoint is of episode"):
         sim.reset(episodes[1])
         sim.restore(cp)
+    sim.reset(ep)
+    with pytest.raises(Exception, match="another house"):
+        sim.restore({**cp, "house": "0" * 32})

@@ -50,6 +50,11 @@ class Dialogue:
         self.nq = 0
         self.rl = 0
 
+    @property
+    def step_source(self) -> Callable[[], int]:
+        """The callable that gives the episode's current step (read when an entry is written)."""
+        return self._step
+
     def _emit(self, event: str, payload: dict[str, Any]) -> None:
         if self.progress is not None:
             self.progress(event, payload)

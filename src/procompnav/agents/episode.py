@@ -213,7 +213,12 @@ def run_episode(
             and PrefixCache.shares(agent, simulator)
         )
         key = PrefixCache.key(agent, cfg, episode, seed) if share else ""
-        restored = prefix_cache.load(key, cfg, episode, simulator, models) if share and prefix_cache else None
+        restored = None
+        if share and prefix_cache is not None and prefix_cache.path(key).is_file():
+            restored = prefix_cache.load(key, cfg, episode, simulator, models)
+            if restored is None:  # an unusable file (logged): the episode from its start
+                with timer("render"):
+                    obs = simulator.reset(episode, seed=seed)
         if restored is not None:  # another agent played the shared steps: go on from there
             state = restored.state
             here = sum(timer.seconds.values())  # the reset above

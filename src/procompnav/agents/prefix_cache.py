@@ -11,15 +11,20 @@ only its own comparison stage. Its record is the one it would have written from 
 A saved state is a pickle in which the objects the two runs share are named, not copied: the
 run config, the episode, the simulator (its pose travels as :meth:`checkpoint` data), the model
 back-ends and the current observation (rendered again on load). A state that cannot be pickled is
-not saved (the other agent then plays the whole episode). Only agents that declare the same
-:attr:`~procompnav.agents.base.Agent.prefix` share, and only without an observer or a progress
-callback (their events of the shared steps would be missing). Loading needs a simulator with
-``checkpoint``/``restore`` (ProcHouse); others never share.
+not saved (the other agent then plays the whole episode; a warning says so once per process).
+Only agents whose class declares the same :attr:`~procompnav.agents.base.Agent.prefix` share, and
+only without an observer or a progress callback (their events of the shared steps would be
+missing). Sharing needs a :class:`~procompnav.sim.types.CheckpointableSimulator` (ProcHouse).
+
+The records are the same only if the back-ends answer the same on the same input (the offline
+models do; a sampled remote model would not even repeat itself). A saved state is a pickle:
+loading it runs code, so keep the directory where only you can write.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import io
 import json
@@ -27,8 +32,12 @@ import logging
 import os
 import pickle
 import time
+import uuid
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from procompnav.agents.record import jsonable
+from procompnav.sim.types import CheckpointableSimulator
 
 if TYPE_CHECKING:
     from procompnav.agents.base import Agent, EpisodeState
@@ -79,19 +88,21 @@ class _Unpickler(pickle.Unpickler):
             raise pickle.UnpicklingError(f"the saved prefix names an unknown shared object {pid!r}") from None
 
 
-def _shared_objects(state: EpisodeState, models: Any) -> dict[str, Any]:
-    """The objects a saved state names instead of holding (the loading run has its own)."""
+def _shared_objects(
+    cfg: Any, episode: Any, simulator: Any, obs: Any, models: Any, step_source: Any
+) -> dict[str, Any]:
+    """The objects a saved state names instead of holding: each run passes its own."""
     named: dict[str, Any] = {
-        "cfg": state.cfg,
-        "episode": state.episode,
-        "simulator": state.simulator,
-        "obs": state.obs,
+        "cfg": cfg,
+        "episode": episode,
+        "simulator": simulator,
+        "obs": obs,
         "models": models,
-        "dialogue_step": state.dialogue._step,
+        "dialogue_step": step_source,
     }
     for name in ("scene_graph", "house", "navgrid"):  # the user and the explorer may hold these
         try:
-            named[f"simulator.{name}"] = getattr(state.simulator, name)
+            named[f"simulator.{name}"] = getattr(simulator, name)
         except Exception:  # noqa: BLE001 - a simulator without it has nothing to share there
             pass
     for f in dataclasses.fields(models):
@@ -101,8 +112,29 @@ def _shared_objects(state: EpisodeState, models: Any) -> dict[str, Any]:
     return named
 
 
+@functools.cache
+def code_digest() -> str:
+    """A digest of this installation's ``procompnav`` sources: a saved state is read by the same code."""
+    root = Path(__file__).resolve().parents[1]
+    h = hashlib.blake2b(digest_size=16)
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode("utf-8"))
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+_WARNED: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    """Log ``message`` as a warning the first time in this process (once per run, not per episode)."""
+    if message not in _WARNED:
+        _WARNED.add(message)
+        log.warning("%s", message)
+
+
 class PrefixCache:
-    """A directory of saved prefixes, one file per (prefix, config, episode, seed).
+    """A directory of saved prefixes, one file per (prefix, code, config, episode, seed).
 
     Args:
         directory: where the files go (created on first save).
@@ -114,15 +146,22 @@ class PrefixCache:
     # -- keys ------------------------------------------------------------------------------------
     @staticmethod
     def shares(agent: Agent, simulator: Any) -> bool:
-        """Whether ``agent`` may save or load a prefix on ``simulator``."""
-        return agent.prefix is not None and callable(getattr(simulator, "checkpoint", None))
+        """Whether ``agent`` may save or load a prefix on ``simulator``.
+
+        Only a class that declares :attr:`~procompnav.agents.base.Agent.prefix` itself shares: a
+        subclass (a plug-in) may act otherwise before the trigger and has to declare it again.
+        """
+        declared = type(agent).__dict__.get("prefix")
+        return declared is not None and isinstance(simulator, CheckpointableSimulator)
 
     @staticmethod
     def key(agent: Agent, cfg: Any, episode: Any, seed: int) -> str:
         """The file name of an episode's prefix: the same for agents that act alike until it ends.
 
         Everything of the config but ``agent.name`` and the ``eval`` section (workers, output)
-        enters, so a different preset, user or model never reads another's prefix.
+        enters, so a different preset, user or model never reads another's prefix; so do the
+        episode's contents and a digest of the package's sources (another version of the code
+        never reads it either). The house is checked when the state is restored.
         """
         conf = cfg.to_dict()
         conf.pop("eval", None)
@@ -130,10 +169,10 @@ class PrefixCache:
         blob = json.dumps(
             {
                 "format": FORMAT,
+                "code": code_digest(),
                 "prefix": agent.prefix,
                 "config": conf,
-                "scene": str(episode.scene_id),
-                "episode": str(episode.episode_id),
+                "episode": jsonable(episode),
                 "seed": int(seed),
             },
             sort_keys=True,
@@ -142,19 +181,32 @@ class PrefixCache:
         return hashlib.blake2b(blob.encode("utf-8"), digest_size=16).hexdigest()
 
     def path(self, key: str) -> Path:
+        """The file of ``key``."""
         return self.directory / f"{key}.pkl"
 
     # -- save / load -----------------------------------------------------------------------------
     def save(self, key: str, agent: Agent, state: EpisodeState, models: Any, elapsed_wall_s: float) -> bool:
         """Save ``state`` (mid-step, where the pool stage first ended) unless a file is there.
 
-        Returns whether a file was written. Never raises: a state that cannot be saved only costs
-        the other agent the shared steps.
+        Returns whether a file was written. Never raises: a state that cannot be pickled or
+        written (a full disk) only costs the other agent the shared steps, with a warning once
+        per process. The time it takes goes to ``timings.prefix_save``.
         """
         target = self.path(key)
         if target.exists():
             return False
-        shared = _shared_objects(state, models)
+        t0 = time.perf_counter()
+        try:
+            return self._write(target, agent, state, models, elapsed_wall_s)
+        finally:
+            state.timer.seconds["prefix_save"] += time.perf_counter() - t0
+
+    def _write(
+        self, target: Path, agent: Agent, state: EpisodeState, models: Any, elapsed_wall_s: float
+    ) -> bool:
+        shared = _shared_objects(
+            state.cfg, state.episode, state.simulator, state.obs, models, state.dialogue.step_source
+        )
         ids = {id(v): k for k, v in shared.items()}
         own = {k: state.notes[k] for k in agent.own_notes if k in state.notes}
         hooks = (state.on_prefix_end, state.progress, state.observer)
@@ -172,65 +224,58 @@ class PrefixCache:
             pickle.dump(header, buf, protocol=pickle.HIGHEST_PROTOCOL)  # plain data, read first
             _Pickler(buf, ids).dump(state)
         except Exception as exc:  # noqa: BLE001 - an unpicklable member: nothing shared, nothing lost
-            log.debug(
-                "episode %s: prefix not saved (%s: %s)", state.episode.episode_id, type(exc).__name__, exc
+            _warn_once(
+                "the pool stage's state cannot be saved, so each agent plays its episodes from the "
+                f"start ({type(exc).__name__}: {exc})"
             )
             return False
         finally:
             state.on_prefix_end, state.progress, state.observer = hooks
             for k, v in own.items():
                 state.notes[k] = v
-        self.directory.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(f"{target.name}.{os.getpid()}.tmp")
-        tmp.write_bytes(buf.getvalue())
-        os.replace(tmp, target)  # atomic: a reader sees a whole file or none
+        tmp = target.with_name(f"{target.name}.{uuid.uuid4().hex}.tmp")  # unique across hosts too
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            tmp.write_bytes(buf.getvalue())
+            os.replace(tmp, target)  # atomic: a reader sees a whole file or none
+        except OSError as exc:  # e.g. a full disk
+            tmp.unlink(missing_ok=True)
+            _warn_once(
+                f"the pool stage's state cannot be written to {self.directory} ({type(exc).__name__}: {exc})"
+            )
+            return False
         return True
 
     def load(self, key: str, cfg: Any, episode: Any, simulator: Any, models: Any) -> Restored | None:
-        """The saved prefix of ``key`` restored onto this run's objects, or ``None`` if there is none.
+        """The saved prefix of ``key`` restored onto this run's objects, or ``None``.
 
         ``simulator`` must have been reset to ``episode``; it is moved to the saved pose. A file
-        that cannot be read is logged and ignored, and the simulator is reset again (the episode
-        is then played from its start).
+        that cannot be used (damaged, another format, another house under the same scene id) is
+        logged and deleted, and ``None`` is returned: the caller must then reset the simulator
+        again and play the episode from its start (which saves a new file).
         """
         target = self.path(key)
         if not target.is_file():
             return None
         t0 = time.perf_counter()
         box: list[Any] = []
-        shared: dict[str, Any] = {
-            "cfg": cfg,
-            "episode": episode,
-            "simulator": simulator,
-            "obs": None,  # replaced below by the frame rendered at the restored pose
-            "models": models,
-            "dialogue_step": lambda: box[0].step if box else 0,
-        }
-        for name in ("scene_graph", "house", "navgrid"):
-            try:
-                shared[f"simulator.{name}"] = getattr(simulator, name)
-            except Exception:  # noqa: BLE001 - as in the saving run
-                pass
-        for f in dataclasses.fields(models):
-            value = getattr(models, f.name)
-            if value is not None:
-                shared[f"models.{f.name}"] = value
+        # "obs" is filled below with the frame rendered at the restored pose
+        shared = _shared_objects(cfg, episode, simulator, None, models, lambda: box[0].step if box else 0)
         try:
             stream = io.BytesIO(target.read_bytes())
             header = pickle.load(stream)
             if not isinstance(header, dict) or header.get("format") != FORMAT:
-                log.warning("prefix %s is of another format; playing the episode from its start", target)
-                return None
+                raise pickle.UnpicklingError(f"not a saved prefix of format {FORMAT}")
             shared["obs"] = simulator.restore(header["simulator"])
             state = _Unpickler(stream, shared).load()
         except Exception as exc:  # noqa: BLE001 - a damaged or foreign file: play from the start
-            simulator.reset(episode)  # undo a restore: the episode starts afresh
             log.warning(
                 "prefix %s not used (%s: %s); playing the episode from its start",
                 target,
                 type(exc).__name__,
                 exc,
             )
+            target.unlink(missing_ok=True)
             return None
         box.append(state)
         return Restored(

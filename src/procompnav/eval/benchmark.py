@@ -241,7 +241,8 @@ def run_matrix(
         share_prefix: when two agents of the matrix share the pool stage (procompnav and pooled),
             the second plays each episode on from the state the first saved where that stage
             ended (``agents.prefix_cache``, under ``out/prefix-cache/PRESET/SPLIT``, removed once
-            the preset and split are done): the same records, about half the cost of the two.
+            the preset and split are done): the same records, and pooled then costs about a fifth of
+            procompnav instead of as much.
         **evaluate_kw: passed to :func:`procompnav.eval.runner.evaluate` (``episode_fn``, ...).
 
     Returns:

@@ -330,6 +330,25 @@ class Simulator(Protocol):
 
 
 @runtime_checkable
+class CheckpointableSimulator(Protocol):
+    """A simulator whose episode can be put back into an earlier state (the shared pool stage).
+
+    ``checkpoint()`` returns plain, picklable data; ``restore(checkpoint)``, called after a
+    ``reset`` to the same episode in any process with the same scene, moves the simulator there
+    and returns that step's observation: afterwards every ``step`` and ``measure`` gives what it
+    would have given at the checkpoint.
+    """
+
+    def checkpoint(self) -> dict[str, Any]:
+        """The episode's moving state (plain data)."""
+        ...
+
+    def restore(self, checkpoint: dict[str, Any]) -> Observation:
+        """Move the episode reset last into ``checkpoint``; raise ``SimulatorError`` if it is another's."""
+        ...
+
+
+@runtime_checkable
 class TargetImageRenderer(Protocol):
     """A simulator that can render the target image a simulated user looks at (CoIN-Bench)."""
 

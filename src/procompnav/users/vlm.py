@@ -6,6 +6,7 @@ public API; :func:`procompnav.users.make_user` imports this module only for ``us
 
 from __future__ import annotations
 
+import functools
 import logging
 from collections.abc import Callable, Sequence
 
@@ -81,9 +82,10 @@ class VLMUser:
         **kwargs: object,
     ) -> VLMUser:
         """A user whose target image is ``renderer``'s ``size`` x ``size`` view of ``episode``."""
+        # a partial, not a lambda: the user pickles with the episode state (the shared pool stage)
         return cls(
             client,
-            lambda: renderer.render_target_image(episode, size, size),
+            functools.partial(renderer.render_target_image, episode, size, size),
             **kwargs,  # type: ignore[arg-type]
         )
 

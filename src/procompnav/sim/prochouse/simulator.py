@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 from collections import OrderedDict
@@ -275,7 +276,15 @@ class ProcHouseSimulator:
             raise SimulatorError("checkpoint() called before reset()")
         state = {name: getattr(self, name) for name in self._MOVING}
         state["_pos"] = np.array(self._pos, dtype=np.float64)
-        return {"episode_id": str(self._episode.episode_id), **state}
+        return {"episode_id": str(self._episode.episode_id), "house": self._house_digest(), **state}
+
+    def _house_digest(self) -> str:
+        """A digest of the loaded house's geometry, colours and ids (the scene a checkpoint is of)."""
+        house = self._require_scene().house
+        h = hashlib.blake2b(digest_size=16)
+        for arr in (house.boxes, house.box_ids, house.box_colors):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        return h.hexdigest()
 
     def restore(self, checkpoint: dict[str, Any]) -> Observation:
         """Put the episode reset last back into a :meth:`checkpoint` of it; return that frame.
@@ -284,12 +293,18 @@ class ProcHouseSimulator:
         deterministic).
 
         Raises:
-            SimulatorError: no episode was reset, or the checkpoint is of another episode.
+            SimulatorError: no episode was reset, or the checkpoint is of another episode or of
+                another house with the same scene id.
         """
         if self._episode is None or checkpoint.get("episode_id") != str(self._episode.episode_id):
             raise SimulatorError(
                 f"restore(): the checkpoint is of episode {checkpoint.get('episode_id')!r}, the "
                 f"simulator was reset to {getattr(self._episode, 'episode_id', None)!r}"
+            )
+        if checkpoint.get("house") != self._house_digest():
+            raise SimulatorError(
+                f"restore(): the checkpoint of episode {checkpoint['episode_id']!r} is of another house "
+                "(a scene of the same id with other contents: another dataset size or version)"
             )
         for name in self._MOVING:
             setattr(self, name, checkpoint[name])
