@@ -260,3 +260,17 @@ def make_state(
     )
     box.append(state)
     return state
+
+
+def small_prochouse(cache_dir, cfg: Config, n: int, max_steps: int, split: str = "val_seen"):
+    """``n`` generated ProcHouse episodes cut to ``max_steps``, their simulator and the offline models."""
+    import dataclasses
+
+    from procompnav.agents.models import build_models
+    from procompnav.sim.datasets import load_dataset
+    from procompnav.sim.prochouse.simulator import ProcHouseSimulator
+
+    ds = load_dataset(f"prochouse:{split}?n={n}", cache_dir=cache_dir)
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    episodes = [dataclasses.replace(ep, max_steps=max_steps) for ep in ds.episodes]
+    return episodes, sim, build_models(cfg)

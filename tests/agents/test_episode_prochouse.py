@@ -7,6 +7,7 @@ import io
 
 import numpy as np
 import pytest
+from agent_fakes import small_prochouse
 
 from procompnav.agents.episode import run_episode
 from procompnav.agents.models import Models, build_models
@@ -30,10 +31,8 @@ def _cfg(agent: str, *extra: str) -> Config:
 @pytest.fixture(scope="module")
 def world(tmp_path_factory):
     cfg = _cfg("procompnav")
-    ds = load_dataset(f"prochouse:val_seen?n={N_EPISODES}", cache_dir=tmp_path_factory.mktemp("datasets"))
-    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
-    episodes = [dataclasses.replace(ep, max_steps=MAX_STEPS) for ep in ds.episodes]
-    return cfg, episodes, sim, build_models(cfg)
+    episodes, sim, models = small_prochouse(tmp_path_factory.mktemp("datasets"), cfg, N_EPISODES, MAX_STEPS)
+    return cfg, episodes, sim, models
 
 
 def _strip(rec: EpisodeRecord) -> dict:

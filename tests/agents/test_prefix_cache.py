@@ -2,19 +2,16 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 
 import numpy as np
 import pytest
+from agent_fakes import small_prochouse
 
 from procompnav.agents import make_agent
 from procompnav.agents.episode import run_episode
-from procompnav.agents.models import build_models
 from procompnav.agents.prefix_cache import PrefixCache
 from procompnav.config import load_config
-from procompnav.sim.datasets import load_dataset
-from procompnav.sim.prochouse.simulator import ProcHouseSimulator
 
 # small frames and a short horizon (RCJ forced at step 100) keep the file to seconds
 FAST = ["sim.width=96", "sim.height=96", "agent.trigger_step=100"]
@@ -28,11 +25,7 @@ def _cfg(agent: str, *extra: str):
 
 @pytest.fixture(scope="module")
 def world(tmp_path_factory):
-    cfg = _cfg("procompnav")
-    ds = load_dataset(f"prochouse:val_seen?n={N_EPISODES}", cache_dir=tmp_path_factory.mktemp("datasets"))
-    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
-    episodes = [dataclasses.replace(ep, max_steps=MAX_STEPS) for ep in ds.episodes]
-    return episodes, sim, build_models(cfg)
+    return small_prochouse(tmp_path_factory.mktemp("datasets"), _cfg("procompnav"), N_EPISODES, MAX_STEPS)
 
 
 def _stable(rec) -> dict:
@@ -126,12 +119,10 @@ def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra)
 
 def test_textnav_episodes_share_alike(tmp_path_factory, tmp_path):
     cfg = load_config("textnav", FAST)
-    ds = load_dataset("prochouse:textnav?n=2", cache_dir=tmp_path_factory.mktemp("textnav"))
-    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
-    models = build_models(cfg)
+    episodes, sim, models = small_prochouse(tmp_path_factory.mktemp("textnav"), cfg, 2, MAX_STEPS, "textnav")
     cache = PrefixCache(tmp_path)
     resumed = 0
-    for ep in [dataclasses.replace(e, max_steps=MAX_STEPS) for e in ds.episodes]:
+    for ep in episodes:
         cfgs = {a: load_config("textnav", [*FAST, f"agent.name={a}"]) for a in ("procompnav", "pooled")}
         alone = run_episode(cfgs["procompnav"], ep, sim, models, seed=1)
         run_episode(cfgs["pooled"], ep, sim, models, seed=1, prefix_cache=cache)
