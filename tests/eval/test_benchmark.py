@@ -80,6 +80,8 @@ def test_baseline_label_sets_the_reference(tmp_path):
 def test_bad_matrices_fail_before_any_cell_runs(tmp_path):
     with pytest.raises(ConfigError, match="preset 'no_such_preset' does not exist"):
         fake_matrix(tmp_path, presets=["paper", "no_such_preset"])
+    with pytest.raises(ConfigError, match="preset 'no_such_preset' does not exist"):
+        fake_matrix(tmp_path, presets=["robust+no_such_preset"])
     with pytest.raises(ConfigError, match="unknown agent"):
         fake_matrix(tmp_path, agents=["procompnav", "gpt"])
     with pytest.raises(ConfigError, match="more than once"):
@@ -151,3 +153,15 @@ def test_real_matrix_shares_the_pool_stage_with_the_same_records_and_cleans_up(t
     pooled = read_records(tmp_path / "a" / "runs" / "paper" / "val_seen" / "pooled")
     assert any("prefix_shared" in r["timings"] for r in pooled)
     assert all(s.episodes == 2 and s.errors == 0 for _, s in [*shared.summaries, *alone.summaries])
+
+
+def test_merged_presets_run_as_one_cell_like_eval(tmp_path):
+    from procompnav.config import load_config
+
+    result = fake_matrix(tmp_path, splits=["val_seen"], presets=["robust+realistic"], report=False)
+    (cell, summary), *_ = result.summaries
+    assert cell.run_dir(tmp_path) == tmp_path / "runs" / "robust_realistic" / "val_seen" / "procompnav"
+    saved = (cell.run_dir(tmp_path) / "config.yaml").read_text()
+    merged = load_config("robust+realistic")
+    assert merged.rcj.policy == "belief" and f"policy: {merged.rcj.policy}" in saved
+    assert summary.episodes == 2

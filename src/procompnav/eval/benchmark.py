@@ -134,12 +134,14 @@ def check_matrix(presets: Sequence[str], overrides: Sequence[str] = ()) -> dict[
 
     configs: dict[str, Any] = {}
     for preset in presets:
-        is_file = Path(preset).suffix in (".yaml", ".yml")
-        if not is_file and preset not in available_presets():
-            raise ConfigError(
-                f"benchmark: preset {preset!r} does not exist (not shipped in this version); "
-                f"shipped presets: {available_presets()}, or give a YAML file path"
-            )
+        # "a+b" merges presets left to right, as in `eval --preset a+b`; each part must exist
+        parts = [preset] if Path(preset).exists() else preset.split("+")
+        for part in parts:
+            if Path(part).suffix not in (".yaml", ".yml") and part not in available_presets():
+                raise ConfigError(
+                    f"benchmark: preset {part!r} does not exist (not shipped in this version); "
+                    f"shipped presets: {available_presets()}, or give a YAML file path"
+                )
         try:
             configs[preset] = load_config(preset, list(overrides))
         except ConfigError as exc:
