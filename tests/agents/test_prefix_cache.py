@@ -71,9 +71,11 @@ def test_only_agents_of_one_prefix_and_config_share(world):
     pcn, pooled = make_agent("procompnav", _cfg("procompnav")), make_agent("pooled", _cfg("pooled"))
     assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) == PrefixCache.key(pooled, _cfg("pooled"), ep, 3)
     assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 4)
-    # any other field (here one that only acts after the trigger) makes another key
-    other = _cfg("procompnav", "rcj.tau=0.7")
+    # any other field makes another key; the rcj section is read only after the pool stage
+    other = _cfg("procompnav", "pool.verification.enabled=true")
     assert PrefixCache.key(pcn, other, ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 3)
+    ablation = _cfg("procompnav", "rcj.tau=0.7", "rcj.policy=belief")
+    assert PrefixCache.key(pcn, ablation, ep, 3) == PrefixCache.key(pcn, _cfg("procompnav"), ep, 3)
     # the eval section (workers, output) does not act on the episode
     assert PrefixCache.key(pcn, _cfg("procompnav", "eval.workers=4"), ep, 3) == PrefixCache.key(
         pcn, _cfg("procompnav"), ep, 3
@@ -114,6 +116,25 @@ def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra)
         rec = run_episode(_cfg("pooled", *extra), ep, sim, models, seed=5, prefix_cache=cache)
         resumed += "prefix_shared" in rec.timings
         assert _stable(rec) == _stable(alone)
+    assert resumed >= 1
+
+
+@pytest.mark.parametrize(
+    "rcj",
+    [["rcj.policy=belief"], ["rcj.tau=0.7", "rcj.question_budget=2"], ["rcj.policy=belief", "rcj.belief_confirm=false"]],
+    ids=["belief", "tau_budget", "belief_ablation"],
+)
+def test_comparison_variants_resume_the_default_pool_stage(world, tmp_path, rcj):
+    """RCJ ablations load the pool stage another RCJ setting saved, and write their own records."""
+    episodes, sim, models = world
+    cache = PrefixCache(tmp_path)
+    resumed = 0
+    for ep in episodes[:2]:
+        alone = run_episode(_cfg("procompnav", *rcj), ep, sim, models, seed=5)
+        run_episode(_cfg("procompnav"), ep, sim, models, seed=5, prefix_cache=cache)
+        rec = run_episode(_cfg("procompnav", *rcj), ep, sim, models, seed=5, prefix_cache=cache)
+        resumed += "prefix_shared" in rec.timings
+        assert rec.error is None and _stable(rec) == _stable(alone)
     assert resumed >= 1
 
 

@@ -1,7 +1,7 @@
 """Share the pool construction stage between agents that act alike until it ends.
 
 ProCompNav and pooled matching build their pool the same way (paper Sec. 4.2, App. A): with the
-same config apart from ``agent.name``, the same episode and the same seed they take the same
+same config apart from ``agent.name`` and the comparison's settings (``rcj``), the same episode and the same seed they take the same
 actions, step for step, until the step where the pool stage first ends (99 % of ProCompNav's
 steps on ProcHouse). The first of them to play an episode saves its whole episode state there
 (explorer, maps, pool, user, timer, RNG states, the simulator's pose); the other loads it and plays
@@ -48,6 +48,10 @@ log = logging.getLogger(__name__)
 
 #: bumped whenever what a saved state holds changes: older files are then never read
 FORMAT = 1
+
+#: config sections no step before the end of the pool stage reads: ``eval`` (workers, output)
+#: and ``rcj`` (read first when the comparison starts); they do not enter a prefix's key
+AFTER_PREFIX_SECTIONS = ("eval", "rcj")
 
 
 @dataclasses.dataclass
@@ -158,13 +162,17 @@ class PrefixCache:
     def key(agent: Agent, cfg: Any, episode: Any, seed: int) -> str:
         """The file name of an episode's prefix: the same for agents that act alike until it ends.
 
-        Everything of the config but ``agent.name`` and the ``eval`` section (workers, output)
-        enters, so a different preset, user or model never reads another's prefix; so do the
-        episode's contents and a digest of the package's sources (another version of the code
-        never reads it either). The house is checked when the state is restored.
+        Everything of the config but ``agent.name``, the ``eval`` section (workers, output) and
+        the ``rcj`` section enters, so a different preset, user or model never reads another's
+        prefix; so do the episode's contents and a digest of the package's sources (another
+        version of the code never reads it either). The house is checked when the state is
+        restored. The comparison's settings (``rcj``: policy, budget, τ, the belief policy's
+        options) are read only once the comparison starts, after the prefix (agents/procompnav.py,
+        agents/pooled.py), so RCJ variants and ablations share one pool stage.
         """
         conf = cfg.to_dict()
-        conf.pop("eval", None)
+        for section in AFTER_PREFIX_SECTIONS:
+            conf.pop(section, None)
         conf.get("agent", {}).pop("name", None)
         blob = json.dumps(
             {
