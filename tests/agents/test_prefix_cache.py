@@ -121,7 +121,11 @@ def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra)
 
 @pytest.mark.parametrize(
     "rcj",
-    [["rcj.policy=belief"], ["rcj.tau=0.7", "rcj.question_budget=2"], ["rcj.policy=belief", "rcj.belief_confirm=false"]],
+    [
+        ["rcj.policy=belief"],
+        ["rcj.tau=0.7", "rcj.question_budget=2"],
+        ["rcj.policy=belief", "rcj.belief_confirm=false"],
+    ],
     ids=["belief", "tau_budget", "belief_ablation"],
 )
 def test_comparison_variants_resume_the_default_pool_stage(world, tmp_path, rcj):

@@ -3,6 +3,7 @@ import io
 
 import pytest
 
+from procompnav.agents.procompnav import ProCompNavAgent
 from procompnav.cli import main
 from procompnav.errors import ConfigError
 from procompnav.eval.benchmark import MatrixCell, dataset_spec, matrix_cells, run_matrix
@@ -118,11 +119,28 @@ def test_dataset_spec_asks_for_a_large_enough_split():
     assert dataset_spec("prochouse:textnav", 300) == "prochouse:textnav"
 
 
-def test_only_agents_with_a_partner_of_their_prefix_share():
+def test_only_agents_with_a_partner_of_their_prefix_share(monkeypatch):
+    from procompnav.eval import benchmark
     from procompnav.eval.benchmark import _sharing_agents
 
     assert _sharing_agents(["procompnav", "pooled", "aiuta", "first-detection"]) == {"procompnav", "pooled"}
     assert _sharing_agents(["procompnav", "aiuta"]) == set()  # nobody to play the saved steps on
+    # a plug-in that inherits ProCompNav's prefix without declaring it shares nothing
+    plugs = {"inherits": InheritsPrefix, "declares": DeclaresPrefix}
+    load = benchmark.plugins.load
+    monkeypatch.setattr(benchmark.plugins, "load", lambda kind, name: plugs.get(name) or load(kind, name))
+    assert _sharing_agents(["procompnav", "inherits"]) == set()
+    assert _sharing_agents(["procompnav", "declares"]) == {"procompnav", "declares"}
+
+
+class InheritsPrefix(ProCompNavAgent):
+    """A plug-in subclass that may act otherwise before the trigger (no prefix of its own)."""
+
+
+class DeclaresPrefix(ProCompNavAgent):
+    """A plug-in subclass that says it acts like ProCompNav until the pool stage ends."""
+
+    prefix = ProCompNavAgent.prefix
 
 
 def test_real_matrix_shares_the_pool_stage_with_the_same_records_and_cleans_up(tmp_path):

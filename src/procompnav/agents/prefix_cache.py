@@ -42,7 +42,7 @@ from procompnav.sim.types import CheckpointableSimulator
 if TYPE_CHECKING:
     from procompnav.agents.base import Agent, EpisodeState
 
-__all__ = ["PrefixCache", "Restored"]
+__all__ = ["PrefixCache", "Restored", "declared_prefix"]
 
 log = logging.getLogger(__name__)
 
@@ -130,6 +130,15 @@ def code_digest() -> str:
 _WARNED: set[str] = set()
 
 
+def declared_prefix(cls: type) -> str | None:
+    """The :attr:`~procompnav.agents.base.Agent.prefix` that ``cls`` declares itself, or ``None``.
+
+    An inherited one does not count: a subclass (a plug-in) may act otherwise before the trigger.
+    """
+    prefix = cls.__dict__.get("prefix")
+    return None if prefix is None else str(prefix)
+
+
 def _warn_once(message: str) -> None:
     """Log ``message`` as a warning the first time in this process (once per run, not per episode)."""
     if message not in _WARNED:
@@ -155,8 +164,7 @@ class PrefixCache:
         Only a class that declares :attr:`~procompnav.agents.base.Agent.prefix` itself shares: a
         subclass (a plug-in) may act otherwise before the trigger and has to declare it again.
         """
-        declared = type(agent).__dict__.get("prefix")
-        return declared is not None and isinstance(simulator, CheckpointableSimulator)
+        return declared_prefix(type(agent)) is not None and isinstance(simulator, CheckpointableSimulator)
 
     @staticmethod
     def key(agent: Agent, cfg: Any, episode: Any, seed: int) -> str:

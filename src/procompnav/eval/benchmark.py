@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from procompnav import plugins
+from procompnav.agents.prefix_cache import declared_prefix
 from procompnav.errors import ConfigError, EvaluationError
 from procompnav.eval.runner import Summary
 from procompnav.eval.tables import Intervals, Run
@@ -150,11 +151,15 @@ def check_matrix(presets: Sequence[str], overrides: Sequence[str] = ()) -> dict[
 
 
 def _sharing_agents(agents: Sequence[str]) -> set[str]:
-    """The agents of the matrix that share a prefix with another of its agents (``Agent.prefix``)."""
+    """The agents of the matrix that share a prefix with another of its agents.
+
+    The prefix is the ``Agent.prefix`` the agent's class declares itself, as
+    :meth:`PrefixCache.shares` requires.
+    """
     prefixes: dict[str, str] = {}
     for name in agents:
         try:
-            prefix = getattr(plugins.load("agent", name), "prefix", None)
+            prefix = declared_prefix(plugins.load("agent", name))
         except Exception:  # noqa: BLE001 - an agent that does not load fails in its own cell
             continue
         if prefix is not None:
