@@ -18,9 +18,10 @@ from rcj_stubs import (
     truth_of,
 )
 
+from procompnav.core.belief import MAX_QUESTION_EPSILON, compound_epsilons
 from procompnav.core.config import RCJConfig
 from procompnav.core.rcj import RecursiveComparativeJudgment
-from procompnav.core.rcj_belief import BeliefStrategy, content_words, overlaps
+from procompnav.core.rcj_belief import BeliefStrategy, content_words, judgements, overlaps
 from procompnav.core.rcj_driver import RunState
 from procompnav.core.types import Candidate, Fact
 from procompnav.errors import ConfigError
@@ -268,6 +269,39 @@ def test_overlapping_attributes_are_not_asked_twice():
     assert not overlaps("orange color", ["green color"])
 
 
+def test_judgements_count_the_claims_a_yes_no_answer_needs():
+    assert judgements("beige color", "desk") == 1 and judgements("made of metal", "desk") == 1
+    assert judgements("a tall gray wooden shelf", "shelf") == 3  # three properties of the object
+    # another object: its existence, its colour, the relation ("on top of" is one relation)
+    assert judgements("a gray tv next to it", "desk") == 3
+    assert judgements("a lamp on top of it", "cabinet") == 2
+    assert judgements("the", "cabinet") == 1  # never less than one
+    assert compound_epsilons(np.array([0.0, 0.1]), 1).tolist() == [0.0, 0.1]
+    e = [compound_epsilons(np.array([0.1, 0.3]), k) for k in range(1, 6)]
+    assert all((a <= b).all() for a, b in zip(e, e[1:])) and e[-1].max() <= MAX_QUESTION_EPSILON
+
+
+def test_compound_answers_prefer_a_one_claim_question_that_splits_alike():
+    """Both attributes split the pool the same way; the relation one needs three judgements."""
+    stated = {
+        "a cabinet, red, with a plant next to it": frozenset({"red", "green plant next to it"}),
+        "a cabinet": frozenset(),
+    }
+    cands = plain(list(stated), ids=[1, 2])
+    proposer = ScriptedProposer({frozenset(stated): ["green plant next to it", "red"]})
+    target = stated["a cabinet, red, with a plant next to it"]
+    base = dataclasses.replace(BELIEF, belief_epsilon=0.1)
+    plain_eps = run_belief(base, cands, stated, TruthfulUser(target), proposer=proposer)
+    assert plain_eps.rounds[0].chosen_attribute == "green plant next to it"  # a tie: the first
+    compound = dataclasses.replace(base, belief_compound_answers=True)
+    res = run_belief(compound, cands, stated, TruthfulUser(target), proposer=proposer)
+    first = res.rounds[0]
+    assert first.chosen_attribute == "red" and first.belief is not None
+    runner = dict(first.belief.runners_up)
+    assert runner["green plant next to it"] < first.belief.gain  # the noisier question yields less
+    assert res.selected == 1
+
+
 # --- properties -----------------------------------------------------------------------------------
 VOCAB = ["red", "wooden", "tv on top", "lamp nearby", "plant next to it", "under a window"]
 
@@ -289,6 +323,7 @@ def pools(draw):
         belief_group_identical=draw(st.booleans()),
         belief_confirm_if_best=draw(st.booleans()),
         belief_min_error_reduction=draw(st.sampled_from([0.0, 0.05])),
+        belief_compound_answers=draw(st.booleans()),
     )
     return sets, target, cfg, draw(st.integers(0, 2**31 - 1))
 

@@ -7,7 +7,9 @@ pure numpy; the policy that uses it is :mod:`procompnav.core.rcj_belief`.
 
 Answer model: the target has attribute a with probability h(i, a) (from the NLI distribution, see
 :func:`has_probability`); the user reports the truth with probability 1 − ε, so
-P(yes | i, ε) = ε + (1 − 2ε) h(i, a) (:func:`yes_likelihood`).
+P(yes | i, ε) = ε + (1 − 2ε) h(i, a) (:func:`yes_likelihood`). With compound answers, ε is the
+error of one visual judgement and a question that needs k of them is answered wrongly with
+probability 1 − (1 − ε)^k (:func:`compound_epsilons`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import numpy as np
 from procompnav.core.entailment import CONTRADICTION, ENTAILMENT, NEUTRAL, entailment_score
 
 __all__ = [
+    "MAX_QUESTION_EPSILON",
+    "compound_epsilons",
     "entropy_bits",
     "expected_error_reduction",
     "expected_information_gain",
@@ -90,6 +94,26 @@ def neutral_from_omission(p_entail: np.ndarray, omit_rate: float) -> float:
     share = (float(pe.sum()) + 0.5) / ((pe.size + 1) * (1.0 - w))
     p = min(0.99, max(0.01, share))
     return w * p / (w * p + 1.0 - p)
+
+
+#: the error rate of one question is kept below a coin flip: at 0.5 an answer says nothing, and
+#: above it "yes" would be read as evidence for "no"
+MAX_QUESTION_EPSILON = 0.49
+
+
+def compound_epsilons(epsilons: np.ndarray, judgements: int) -> np.ndarray:
+    """The error rate of a question that needs ``judgements`` independent visual judgements.
+
+    The answer is wrong when any one of them is (errors taken as independent, each at ε; two
+    errors that cancel are ignored): 1 − (1 − ε)^k, capped at :data:`MAX_QUESTION_EPSILON`.
+
+    Example:
+        >>> compound_epsilons(np.array([0.1]), 3).round(3).tolist()
+        [0.271]
+    """
+    e = np.asarray(epsilons, dtype=np.float64)
+    k = max(1, int(judgements))
+    return np.minimum(e if k == 1 else 1.0 - (1.0 - e) ** k, MAX_QUESTION_EPSILON)
 
 
 def yes_likelihood(has: np.ndarray, epsilons: np.ndarray) -> np.ndarray:

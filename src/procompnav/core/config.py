@@ -138,6 +138,14 @@ class RCJConfig:
     belief_estimate_epsilon: bool = False
     # error rates the joint belief weighs when belief_estimate_epsilon is on
     belief_epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
+    # an answer about an attribute of k claims needs k visual judgements and is wrong when any one
+    # is: epsilon (fixed or on the grid) is then per judgement and the question's error rate is
+    # 1 - (1 - epsilon)^k, capped at 0.49 (core/rcj_belief.py:judgements counts k: content words
+    # beyond the category and slot names, a spatial relation once). Motivation: VLM yes/no accuracy
+    # falls with each judgement a question adds (MME, Fu et al. 2023: Qwen-VL-Chat colour 0.896,
+    # existence 0.854, position 0.738), so "a gray tv next to it" is far less reliable than "beige
+    # color"; false: one epsilon for every question
+    belief_compound_answers: bool = False
     # how the question is chosen: "info_gain" = the attribute with the largest expected entropy
     # reduction of the belief; "contrast" = the paper's argmax contrast on the core set (ablation)
     belief_question_rule: str = one_of("info_gain", BELIEF_QUESTION_RULES)
@@ -195,6 +203,7 @@ class RCJConfig:
         _check_bool("rcj.belief_confirm", self.belief_confirm)
         _check_bool("rcj.belief_group_identical", self.belief_group_identical)
         _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
+        _check_bool("rcj.belief_compound_answers", self.belief_compound_answers)
 
 
 def _check_bool(name: str, value: object) -> None:

@@ -11,7 +11,9 @@ candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.cor
   and contradiction kept apart (neutral = the description is silent = ``rcj.belief_neutral_yes``,
   or with ``belief_neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
   pool's share of a; not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or
-  estimated from the answers with ``rcj.belief_estimate_epsilon``). "Not in the pool" answers with
+  estimated from the answers with ``rcj.belief_estimate_epsilon``; with
+  ``rcj.belief_compound_answers``, ε is per visual judgement and a question about k claims, such as
+  "a gray tv next to it", errs with 1 − (1 − ε)^k, see :func:`judgements`). "Not in the pool" answers with
   ``belief_out_yes`` or, with ``belief_out_likelihood = "pool"``, like the pool's average
   candidate. Bayes update after every answer.
 * **Questions**: the attributes the proposer offers for the core set of the likely candidates, for
@@ -45,6 +47,7 @@ import numpy as np
 
 from procompnav.core.attributes import contrast
 from procompnav.core.belief import (
+    compound_epsilons,
     expected_error_reduction,
     expected_information_gain,
     has_probability,
@@ -63,7 +66,7 @@ from procompnav.core.rcj_driver import RCJResult, RCJStatus, RunState, ids_of, r
 from procompnav.core.rcj_paper import core_group, excluded_attributes, propose_attributes
 from procompnav.core.types import BeliefTrace, Fact, Round
 
-__all__ = ["BeliefStrategy"]
+__all__ = ["BeliefStrategy", "judgements"]
 
 logger = logging.getLogger(__name__)
 
@@ -81,6 +84,64 @@ def content_words(attribute: str) -> frozenset[str]:
     """
     words = "".join(ch if ch.isalnum() else " " for ch in attribute.lower()).split()
     return frozenset(w for w in words if w not in _FILLER)
+
+
+# words that name the slot of a claim, not a claim ("beige color", "made of metal")
+_SLOT_WORDS = frozenset(
+    {"color", "colour", "colored", "coloured", "shape", "shaped", "made", "material", "size"}
+)
+# words of a spatial relation; a run of them ("on top of", "next to") is one judgement
+_RELATION_WORDS = frozenset(
+    {
+        "next",
+        "to",
+        "on",
+        "top",
+        "under",
+        "beneath",
+        "below",
+        "above",
+        "nearby",
+        "near",
+        "beside",
+        "behind",
+        "front",
+        "in",
+        "by",
+        "close",
+        "against",
+        "left",
+        "right",
+        "side",
+    }
+)
+
+
+def judgements(attribute: str, category: str) -> int:
+    """How many separate visual judgements a yes/no answer about ``attribute`` needs (at least 1).
+
+    One per content word that is not the category's name or a slot word ("color", "made"), and one
+    per spatial relation. A question about the object itself is one judgement per property; one
+    about another object needs that object's existence, each of its properties and the relation.
+    A phrase as the proposer writes it, counted by words: "light blue" counts twice.
+
+    Example:
+        >>> judgements("beige color", "desk"), judgements("a gray tv next to it", "desk")
+        (1, 3)
+    """
+    names = {w for w in "".join(ch if ch.isalnum() else " " for ch in category.lower()).split()}
+    names |= {w + "s" for w in names} | {w + "es" for w in names}
+    words = "".join(ch if ch.isalnum() else " " for ch in attribute.lower()).split()
+    count, in_relation = 0, False
+    for w in words:
+        if w in _RELATION_WORDS:
+            count += not in_relation
+            in_relation = True
+            continue
+        in_relation = False
+        if w not in _FILLER and w not in _SLOT_WORDS and w not in names:
+            count += 1
+    return max(1, count)
 
 
 def overlaps(attribute: str, asked: Sequence[str]) -> bool:
@@ -113,6 +174,7 @@ class BeliefStrategy:
         self.confirm: str | None = None  # attribute to ask again in the next round
         self.confirmed: set[str] = set()
         self.groups = np.zeros(1, dtype=np.int64)  # decision class of each hypothesis (see begin)
+        self.category = ""  # the run's category (judgements of a compound answer)
 
     # -- the driver's steps -------------------------------------------------------------------
 
@@ -123,6 +185,7 @@ class BeliefStrategy:
         """The prior over the pool, updated with the facts of earlier runs."""
         cfg = self.config
         self.belief = prior(len(run.cands), cfg.belief_prior_out, len(self.epsilons))
+        self.category = run.category
         self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])
         for fact in run.facts:
@@ -366,6 +429,8 @@ class BeliefStrategy:
         has = self._has(attribute)
         out = float(has.mean()) if self.config.belief_out_likelihood == "pool" and has.size else None
         has = np.append(has, self.config.belief_out_yes if out is None else out)
+        if self.config.belief_compound_answers:
+            return yes_likelihood(has, compound_epsilons(self.epsilons, judgements(attribute, self.category)))
         return yes_likelihood(has, self.epsilons)
 
     def _gain(self, attribute: str) -> float:
