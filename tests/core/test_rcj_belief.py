@@ -276,6 +276,12 @@ def test_judgements_count_the_claims_a_yes_no_answer_needs():
     assert judgements("a gray tv next to it", "desk") == 3
     assert judgements("a lamp on top of it", "cabinet") == 2
     assert judgements("the", "cabinet") == 1  # never less than one
+    # a filler word inside a relation does not start a second one
+    assert judgements("a lamp to the left of it", "cabinet") == 2
+    assert judgements("on the right side", "cabinet") == 1
+    # the category is removed as a phrase, in its plural forms too
+    assert judgements("a tv on top of it", "tv stand") == 2
+    assert judgements("tall shelves nearby", "shelf") == 2
     assert compound_epsilons(np.array([0.0, 0.1]), 1).tolist() == [0.0, 0.1]
     e = [compound_epsilons(np.array([0.1, 0.3]), k) for k in range(1, 6)]
     assert all((a <= b).all() for a, b in zip(e, e[1:])) and e[-1].max() <= MAX_QUESTION_EPSILON

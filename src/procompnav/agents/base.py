@@ -126,7 +126,8 @@ class Agent:
     name: ClassVar[str] = ""
     #: The stage an agent's ``decide`` consists of until it first ends, when agents share one:
     #: agents declaring the same prefix act alike up to that step (given the same config apart from
-    #: ``agent.name``), so one may resume from the other's state there (``agents/prefix_cache.py``).
+    #: ``agent.name`` and ``rcj``, which no step before it may read), so one may resume from the
+    #: other's state there (``agents/prefix_cache.py``).
     #: ``"pool_stage"``: ``decide`` is :meth:`pool_stage` until it first returns ``None``, then
     #: :meth:`after_pool_stage`. ``None``: no shared prefix.
     prefix: ClassVar[str | None] = None

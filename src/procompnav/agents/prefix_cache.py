@@ -1,9 +1,9 @@
 """Share the pool construction stage between agents that act alike until it ends.
 
 ProCompNav and pooled matching build their pool the same way (paper Sec. 4.2, App. A): with the
-same config apart from ``agent.name`` and the comparison's settings (``rcj``), the same episode and the same seed they take the same
-actions, step for step, until the step where the pool stage first ends (99 % of ProCompNav's
-steps on ProcHouse). The first of them to play an episode saves its whole episode state there
+same config apart from ``agent.name`` and the comparison's settings (``rcj``), the same episode
+and the same seed they take the same actions, step for step, until the step where the pool
+stage first ends (99 % of ProCompNav's steps on ProcHouse). The first of them to play an episode saves its whole episode state there
 (explorer, maps, pool, user, timer, RNG states, the simulator's pose); the other loads it and plays
 only its own comparison stage. Its record is the one it would have written from the start:
 ``scripts/compare_records.py`` finds no difference (timings and runtime aside).
@@ -171,12 +171,13 @@ class PrefixCache:
         """The file name of an episode's prefix: the same for agents that act alike until it ends.
 
         Everything of the config but ``agent.name``, the ``eval`` section (workers, output) and
-        the ``rcj`` section enters, so a different preset, user or model never reads another's
-        prefix; so do the episode's contents and a digest of the package's sources (another
-        version of the code never reads it either). The house is checked when the state is
-        restored. The comparison's settings (``rcj``: policy, budget, τ, the belief policy's
-        options) are read only once the comparison starts, after the prefix (agents/procompnav.py,
-        agents/pooled.py), so RCJ variants and ablations share one pool stage.
+        the ``rcj`` section enters, so a preset, user or model that changes anything outside
+        ``rcj`` never reads another's prefix; so do the episode's contents and a digest of the
+        package's sources (another version of the code never reads it either). The house is
+        checked when the state is restored. The comparison's settings (``rcj``: policy, budget, τ,
+        the belief policy's options) are read only once the comparison starts, after the prefix
+        (agents/procompnav.py, agents/pooled.py), so RCJ variants and ablations share one pool
+        stage.
         """
         conf = cfg.to_dict()
         for section in AFTER_PREFIX_SECTIONS:

@@ -141,10 +141,12 @@ class RCJConfig:
     # an answer about an attribute of k claims needs k visual judgements and is wrong when any one
     # is: epsilon (fixed or on the grid) is then per judgement and the question's error rate is
     # 1 - (1 - epsilon)^k, capped at 0.49 (core/rcj_belief.py:judgements counts k: content words
-    # beyond the category and slot names, a spatial relation once). Motivation: VLM yes/no accuracy
-    # falls with each judgement a question adds (MME, Fu et al. 2023: Qwen-VL-Chat colour 0.896,
-    # existence 0.854, position 0.738), so "a gray tv next to it" is far less reliable than "beige
-    # color"; false: one epsilon for every question
+    # beyond the category and slot names, a spatial relation once). Motivation: a VLM judges
+    # existence, colour and position with different accuracies (MME, Fu et al. 2023, Qwen-VL-Chat:
+    # colour 0.896, existence 0.854, position 0.738); composing them per judgement is this
+    # project's assumption, under which "a gray tv next to it" is far less reliable than "beige
+    # color". The recorded epsilon (BeliefTrace.epsilon) stays the per-judgement one. False: one
+    # epsilon for every question
     belief_compound_answers: bool = False
     # how the question is chosen: "info_gain" = the attribute with the largest expected entropy
     # reduction of the belief; "contrast" = the paper's argmax contrast on the core set (ablation)

@@ -92,55 +92,67 @@ _SLOT_WORDS = frozenset(
 )
 # words of a spatial relation; a run of them ("on top of", "next to") is one judgement
 _RELATION_WORDS = frozenset(
-    {
-        "next",
-        "to",
-        "on",
-        "top",
-        "under",
-        "beneath",
-        "below",
-        "above",
-        "nearby",
-        "near",
-        "beside",
-        "behind",
-        "front",
-        "in",
-        "by",
-        "close",
-        "against",
-        "left",
-        "right",
-        "side",
-    }
+    "next to on top under underneath beneath below above over atop nearby near beside behind front "
+    "in inside at around by close against left right side".split()
 )
+
+
+def _words(text: str) -> list[str]:
+    return "".join(ch if ch.isalnum() else " " for ch in text.lower()).split()
+
+
+def _plurals(word: str) -> set[str]:
+    forms = {word, word + "s", word + "es"}
+    if word.endswith("f"):
+        forms.add(word[:-1] + "ves")  # shelf -> shelves
+    if word.endswith("fe"):
+        forms.add(word[:-2] + "ves")
+    return forms
 
 
 def judgements(attribute: str, category: str) -> int:
     """How many separate visual judgements a yes/no answer about ``attribute`` needs (at least 1).
 
     One per content word that is not the category's name or a slot word ("color", "made"), and one
-    per spatial relation. A question about the object itself is one judgement per property; one
-    about another object needs that object's existence, each of its properties and the relation.
-    A phrase as the proposer writes it, counted by words: "light blue" counts twice.
+    per spatial relation (a run of relation words, filler words inside it included, is one). A
+    question about the object itself is one judgement per property; one about another object
+    needs that object's existence, each of its properties and the relation. The category's name
+    is removed as a whole phrase (its last word in singular or plural), so "a table lamp" about a
+    "table" still counts the lamp. A phrase as the proposer writes it, counted by words: "light
+    blue" counts twice. This composition is the project's assumption, not a measurement.
 
     Example:
         >>> judgements("beige color", "desk"), judgements("a gray tv next to it", "desk")
         (1, 3)
     """
-    names = {w for w in "".join(ch if ch.isalnum() else " " for ch in category.lower()).split()}
-    names |= {w + "s" for w in names} | {w + "es" for w in names}
-    words = "".join(ch if ch.isalnum() else " " for ch in attribute.lower()).split()
+    words = _words(attribute)
+    name = _words(category)
+    if name:  # drop each occurrence of the category's name, its last word in any plural form
+        head, size = _plurals(name[-1]), len(name)
+        kept: list[str] = []
+        i = 0
+        while i < len(words):
+            if (
+                words[i : i + size - 1] == name[:-1]
+                and i + size - 1 < len(words)
+                and words[i + size - 1] in head
+            ):
+                i += size
+                continue
+            kept.append(words[i])
+            i += 1
+        words = kept
     count, in_relation = 0, False
     for w in words:
         if w in _RELATION_WORDS:
             count += not in_relation
             in_relation = True
-            continue
-        in_relation = False
-        if w not in _FILLER and w not in _SLOT_WORDS and w not in names:
-            count += 1
+        elif w in _FILLER:
+            continue  # "to the left of": "the" does not end the relation
+        else:
+            in_relation = False
+            if w not in _SLOT_WORDS:
+                count += 1
     return max(1, count)
 
 
