@@ -120,23 +120,24 @@ def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra)
 
 
 @pytest.mark.parametrize(
-    "rcj",
+    "agent,rcj",
     [
-        ["rcj.policy=belief"],
-        ["rcj.tau=0.7", "rcj.question_budget=2"],
-        ["rcj.policy=belief", "rcj.belief_confirm=false"],
+        ("procompnav", ["rcj.policy=belief"]),
+        ("procompnav", ["rcj.tau=0.7", "rcj.question_budget=2"]),
+        ("procompnav", ["rcj.policy=belief", "rcj.belief_confirm=false"]),
+        ("pooled", ["rcj.question_budget=2"]),
     ],
-    ids=["belief", "tau_budget", "belief_ablation"],
+    ids=["belief", "tau_budget", "belief_ablation", "pooled_budget"],
 )
-def test_comparison_variants_resume_the_default_pool_stage(world, tmp_path, rcj):
-    """RCJ ablations load the pool stage another RCJ setting saved, and write their own records."""
+def test_comparison_variants_resume_the_default_pool_stage(world, tmp_path, agent, rcj):
+    """RCJ variants load the pool stage another RCJ setting saved, and write their own records."""
     episodes, sim, models = world
     cache = PrefixCache(tmp_path)
     resumed = 0
     for ep in episodes[:2]:
-        alone = run_episode(_cfg("procompnav", *rcj), ep, sim, models, seed=5)
+        alone = run_episode(_cfg(agent, *rcj), ep, sim, models, seed=5)
         run_episode(_cfg("procompnav"), ep, sim, models, seed=5, prefix_cache=cache)
-        rec = run_episode(_cfg("procompnav", *rcj), ep, sim, models, seed=5, prefix_cache=cache)
+        rec = run_episode(_cfg(agent, *rcj), ep, sim, models, seed=5, prefix_cache=cache)
         resumed += "prefix_shared" in rec.timings
         assert rec.error is None and _stable(rec) == _stable(alone)
     assert resumed >= 1
