@@ -3,9 +3,9 @@
 ProCompNav and pooled matching build their pool the same way (paper Sec. 4.2, App. A): with the
 same config apart from ``agent.name`` and the comparison's settings (``rcj``), the same episode
 and the same seed they take the same actions, step for step, until the step where the pool
-stage first ends (99 % of ProCompNav's steps on ProcHouse). The first of them to play an episode saves its whole episode state there
-(explorer, maps, pool, user, timer, RNG states, the simulator's pose); the other loads it and plays
-only its own comparison stage. Its record is the one it would have written from the start:
+stage first ends (99 % of ProCompNav's steps on ProcHouse). The first of them to play an episode
+saves its whole episode state there (explorer, maps, pool, user, timer, RNG states, the
+simulator's pose); the other loads it and plays only its own comparison stage. Its record is the one it would have written from the start:
 ``scripts/compare_records.py`` finds no difference (timings and runtime aside).
 
 A saved state is a pickle in which the objects the two runs share are named, not copied: the

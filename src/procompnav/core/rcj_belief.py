@@ -75,6 +75,11 @@ _RUNNERS_UP = 3  # runners-up recorded per round (record size only; no effect on
 _FILLER = frozenset({"a", "an", "the", "it", "its", "of", "is", "has", "have", "with", "and"})
 
 
+def _words(text: str) -> list[str]:
+    """The lower-case alphanumeric words of ``text``."""
+    return "".join(ch if ch.isalnum() else " " for ch in text.lower()).split()
+
+
 def content_words(attribute: str) -> frozenset[str]:
     """The lower-case words of ``attribute`` without filler words.
 
@@ -82,8 +87,7 @@ def content_words(attribute: str) -> frozenset[str]:
         >>> sorted(content_words("A pink chair next to it"))
         ['chair', 'next', 'pink', 'to']
     """
-    words = "".join(ch if ch.isalnum() else " " for ch in attribute.lower()).split()
-    return frozenset(w for w in words if w not in _FILLER)
+    return frozenset(w for w in _words(attribute) if w not in _FILLER)
 
 
 # words that name the slot of a claim, not a claim ("beige color", "made of metal")
@@ -95,10 +99,6 @@ _RELATION_WORDS = frozenset(
     "next to on top under underneath beneath below above over atop nearby near beside behind front "
     "in inside at around by close against left right side".split()
 )
-
-
-def _words(text: str) -> list[str]:
-    return "".join(ch if ch.isalnum() else " " for ch in text.lower()).split()
 
 
 def _plurals(word: str) -> set[str]:
