@@ -40,6 +40,21 @@ class Config:
     user: UserConfig = field(default_factory=UserConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
 
+    def __post_init__(self) -> None:
+        # rules across sections (each section validates its own fields)
+        if self.agent.trigger == "early":
+            if self.rcj.policy != "belief":
+                raise ConfigError(
+                    "agent.trigger=early needs rcj.policy=belief: its estimate becomes the belief's "
+                    "P(target not in the pool), which the paper policy does not have; "
+                    "e.g. --preset robust --set agent.trigger=early (or --preset early_compare)"
+                )
+            if self.agent.name != "procompnav":
+                raise ConfigError(
+                    f"agent.trigger=early is for agent.name=procompnav (it re-explores on the user's "
+                    f"answers), got agent.name={self.agent.name!r}; use agent.trigger=adaptive"
+                )
+
     def to_dict(self) -> dict[str, Any]:
         """Plain data, e.g. for ``summary.json``."""
         return to_dict(self)

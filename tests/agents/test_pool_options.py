@@ -66,3 +66,36 @@ def test_adaptive_trigger_runs_and_records_why_it_fired(episodes):
             assert q["trigger_step"] == triggers[0]["step"]
             assert q["trigger_reason"] in ("n_min", "trigger_step", "exhausted", "saturated", "budget")
         assert "verification" not in (rec.candidates[0] if rec.candidates else {})
+
+
+def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(episodes):
+    records = _run(episodes, "agent.trigger=early", "rcj.policy=belief", "rcj.belief_out_likelihood=fixed")
+    compared = 0
+    for rec in records:
+        assert rec.error is None, rec.error
+        notes = rec.extra["notes"]
+        triggers = notes.get("triggers") or []
+        runs = notes["rcj_runs"]
+        if not triggers:
+            continue
+        first = triggers[0]
+        assert "p_in_pool" in first and 0.0 < first["p_in_pool"] < 1.0
+        assert rec.extra["pool_quality"]["trigger_reason"] in (
+            "n_min",
+            "trigger_step",
+            "exhausted",
+            "saturated",
+            "budget",
+            "in_pool",
+        )
+        # every comparison started from 1 - the estimate of that moment as P(not in the pool)
+        assert len(notes["prior_out"]) == len(runs) >= 1
+        assert notes["prior_out"][0] == pytest.approx(1.0 - first["p_in_pool"], abs=1e-3)
+        compared += 1
+        for run, after in zip(runs, runs[1:]):
+            # a run that ended without a choice was followed by exploration and another run
+            assert run["status"] in ("need_more_candidates", "forced_choice")
+            if run["status"] == "forced_choice":  # uncertain: explored on
+                assert run["belief"]["out"] >= 0.3
+            assert after["step"] > run["step"]
+    assert compared

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 from pathlib import Path
 
@@ -11,8 +12,9 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "navigation"))
 from nav_synth import BoxSim, room_boxes  # noqa: E402
 
-from procompnav.agents.config import AdaptiveTriggerConfig, AgentConfig  # noqa: E402
-from procompnav.agents.trigger import AdaptiveTrigger  # noqa: E402
+from procompnav.agents.config import AdaptiveTriggerConfig, AgentConfig, EarlyTriggerConfig  # noqa: E402
+from procompnav.agents.trigger import AdaptiveTrigger, in_pool_features, p_in_pool  # noqa: E402
+from procompnav.config import load_config  # noqa: E402
 from procompnav.core.embodiment import Embodiment
 from procompnav.errors import ConfigError  # noqa: E402
 from procompnav.navigation.config import ExplorationConfig  # noqa: E402
@@ -151,3 +153,48 @@ def test_the_trigger_notes_what_its_rules_read():
         "area_gain_m2": 4.0,
         "candidates": 1,
     }
+
+
+# --- agent.trigger = "early": compare once the target is probably in the pool ------------------
+def test_the_in_pool_estimate_grows_with_candidates_and_steps():
+    early = EarlyTriggerConfig()
+    w = early.in_pool_weights
+    assert in_pool_features(3, 200, 50) == [1.0, math.log(3), 2.0, 0.5]
+    assert p_in_pool(w, in_pool_features(1, 100, 0)) < p_in_pool(w, in_pool_features(3, 100, 0))
+    assert p_in_pool(w, in_pool_features(1, 100, 0)) < p_in_pool(w, in_pool_features(1, 300, 0))
+    assert (
+        0.0 < p_in_pool(w, in_pool_features(1, 0, 0)) < 0.5 < p_in_pool(w, in_pool_features(5, 300, 0)) < 1.0
+    )
+
+
+def test_the_early_rule_fires_once_the_estimate_reaches_its_threshold():
+    early = EarlyTriggerConfig(min_in_pool=0.6, min_candidates=2)
+    t = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, early)
+    fired = None
+    for s in range(400):
+        counted = 1 if s < 50 else 2
+        why = t.reason(s, 10_000, counted, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * counted)
+        if why is not None:
+            fired = (s, why)
+            break
+    assert fired is not None and fired[1] == "in_pool"
+    step = fired[0]
+    assert step >= 50  # never on one candidate with min_candidates = 2
+    assert t.last["p_in_pool"] >= 0.6
+    assert p_in_pool(early.in_pool_weights, in_pool_features(2, step - 1, step - 1 - 50)) < 0.6
+    # without agent.early (agent.trigger = "adaptive") there is no such rule and no estimate
+    plain = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
+    assert plain.reason(300, 10_000, 2, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * 2) is None
+    assert "p_in_pool" not in plain.last and plain.p_in_pool(300, 2) == 0.0
+
+
+def test_early_trigger_options_are_validated():
+    with pytest.raises(ConfigError, match="in_pool_weights needs 4"):
+        EarlyTriggerConfig(in_pool_weights=(1.0, 2.0))
+    with pytest.raises(ConfigError, match="min_in_pool"):
+        EarlyTriggerConfig(min_in_pool=1.5)
+    with pytest.raises(ConfigError, match="rcj.policy=belief"):
+        load_config("paper", ["agent.trigger=early"])
+    with pytest.raises(ConfigError, match="agent.name=procompnav"):
+        load_config("robust", ["agent.trigger=early", "agent.name=pooled"])
+    assert load_config("early_compare").agent.trigger == "early"

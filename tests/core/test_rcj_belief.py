@@ -377,3 +377,25 @@ def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(robus
     res = run_belief(cfg, plain(descs), stated, TruthfulUser(sets[target]), margin=60.0)
     assert res.status == "target_found" and res.selected == target
     assert res.questions_asked <= bits
+
+
+# --- a prior on "not in the pool" from the caller (agent.trigger = "early") ---------------------
+def test_the_callers_prior_on_not_in_the_pool_replaces_the_configured_one():
+    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"})}
+    proposer = ScriptedProposer({}, default=["red", "blue"])
+    nli = ThreeWayEntailment(stated)
+    user = TruthfulUser(frozenset({"red"}))
+    rcj = RecursiveComparativeJudgment(BELIEF, proposer, nli)
+    default = rcj.run(plain(list(stated)), "cabinet", user)
+    assert default.rounds[0].belief.before["out"] == pytest.approx(BELIEF.belief_prior_out)
+    early = rcj.run(plain(list(stated)), "cabinet", user, prior_out=0.4)
+    assert early.rounds[0].belief.before["out"] == pytest.approx(0.4)
+    assert early.rounds[0].belief.before["0"] == pytest.approx(0.3)
+    # at or above the resume threshold nothing is asked: the agent explores on
+    far = rcj.run(plain(list(stated)), "cabinet", user, prior_out=BELIEF.belief_resume_probability)
+    assert far.status == "need_more_candidates" and far.questions_asked == 0
+    with pytest.raises(ValueError, match="prior_out"):
+        rcj.run(plain(list(stated)), "cabinet", user, prior_out=1.0)
+    # the paper policy has no such hypothesis and ignores it
+    paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
+    assert paper.run(plain(list(stated)), "cabinet", user, prior_out=0.4).selected == 0

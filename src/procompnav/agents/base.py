@@ -229,10 +229,14 @@ class Agent:
             from procompnav.perception.verification import CandidateVerification
 
             state.vetting = CandidateVerification(verification, self.cfg.pool, state.category)
-        if state.adaptive is None and self.cfg.agent.trigger == "adaptive":
+        trigger = self.cfg.agent.trigger
+        if state.adaptive is None and trigger in ("adaptive", "early"):
             from procompnav.agents.trigger import AdaptiveTrigger
 
-            state.adaptive = AdaptiveTrigger(self.cfg.agent.adaptive, state.simulator.embodiment.forward_step)
+            early = self.cfg.agent.early if trigger == "early" else None
+            state.adaptive = AdaptiveTrigger(
+                self.cfg.agent.adaptive, state.simulator.embodiment.forward_step, early
+            )
 
     # --- helpers for strategies ---------------------------------------------------------------
     def explore(self, state: EpisodeState) -> Action:
@@ -327,24 +331,44 @@ class Agent:
         ``agent.adaptive.defer_trigger_step`` the trigger step does not fire while long frontiers
         are left, and the budget rule decides instead.
         """
+        why, frontier_m = self.read_map(state, counted)
+        if counted >= self.n_min(state):
+            return "n_min"
+        if state.step >= self.trigger_step(state) and not state.adaptive.defers(frontier_m):
+            return "trigger_step"
+        if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
+            return "exhausted"
+        return why  # type: ignore[no-any-return]
+
+    def read_map(self, state: EpisodeState, counted: int | None = None) -> tuple[str | None, float]:
+        """One step of the adaptive rules (agents/trigger.py): their reason to compare, and the frontier (m).
+
+        Called every pool-stage step, and every re-exploration step with ``agent.trigger = "early"``
+        (its estimate reads the steps since the pool last grew).
+        """
         cover = state.explorer.coverage()
         pose = state.obs.pose
         why = state.adaptive.reason(
             state.step,
             state.max_steps,
-            counted,
+            self.mature_count(state) if counted is None else counted,
             cover.explored_m2,
             cover.frontier_m,
             (float(pose.x), float(pose.y)),
             self._candidate_xy(state),
         )
-        if counted >= self.n_min(state):
-            return "n_min"
-        if state.step >= self.trigger_step(state) and not state.adaptive.defers(cover.frontier_m):
-            return "trigger_step"
-        if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
-            return "exhausted"
-        return why  # type: ignore[no-any-return]
+        return why, float(cover.frontier_m)
+
+    def prior_out(self, state: EpisodeState) -> float | None:
+        """With ``agent.trigger = "early"``: 1 − the estimated P(target among the counted candidates).
+
+        ``None`` otherwise (the belief policy then uses ``rcj.belief_prior_out``). Reads what the
+        last :meth:`read_map` call saw.
+        """
+        if state.adaptive is None or state.adaptive.early is None:
+            return None
+        p_in = float(state.adaptive.last.get("p_in_pool", 0.0))
+        return min(0.99, max(0.01, 1.0 - p_in))
 
     def budget_low(self, state: EpisodeState) -> bool:
         """With the adaptive trigger: the steps left only suffice to reach the farthest candidate."""

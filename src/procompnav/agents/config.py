@@ -14,6 +14,8 @@ __all__ = [
     "AGENT_NAMES",
     "TRIGGERS",
     "AdaptiveTriggerConfig",
+    "EarlyTriggerConfig",
+    "IN_POOL_FEATURES",
     "POOLED_TIE_BREAKS",
     "SINGLE_VIEW_MODES",
     "ZERO_CANDIDATE_POLICIES",
@@ -39,8 +41,11 @@ SINGLE_VIEW_MODES = ("single_view", "pool")
 # when the pool agents (procompnav, pooled) start comparing: "paper" = N_min or the trigger step
 # (paper Sec. 5.1; plus trigger_on_exhausted); "adaptive" = that, or once more exploring is unlikely
 # to add an instance, or when the step budget left is only enough to compare and drive there
-# (agents/trigger.py; not in the paper, which names the fixed N_min as a limitation, Sec. 6)
-TRIGGERS = ("paper", "adaptive")
+# (agents/trigger.py; not in the paper, which names the fixed N_min as a limitation, Sec. 6);
+# "early" = "adaptive", or as soon as the estimated P(target among the counted candidates) reaches
+# agent.early.min_in_pool, comparing with that estimate as the belief's prior and re-exploring when
+# the answers say the target is elsewhere (needs rcj.policy = "belief"; agents/trigger.py)
+TRIGGERS = ("paper", "adaptive", "early")
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,51 @@ class AdaptiveTriggerConfig:
         _bool("agent.adaptive.defer_trigger_step", self.defer_trigger_step)
 
 
+# what the early trigger's estimate of P(target in the counted pool) reads, in the order of
+# agent.early.in_pool_weights (agents/trigger.py:in_pool_features computes them)
+IN_POOL_FEATURES = ("bias", "log_counted", "step_per_100", "stale_per_100")
+
+
+@dataclass(frozen=True)
+class EarlyTriggerConfig:
+    """``agent.trigger = "early"``: compare as soon as the target is probably in the pool (not in the paper).
+
+    The pool stage's target usually joins long before the paper's trigger (development traces:
+    median step ~130 against a comparison at step ~340), and the path walked meanwhile bounds SPL.
+    The early trigger estimates P(target among the counted candidates) from what the agent reads
+    (agents/trigger.py:in_pool_features), compares once it reaches ``min_in_pool``, and hands
+    1 − the estimate to the belief policy as P(target not in the pool): the user's answers then
+    decide between "one of these" and "elsewhere" (``rcj.belief_resume_probability``), and the
+    agent explores on with the answers as facts when they point elsewhere.
+    """
+
+    # compare once the estimate reaches this (0.5: "more likely in the pool than not")
+    min_in_pool: float = ranged(0.5, 0.0, 1.0)
+    # ... with at least this many counted candidates
+    min_candidates: int = ranged(1, 1, 100)
+    # logistic weights of the estimate, in the order of IN_POOL_FEATURES (bias, log counted
+    # candidates, step/100, steps since the counted pool grew/100); fit by scripts/fit_in_pool.py
+    # on clean development traces (scripts/trigger_traces.py, prochouse:val_seen?n=150&seed=7 and
+    # val_unseen?n=150&seed=7), never on evaluation episodes; refit for another detector, explorer
+    # or world. The map's explored area and frontier length were tried as features and left out:
+    # fit on one split, neither predicted the other better (held-out log-loss 0.532 / 0.478 with the
+    # frontier, 0.553 / 0.485 with the area, against 0.534 / 0.480 with these four)
+    in_pool_weights: tuple[float, ...] = (-1.509, 1.871, 0.344, -0.048)
+    # when the belief policy stops without certainty (budget used, no question worth asking) while
+    # P(target not in the pool) is at least this, explore on with the facts instead of a forced
+    # choice; the forced choice comes when the steps left only suffice to reach the candidates
+    # (agent.adaptive's budget rule) or nothing is left to explore. 1.0 = always accept the forced choice
+    resume_forced_out: float = ranged(0.3, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        validate(self, "agent.early")
+        if len(self.in_pool_weights) != len(IN_POOL_FEATURES):
+            raise ConfigError(
+                f"agent.early.in_pool_weights needs {len(IN_POOL_FEATURES)} numbers "
+                f"({', '.join(IN_POOL_FEATURES)}), got {len(self.in_pool_weights)}"
+            )
+
+
 @dataclass(frozen=True)
 class AgentConfig:
     """Which agent runs and when its stages switch (owner: ``procompnav.agents``).
@@ -118,6 +168,7 @@ class AgentConfig:
     # one of TRIGGERS; "paper" is the paper's rule, "adaptive" adds agent.adaptive's rules
     trigger: str = one_of("paper", TRIGGERS)
     adaptive: AdaptiveTriggerConfig = field(default_factory=AdaptiveTriggerConfig)
+    early: EarlyTriggerConfig = field(default_factory=EarlyTriggerConfig)
     zero_candidate_policy: str = one_of("keep_exploring", ZERO_CANDIDATE_POLICIES)
     # exploration counts as exhausted once Explorer.explore() returned None this many steps in a row
     # (the agent turns in place meanwhile: 12 x 30 deg = one full turn, paper App. E turn angle)

@@ -51,10 +51,14 @@ class ProCompNavAgent(Agent):
         self.runs = 0
         self.wait_for: int | None = None  # pool size to reach before the next RCJ run
         self.goal_attributes: list[str] | None = None
+        # agent.trigger = "early": the belief's prior on "not in the pool" comes from the map
+        self.early = self.cfg.agent.trigger == "early" and not state.is_textnav
         state.notes["rcj_runs"] = []
 
     def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
         if self.wait_for is not None:  # re-exploration after "need_more_candidates"
+            if self.early:  # the early trigger's estimate reads the map at every step
+                self.read_map(state)
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
                     return self._forced_on_pool(state, "exploration exhausted while re-exploring")
@@ -84,6 +88,10 @@ class ProCompNavAgent(Agent):
         # CoIN: the user's answers; TextNav: the goal attributes as Yes-facts (for forced choices)
         self.facts = result.facts
         self.questions_asked = result.questions_asked
+        if result.status == "forced_choice" and self._explore_on(state, result):
+            self.wait_for = self.pool_size(state) + 1
+            state.emit("re_explore", pool=self.pool_size(state), reason=result.reason)
+            return self.explore(state)
         if result.status in ("target_found", "forced_choice"):
             assert result.selected is not None
             reason = result.reason if result.status == "forced_choice" else ""
@@ -97,6 +105,19 @@ class ProCompNavAgent(Agent):
             return self._forced_on_pool(state, "exploration exhausted")
         return self.explore(state)
 
+    def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
+        """Early trigger: whether an uncertain stop of the belief policy explores on instead.
+
+        Yes while P(target not in the pool) >= ``agent.early.resume_forced_out`` and steps and
+        frontiers are left (the budget rule and exhaustion end it with a forced choice).
+        """
+        if not self.early or result.belief is None:
+            return False
+        p_out = float(result.belief.get("out", 0.0))
+        if p_out < self.cfg.agent.early.resume_forced_out:
+            return False
+        return not (self.exhausted(state) or self.budget_low(state))
+
     def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
         m = state.models
         if state.is_textnav:
@@ -107,7 +128,12 @@ class ProCompNavAgent(Agent):
                 cands, state.category, goal, self.goal_attributes
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
-        return driver.run(cands, state.category, state.dialogue, self.facts, self.questions_asked)
+        prior_out = self.prior_out(state) if self.early else None
+        if prior_out is not None:
+            state.notes.setdefault("prior_out", []).append(round(prior_out, 4))
+        return driver.run(
+            cands, state.category, state.dialogue, self.facts, self.questions_asked, prior_out=prior_out
+        )
 
     def _goal_attributes(self, state: EpisodeState, goal: str) -> list[str]:
         """Attributes parsed once from the text goal (paper App. D (1), authors' code §1.29)."""

@@ -13,6 +13,11 @@ rule and adds two, read from the agent's own map and pool only (never ground tru
   rejected by ``pool.verification`` (``budget_margin_steps`` + ``detour_factor`` x straight-line
   distance / the embodiment's ``forward_step``), so the episode never runs out without having compared.
 
+* **in_pool** (``agent.trigger = "early"`` only): the estimated probability that the target is
+  among the counted candidates (:func:`p_in_pool`, a logistic model of :func:`in_pool_features`
+  fit on development traces, ``agent.early``) has reached ``min_in_pool``. The agent then passes
+  1 − the estimate to the belief policy as P(target not in the pool).
+
 "Counted" candidates are the ones that count towards N_min: mature (``pool.maturity_steps``) and,
 with ``pool.verification``, accepted. Rooms the agent has not entered would be a further signal,
 but the agent's map has no rooms.
@@ -24,9 +29,37 @@ import math
 from collections import deque
 from collections.abc import Sequence
 
-from procompnav.agents.config import AdaptiveTriggerConfig
+import numpy as np
 
-__all__ = ["AdaptiveTrigger"]
+from procompnav.agents.config import AdaptiveTriggerConfig, EarlyTriggerConfig
+
+__all__ = ["AdaptiveTrigger", "in_pool_features", "p_in_pool"]
+
+
+def in_pool_features(counted: int, step: int, stale_steps: int) -> list[float]:
+    """What the early trigger's estimate reads, in the order of ``IN_POOL_FEATURES``.
+
+    Args:
+        counted: candidates that count towards N_min now (at least 1 for a meaningful estimate).
+        step: actions taken so far.
+        stale_steps: steps since the counted pool last grew.
+
+    Example:
+        >>> in_pool_features(2, 150, 20)
+        [1.0, 0.6931471805599453, 1.5, 0.2]
+    """
+    return [1.0, math.log(max(1, counted)), step / 100.0, stale_steps / 100.0]
+
+
+def p_in_pool(weights: Sequence[float], features: Sequence[float]) -> float:
+    """The logistic estimate σ(w · x) of P(target among the counted candidates).
+
+    Example:
+        >>> p_in_pool([0.0, 1.0], [1.0, 0.0])
+        0.5
+    """
+    z = float(np.dot(np.asarray(weights, dtype=np.float64), np.asarray(features, dtype=np.float64)))
+    return float(1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z)))))
 
 
 class AdaptiveTrigger:
@@ -35,11 +68,15 @@ class AdaptiveTrigger:
     Args:
         config: ``agent.adaptive``.
         forward_step: metres per ``move_forward`` (the simulator's embodiment).
+        early: ``agent.early`` with ``agent.trigger = "early"`` (adds the in_pool rule), else ``None``.
     """
 
-    def __init__(self, config: AdaptiveTriggerConfig, forward_step: float) -> None:
+    def __init__(
+        self, config: AdaptiveTriggerConfig, forward_step: float, early: EarlyTriggerConfig | None = None
+    ) -> None:
         self.config = config
         self.forward_step = forward_step
+        self.early = early
         self._best = 0
         self._grew_at = 0
         self._areas: deque[tuple[int, float]] = deque()
@@ -82,8 +119,17 @@ class AdaptiveTrigger:
             "area_gain_m2": round(float(gain), 2),
             "candidates": len(candidate_xy),
         }
+        if self.early is not None:
+            self.last["p_in_pool"] = round(self.p_in_pool(step, counted), 4)
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
             return "budget"
+        early = self.early
+        if (
+            early is not None
+            and counted >= early.min_candidates
+            and self.last["p_in_pool"] >= early.min_in_pool
+        ):
+            return "in_pool"
         if len(candidate_xy) < cfg.min_candidates or step - self._grew_at < cfg.stale_steps:
             return None
         if frontier_m <= cfg.max_frontier_m:
@@ -92,6 +138,18 @@ class AdaptiveTrigger:
         if stalled and frontier_m <= cfg.large_frontier_m:
             return "saturated"
         return None
+
+    def p_in_pool(self, step: int, counted: int) -> float:
+        """The early trigger's estimate of P(target among the ``counted`` candidates) now.
+
+        The steps since the counted pool last grew come from the calls to :meth:`reason` so far
+        (call it every step). 0.0 without ``agent.early`` or without a counted candidate.
+        """
+        if self.early is None or counted < 1:
+            return 0.0
+        stale = step - self._grew_at if counted <= self._best else 0
+        feats = in_pool_features(counted, step, stale)
+        return p_in_pool(self.early.in_pool_weights, feats)
 
     def defers(self, frontier_m: float) -> bool:
         """Whether the paper's trigger step waits (``defer_trigger_step``, frontiers > ``defer_frontier_m``).

@@ -92,6 +92,7 @@ class RecursiveComparativeJudgment:
         user: User,
         facts: Sequence[Fact] = (),
         questions_asked: int = 0,
+        prior_out: float | None = None,
     ) -> RCJResult:
         """Run RCJ on ``candidates`` until a decision (bounded by ``rcj.max_rounds``).
 
@@ -102,6 +103,9 @@ class RecursiveComparativeJudgment:
             facts: facts collected by earlier runs of this episode (used to pre-prune, or as
                 evidence of the belief).
             questions_asked: valid questions already asked this episode (for the budget).
+            prior_out: the belief policy's prior P(target not in the pool) for this run, e.g. from
+                the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.belief_prior_out``.
+                The paper policy has no such hypothesis and ignores it.
 
         Returns:
             An :class:`RCJResult`.
@@ -113,7 +117,7 @@ class RecursiveComparativeJudgment:
         strategy: RCJStrategy
         if self.config.policy == "belief":
             assert self.entailment is not None
-            strategy = BeliefStrategy(self.config, self.proposer, self.entailment, user)
+            strategy = BeliefStrategy(self.config, self.proposer, self.entailment, user, prior_out)
         else:
             strategy = PaperStrategy(self.config, self.proposer, self.entailment, user)
         return drive(strategy, candidates, category, self.config.max_rounds, facts, questions_asked)

@@ -4,7 +4,8 @@ The paper's RCJ (Sec. 4.3.4) prunes for good: one answer removes a group, and a 
 leaves out a fact the target has loses the target. This strategy keeps a probability for every
 candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.core.belief`):
 
-* **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` on "not in the pool"; the facts
+* **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` (or the caller's ``prior_out``,
+  e.g. the early trigger's estimate from the map) on "not in the pool"; the facts
   of earlier runs of the episode are evidence, applied at the start of every run (the soft
   counterpart of the paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
@@ -170,12 +171,21 @@ class BeliefStrategy:
         proposer: proposes attributes for a group's descriptions (paper App. J).
         entailment: the NLI model (its full E/N/C distribution is used).
         user: answers the yes/no questions.
+        prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.belief_prior_out``.
     """
 
     def __init__(
-        self, config: RCJConfig, proposer: AttributeProposer, entailment: EntailmentModel, user: User
+        self,
+        config: RCJConfig,
+        proposer: AttributeProposer,
+        entailment: EntailmentModel,
+        user: User,
+        prior_out: float | None = None,
     ) -> None:
+        if prior_out is not None and not 0.0 <= prior_out < 1.0:
+            raise ValueError(f"prior_out must lie in [0, 1), got {prior_out}")
         self.config = config
+        self.prior_out = config.belief_prior_out if prior_out is None else float(prior_out)
         self.proposer = proposer
         self.entailment = entailment
         self.user = user
@@ -195,8 +205,7 @@ class BeliefStrategy:
 
     def begin(self, run: RunState) -> RCJResult | None:
         """The prior over the pool, updated with the facts of earlier runs."""
-        cfg = self.config
-        self.belief = prior(len(run.cands), cfg.belief_prior_out, len(self.epsilons))
+        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons))
         self.category = run.category
         self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])
