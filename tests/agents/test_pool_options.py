@@ -99,3 +99,33 @@ def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(e
                 assert run["belief"]["out"] >= 0.3
             assert after["step"] > run["step"]
     assert compared
+
+
+def test_early_trigger_with_verification_checks_candidates_found_while_exploring_on(episodes):
+    records = _run(
+        episodes,
+        *NOISY,
+        "pool.verification.enabled=true",
+        "agent.trigger=early",
+        "rcj.policy=belief",
+        "rcj.belief_out_likelihood=fixed",
+    )
+    maturity = load_config(None, FAST).pool.maturity_steps
+    explored_on = 0
+    for rec in records:
+        assert rec.error is None, rec.error
+        verdicts = {c["id"]: c["verification"] for c in rec.candidates}
+        notes = rec.extra["notes"]
+        runs = notes["rcj_runs"]
+        for run in runs:  # every comparison saw accepted candidates only
+            assert all(verdicts[cid]["status"] == "accepted" for cid in run["pool"] if cid in verdicts)
+        if not runs or runs[0]["status"] == "target_found":
+            continue
+        # while exploring on, a candidate gets its category check once mature, not only with
+        # enough evidence: none that matured before exploring on ended is left pending
+        ends = [r["step"] for r in runs[1:]] + [f["step"] for f in notes.get("forced", [])]
+        end = min(ends) if ends else rec.steps
+        matured = [c for c in rec.candidates if c["first_seen_step"] + maturity < end]
+        assert all(verdicts[c["id"]]["status"] != "pending" for c in matured)
+        explored_on += 1
+    assert explored_on  # the episodes did explore on

@@ -59,6 +59,7 @@ class ProCompNavAgent(Agent):
         if self.wait_for is not None:  # re-exploration after "need_more_candidates"
             if self.early:  # the early trigger's estimate reads the map at every step
                 self.read_map(state)
+                self._settle_mature(state)
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
                     return self._forced_on_pool(state, "exploration exhausted while re-exploring")
@@ -104,6 +105,23 @@ class ProCompNavAgent(Agent):
         if self.exhausted(state):
             return self._forced_on_pool(state, "exploration exhausted")
         return self.explore(state)
+
+    def _settle_mature(self, state: EpisodeState) -> None:
+        """Early trigger with ``pool.verification``: check mature pending candidates while re-exploring.
+
+        The agent does not walk up to a candidate while it explores on, so one seen from afar may
+        never gather the evidence ``pool.verification`` asks for and would keep the agent waiting
+        until the step budget runs out. Once mature (``pool.maturity_steps``) it gets its category
+        check at once, as pending candidates do when a trigger ends the pool stage.
+        """
+        if state.vetting is None:
+            return
+        mature = set(state.pool.mature_ids(state.step))
+        pending = [i for i in state.vetting.not_rejected(state.pool.ids) if i in mature]
+        pending = [i for i in pending if i not in state.vetting.accepted(pending)]
+        if pending:
+            with state.timer("pool_verification"):
+                state.vetting.settle(state.pool, state.models.category_verifier, state.step, pending)
 
     def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
         """Early trigger: whether an uncertain stop of the belief policy explores on instead.

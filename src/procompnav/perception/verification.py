@@ -120,15 +120,19 @@ class CandidateVerification:
             decided.append(cid)
         return decided
 
-    def settle(self, pool: Any, verifier: Any, step: int) -> list[int]:
+    def settle(self, pool: Any, verifier: Any, step: int, ids: list[int] | None = None) -> list[int]:
         """Judge every pending candidate now, whatever its evidence (the stage ends without N_min).
+
+        Args:
+            ids: only these candidates (``None``: every pending one of ``pool``).
 
         Returns:
             Ids decided this call, ascending.
         """
         decided: list[int] = []
+        only = None if ids is None else set(ids)
         for cid in pool.ids:
-            if cid in self._decided:
+            if cid in self._decided or (only is not None and cid not in only):
                 continue
             gap = self.evidence_gap(pool.get(cid)) or "enough evidence"
             verdict = self._check(pool.get(cid), verifier, int(step))
