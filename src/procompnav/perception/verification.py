@@ -124,6 +124,9 @@ class CandidateVerification:
         """Judge every pending candidate now, whatever its evidence (the stage ends without N_min).
 
         Args:
+            pool: the ``CandidatePool``.
+            verifier: a ``CategoryVerifier`` (used only with ``category_check``).
+            step: the current step.
             ids: only these candidates (``None``: every pending one of ``pool``).
 
         Returns:
