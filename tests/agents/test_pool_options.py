@@ -88,10 +88,12 @@ def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(e
             "budget",
             "in_pool",
         )
-        # every comparison started from 1 - the estimate of that moment as P(not in the pool)
+        # every comparison started from 1 - the estimate of that moment as P(not in the pool),
+        # unless the map said the pool was complete (None: rcj.belief_prior_out)
         assert len(notes["prior_out"]) == len(runs) >= 1
-        assert notes["prior_out"][0] == pytest.approx(1.0 - first["p_in_pool"], abs=1e-3)
-        compared += 1
+        prior = notes["prior_out"][0]
+        assert prior is None or prior == pytest.approx(1.0 - first["p_in_pool"], abs=1e-3)
+        compared += prior is not None
         for run, after in zip(runs, runs[1:]):
             # a run that ended without a choice was followed by exploration and another run
             assert run["status"] in ("need_more_candidates", "forced_choice")

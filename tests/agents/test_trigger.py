@@ -178,6 +178,7 @@ def test_the_early_rule_fires_once_the_estimate_reaches_its_threshold():
             fired = (s, why)
             break
     assert fired is not None and fired[1] == "in_pool"
+    assert not t.saturated  # 30 m of frontier left: the map does not say the pool is complete
     step = fired[0]
     assert step >= 50  # never on one candidate with min_candidates = 2
     assert t.last["p_in_pool"] >= 0.6
@@ -198,3 +199,15 @@ def test_early_trigger_options_are_validated():
     with pytest.raises(ConfigError, match="agent.name=procompnav"):
         load_config("robust", ["agent.trigger=early", "agent.name=pooled"])
     assert load_config("early_compare").agent.trigger == "early"
+
+
+def test_the_saturation_flag_holds_whichever_rule_fires():
+    # the early trigger fires first, but the flag still says what the map shows (the agent then
+    # keeps rcj.belief_prior_out instead of the estimate's prior)
+    early = EarlyTriggerConfig(min_in_pool=0.0)
+    t = AdaptiveTrigger(AdaptiveTriggerConfig(stale_steps=10), BODY.forward_step, early)
+    reasons = [t.reason(s, 10_000, 2, 50.0, 1.0, (0, 0), [(1.0, 0.0)] * 2) for s in range(20)]
+    assert set(reasons) == {"in_pool"}
+    assert t.saturated  # stale for 19 steps, 1 m of frontier
+    t.reason(20, 10_000, 3, 50.0, 1.0, (0, 0), [(1.0, 0.0)] * 3)  # the pool grew: not stale
+    assert not t.saturated

@@ -362,10 +362,14 @@ class Agent:
     def prior_out(self, state: EpisodeState) -> float | None:
         """With ``agent.trigger = "early"``: 1 − the estimated P(target among the counted candidates).
 
-        ``None`` otherwise (the belief policy then uses ``rcj.belief_prior_out``). Reads what the
-        last :meth:`read_map` call saw.
+        ``None`` otherwise, and also when the map says the pool is complete (the saturation rule
+        holds, or nothing is left to explore): the estimate does not read the map, so the belief
+        policy then uses ``rcj.belief_prior_out`` as with the paper's trigger. Reads what the last
+        :meth:`read_map` call saw.
         """
         if state.adaptive is None or state.adaptive.early is None:
+            return None
+        if state.adaptive.saturated or self.exhausted(state):
             return None
         p_in = float(state.adaptive.last.get("p_in_pool", 0.0))
         return min(0.99, max(0.01, 1.0 - p_in))

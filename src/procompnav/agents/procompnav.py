@@ -147,8 +147,8 @@ class ProCompNavAgent(Agent):
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
         prior_out = self.prior_out(state) if self.early else None
-        if prior_out is not None:
-            state.notes.setdefault("prior_out", []).append(round(prior_out, 4))
+        if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
+            state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
         return driver.run(
             cands, state.category, state.dialogue, self.facts, self.questions_asked, prior_out=prior_out
         )

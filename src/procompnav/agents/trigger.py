@@ -82,6 +82,8 @@ class AdaptiveTrigger:
         self._areas: deque[tuple[int, float]] = deque()
         # what the rules read at the last call (for the record's trigger notes)
         self.last: dict[str, float | int] = {}
+        # whether the saturation rule held at the last call (whatever rule fired first)
+        self.saturated = False
 
     def reason(
         self,
@@ -119,6 +121,12 @@ class AdaptiveTrigger:
             "area_gain_m2": round(float(gain), 2),
             "candidates": len(candidate_xy),
         }
+        stalled = step - then >= cfg.gain_window and gain <= cfg.min_area_gain_m2
+        self.saturated = (
+            len(candidate_xy) >= cfg.min_candidates
+            and step - self._grew_at >= cfg.stale_steps
+            and (frontier_m <= cfg.max_frontier_m or (stalled and frontier_m <= cfg.large_frontier_m))
+        )
         if self.early is not None:
             self.last["p_in_pool"] = round(self.p_in_pool(step, counted), 4)
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
@@ -130,14 +138,7 @@ class AdaptiveTrigger:
             and self.last["p_in_pool"] >= early.min_in_pool
         ):
             return "in_pool"
-        if len(candidate_xy) < cfg.min_candidates or step - self._grew_at < cfg.stale_steps:
-            return None
-        if frontier_m <= cfg.max_frontier_m:
-            return "saturated"
-        stalled = step - then >= cfg.gain_window and gain <= cfg.min_area_gain_m2
-        if stalled and frontier_m <= cfg.large_frontier_m:
-            return "saturated"
-        return None
+        return "saturated" if self.saturated else None
 
     def p_in_pool(self, step: int, counted: int) -> float:
         """The early trigger's estimate of P(target among the ``counted`` candidates) now.
