@@ -233,7 +233,8 @@ class Agent:
         if state.adaptive is None and trigger in ("adaptive", "early"):
             from procompnav.agents.trigger import AdaptiveTrigger
 
-            early = self.cfg.agent.early if trigger == "early" else None
+            # TextNav compares with its own verifier and has no belief: "early" acts as "adaptive"
+            early = self.cfg.agent.early if trigger == "early" and not state.is_textnav else None
             state.adaptive = AdaptiveTrigger(
                 self.cfg.agent.adaptive, state.simulator.embodiment.forward_step, early
             )
