@@ -37,6 +37,8 @@ def samples(trace_dir: Path, verified: bool) -> tuple[np.ndarray, np.ndarray]:
     ys: list[float] = []
     for line in (trace_dir / "episodes.jsonl").open():
         record = json.loads(line)
+        if record.get("error") or "trace" not in record.get("extra", {}) or record.get("target_id") is None:
+            continue  # an episode that failed has no usable trace
         trace = record["extra"]["trace"]
         col = {name: k for k, name in enumerate(trace["columns"])}
         target = int(record["target_id"])

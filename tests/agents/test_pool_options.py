@@ -100,6 +100,10 @@ def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(e
             if run["status"] == "forced_choice":  # uncertain: explored on
                 assert run["belief"]["out"] >= 0.3
             assert after["step"] > run["step"]
+        # out of steps or frontiers with questions left: a last comparison, not a blind pick
+        for forced in notes.get("forced", []):
+            if "while re-exploring" in forced["reason"]:
+                assert rec.nq == load_config(None, FAST).rcj.question_budget
     assert compared
 
 
@@ -111,6 +115,9 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
         "agent.trigger=early",
         "rcj.policy=belief",
         "rcj.belief_out_likelihood=fixed",
+        # these short episodes compare without a counted candidate's estimate, so the configured
+        # prior applies: above the resume threshold, every first comparison explores on
+        "rcj.belief_prior_out=0.6",
     )
     maturity = load_config(None, FAST).pool.maturity_steps
     explored_on = 0

@@ -91,6 +91,9 @@ def test_bad_matrices_fail_before_any_cell_runs(tmp_path):
         matrix_cells([], ["val_seen"], ["paper"])
     with pytest.raises(ConfigError, match="preset 'paper'"):
         fake_matrix(tmp_path, overrides=["rcj.no_such_field=1"])
+    # a rule across sections that only one of the agents breaks
+    with pytest.raises(ConfigError, match="with agent 'pooled'.*agent.name=procompnav"):
+        fake_matrix(tmp_path, agents=["procompnav", "pooled"], presets=["early_compare"])
     assert not (tmp_path / "runs").exists()
 
 

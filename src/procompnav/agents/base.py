@@ -364,15 +364,18 @@ class Agent:
         """With ``agent.trigger = "early"``: 1 − the estimated P(target among the counted candidates).
 
         ``None`` otherwise, and also when the map says the pool is complete (the saturation rule
-        holds, or nothing is left to explore): the estimate does not read the map, so the belief
-        policy then uses ``rcj.belief_prior_out`` as with the paper's trigger. Reads what the last
+        holds, or nothing is left to explore), when the steps left only reach the candidates, or
+        without a counted candidate: the estimate does not read the map, so the belief policy then
+        uses ``rcj.belief_prior_out`` as with the paper's trigger. Reads what the last
         :meth:`read_map` call saw.
         """
         if state.adaptive is None or state.adaptive.early is None:
             return None
-        if state.adaptive.saturated or self.exhausted(state):
+        if state.adaptive.saturated or self.exhausted(state) or self.budget_low(state):
+            return None  # complete, or no steps left to look elsewhere
+        p_in = state.adaptive.p_in_pool_now
+        if p_in <= 0.0:  # no counted candidate: no estimate
             return None
-        p_in = float(state.adaptive.last.get("p_in_pool", 0.0))
         return min(0.99, max(0.01, 1.0 - p_in))
 
     def budget_low(self, state: EpisodeState) -> bool:

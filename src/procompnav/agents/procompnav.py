@@ -58,12 +58,16 @@ class ProCompNavAgent(Agent):
     def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
         if self.wait_for is not None:  # re-exploration after "need_more_candidates"
             if self.early:  # the early trigger's estimate reads the map at every step
-                self.read_map(state)
                 self._settle_mature(state)
+                self.read_map(state)
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
+                    if self._last_chance(state):
+                        return self._compare(state, last=True)
                     return self._forced_on_pool(state, "exploration exhausted while re-exploring")
                 if self.budget_low(state):  # agent.trigger = "adaptive" only
+                    if self._last_chance(state):
+                        return self._compare(state, last=True)
                     return self._forced_on_pool(state, "step budget while re-exploring")
                 return self.explore(state)
             self.wait_for = None
@@ -78,7 +82,8 @@ class ProCompNavAgent(Agent):
         return self._compare(state)
 
     # -- stage 2 ---------------------------------------------------------------------------------
-    def _compare(self, state: EpisodeState) -> Action:
+    def _compare(self, state: EpisodeState, last: bool = False) -> Action:
+        """One RCJ run on the pool; ``last``: no more exploring, whatever the run concludes."""
         cands = self.candidates(state)
         state.dialogue.show_candidates(cands)
         state.emit("rcj_start", pool=[c.id for c in cands], run=self.runs)
@@ -99,12 +104,23 @@ class ProCompNavAgent(Agent):
             return self.go_to(state, result.selected, result.status, reason)
         if result.status == "user_error":
             return self._forced(state, cands, result.pool or tuple(c.id for c in cands), "user_error")
+        if last:  # "not in the pool", but no steps or frontiers are left to look elsewhere
+            return self._forced_on_pool(state, "no exploring left after the last comparison")
         # need_more_candidates: resume pool construction until one more candidate has joined
         self.wait_for = self.pool_size(state) + 1
         state.emit("re_explore", pool=self.pool_size(state), reason=result.reason)
         if self.exhausted(state):
             return self._forced_on_pool(state, "exploration exhausted")
         return self.explore(state)
+
+    def _last_chance(self, state: EpisodeState) -> bool:
+        """Early trigger: questions are left for one last comparison before the forced choice.
+
+        An early comparison may have explored on without asking (its prior said "elsewhere");
+        when steps or frontiers run out, the belief then gets the remaining budget with
+        ``rcj.belief_prior_out`` (the estimate no longer matters: there is nowhere else to look).
+        """
+        return self.early and self.questions_asked < self.cfg.rcj.question_budget
 
     def _settle_mature(self, state: EpisodeState) -> None:
         """Early trigger with ``pool.verification``: check mature pending candidates while re-exploring.
@@ -121,7 +137,13 @@ class ProCompNavAgent(Agent):
         pending = [i for i in pending if i not in state.vetting.accepted(pending)]
         if pending:
             with state.timer("pool_verification"):
-                state.vetting.settle(state.pool, state.models.category_verifier, state.step, pending)
+                state.vetting.settle(
+                    state.pool,
+                    state.models.category_verifier,
+                    state.step,
+                    pending,
+                    "mature while exploring on",
+                )
 
     def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
         """Early trigger: whether an uncertain stop of the belief policy explores on instead.

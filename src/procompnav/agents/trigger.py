@@ -84,6 +84,8 @@ class AdaptiveTrigger:
         self.last: dict[str, float | int] = {}
         # whether the saturation rule held at the last call (whatever rule fired first)
         self.saturated = False
+        # the early trigger's estimate at the last call (0.0 without agent.early)
+        self.p_in_pool_now = 0.0
 
     def reason(
         self,
@@ -128,15 +130,12 @@ class AdaptiveTrigger:
             and (frontier_m <= cfg.max_frontier_m or (stalled and frontier_m <= cfg.large_frontier_m))
         )
         if self.early is not None:
-            self.last["p_in_pool"] = round(self.p_in_pool(step, counted), 4)
+            self.p_in_pool_now = self.p_in_pool(step, counted)
+            self.last["p_in_pool"] = round(self.p_in_pool_now, 4)
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
             return "budget"
         early = self.early
-        if (
-            early is not None
-            and counted >= early.min_candidates
-            and self.last["p_in_pool"] >= early.min_in_pool
-        ):
+        if early is not None and counted >= early.min_candidates and self.p_in_pool_now >= early.min_in_pool:
             return "in_pool"
         return "saturated" if self.saturated else None
 

@@ -121,8 +121,10 @@ def matrix_cells(agents: Sequence[str], splits: Sequence[str], presets: Sequence
     return [MatrixCell(a, s, p) for p in presets for s in splits for a in agents]
 
 
-def check_matrix(presets: Sequence[str], overrides: Sequence[str] = ()) -> dict[str, Any]:
-    """Resolve every preset with the overrides before anything runs.
+def check_matrix(
+    presets: Sequence[str], overrides: Sequence[str] = (), agents: Sequence[str] = ()
+) -> dict[str, Any]:
+    """Resolve every preset with the overrides (and with each of ``agents``) before anything runs.
 
     Returns:
         The resolved :class:`procompnav.config.Config` of each preset.
@@ -147,6 +149,11 @@ def check_matrix(presets: Sequence[str], overrides: Sequence[str] = ()) -> dict[
             configs[preset] = load_config(preset, list(overrides))
         except ConfigError as exc:
             raise ConfigError(f"benchmark: preset {preset!r}: {exc}") from exc
+        for agent in agents:  # rules across sections (e.g. agent.trigger=early is for procompnav)
+            try:
+                load_config(preset, [*overrides, f"agent.name={agent}"])
+            except ConfigError as exc:
+                raise ConfigError(f"benchmark: preset {preset!r} with agent {agent!r}: {exc}") from exc
     return configs
 
 
@@ -264,7 +271,7 @@ def run_matrix(
     from procompnav.eval.runner import evaluate
 
     cells = matrix_cells(agents, splits, presets)
-    configs = check_matrix(presets, overrides)
+    configs = check_matrix(presets, overrides, agents)
     out = Path(out)
     result = MatrixResult()
     sharing = _sharing_agents(agents) if share_prefix else set()

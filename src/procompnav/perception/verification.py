@@ -120,7 +120,9 @@ class CandidateVerification:
             decided.append(cid)
         return decided
 
-    def settle(self, pool: Any, verifier: Any, step: int, ids: list[int] | None = None) -> list[int]:
+    def settle(
+        self, pool: Any, verifier: Any, step: int, ids: list[int] | None = None, when: str = "at the trigger"
+    ) -> list[int]:
         """Judge every pending candidate now, whatever its evidence (the stage ends without N_min).
 
         Args:
@@ -128,6 +130,7 @@ class CandidateVerification:
             verifier: a ``CategoryVerifier`` (used only with ``category_check``).
             step: the current step.
             ids: only these candidates (``None``: every pending one of ``pool``).
+            when: why it is judged early, for the verdict's reason.
 
         Returns:
             Ids decided this call, ascending.
@@ -139,9 +142,7 @@ class CandidateVerification:
                 continue
             gap = self.evidence_gap(pool.get(cid)) or "enough evidence"
             verdict = self._check(pool.get(cid), verifier, int(step))
-            self._decided[cid] = Verdict(
-                verdict.status, f"{verdict.reason} (at the trigger; {gap})", verdict.step
-            )
+            self._decided[cid] = Verdict(verdict.status, f"{verdict.reason} ({when}; {gap})", verdict.step)
             self._pending.pop(cid, None)
             decided.append(cid)
         return decided
