@@ -30,9 +30,9 @@ def test_episode_explorer_and_trigger_take_the_simulators_embodiment(tmp_path, m
             super().__init__(config, body, *args, **kwargs)
 
     class SpyTrigger(trigger_mod.AdaptiveTrigger):
-        def __init__(self, config, forward_step):
+        def __init__(self, config, forward_step, *args, **kwargs):
             seen["trigger_step"] = forward_step
-            super().__init__(config, forward_step)
+            super().__init__(config, forward_step, *args, **kwargs)
 
     monkeypatch.setattr(explorer_mod, "Explorer", SpyExplorer)
     monkeypatch.setattr(trigger_mod, "AdaptiveTrigger", SpyTrigger)
