@@ -62,14 +62,14 @@ class ProCompNavAgent(Agent):
                 self.read_map(state)
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
-                    if self._last_chance(state):
-                        return self._compare(state, last=True)
-                    return self._forced_on_pool(state, "exploration exhausted while re-exploring")
-                if self.budget_low(state):  # agent.trigger = "adaptive" only
-                    if self._last_chance(state):
-                        return self._compare(state, last=True)
-                    return self._forced_on_pool(state, "step budget while re-exploring")
-                return self.explore(state)
+                    why = "exploration exhausted"
+                elif self.budget_low(state):  # agent.trigger = "adaptive" or "early" only
+                    why = "step budget"
+                else:
+                    return self.explore(state)
+                if self._last_chance(state):
+                    return self._compare(state, last=True)
+                return self._forced_on_pool(state, f"{why} while re-exploring")
             self.wait_for = None
         else:
             action = self.pool_stage(state)
@@ -95,8 +95,7 @@ class ProCompNavAgent(Agent):
         self.facts = result.facts
         self.questions_asked = result.questions_asked
         if result.status == "forced_choice" and self._explore_on(state, result):
-            self.wait_for = self.pool_size(state) + 1
-            state.emit("re_explore", pool=self.pool_size(state), reason=result.reason)
+            self._resume(state, result.reason)
             return self.explore(state)
         if result.status in ("target_found", "forced_choice"):
             assert result.selected is not None
@@ -107,11 +106,15 @@ class ProCompNavAgent(Agent):
         if last:  # "not in the pool", but no steps or frontiers are left to look elsewhere
             return self._forced_on_pool(state, "no exploring left after the last comparison")
         # need_more_candidates: resume pool construction until one more candidate has joined
-        self.wait_for = self.pool_size(state) + 1
-        state.emit("re_explore", pool=self.pool_size(state), reason=result.reason)
+        self._resume(state, result.reason)
         if self.exhausted(state):
             return self._forced_on_pool(state, "exploration exhausted")
         return self.explore(state)
+
+    def _resume(self, state: EpisodeState, reason: str) -> None:
+        """Explore on from now until the pool has grown by one candidate, then compare again."""
+        self.wait_for = self.pool_size(state) + 1
+        state.emit("re_explore", pool=self.pool_size(state), reason=reason)
 
     def _last_chance(self, state: EpisodeState) -> bool:
         """Early trigger: questions are left for one last comparison before the forced choice.
@@ -132,18 +135,14 @@ class ProCompNavAgent(Agent):
         """
         if state.vetting is None:
             return
-        mature = set(state.pool.mature_ids(state.step))
-        pending = [i for i in state.vetting.not_rejected(state.pool.ids) if i in mature]
-        pending = [i for i in pending if i not in state.vetting.accepted(pending)]
-        if pending:
-            with state.timer("pool_verification"):
-                state.vetting.settle(
-                    state.pool,
-                    state.models.category_verifier,
-                    state.step,
-                    pending,
-                    "mature while exploring on",
-                )
+        with state.timer("pool_verification"):  # settle skips the candidates already judged
+            state.vetting.settle(
+                state.pool,
+                state.models.category_verifier,
+                state.step,
+                state.pool.mature_ids(state.step),
+                "mature while exploring on",
+            )
 
     def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
         """Early trigger: whether an uncertain stop of the belief policy explores on instead.
@@ -168,7 +167,7 @@ class ProCompNavAgent(Agent):
                 cands, state.category, goal, self.goal_attributes
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
-        prior_out = self.prior_out(state) if self.early else None
+        prior_out = self.prior_out(state)
         if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
             state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
         return driver.run(
