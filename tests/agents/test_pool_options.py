@@ -138,3 +138,36 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
         assert all(verdicts[c["id"]]["status"] != "pending" for c in matured)
         explored_on += 1
     assert explored_on  # the episodes did explore on
+
+
+def test_check_prior_compares_the_rejected_candidates_with_their_answer_as_evidence(episodes):
+    # the check rejects half of the real instances too: those must reach the comparison
+    overrides = [
+        *NOISY[:2],
+        "models.offline.category_false_reject_rate=0.5",
+        "pool.verification.enabled=true",
+        "rcj.policy=belief",
+        "rcj.belief_check_prior=true",
+    ]
+    records = _run(episodes, *overrides)
+    compared_rejected = 0
+    for rec in records:
+        assert rec.error is None, rec.error
+        verdicts = {c["id"]: c["verification"] for c in rec.candidates}
+        runs = rec.extra["notes"]["rcj_runs"]
+        answers = rec.extra["notes"].get("check_answers", [])
+        assert len(answers) == len(runs)
+        for per_run in answers:
+            for cid, answer in per_run.items():
+                status = verdicts[int(cid)]["status"]
+                assert status != "pending"  # only judged candidates are compared
+                assert answer is None or answer == (status == "accepted")
+                compared_rejected += answer is False
+        if answers:  # the pool quality counts the first comparison's candidates, the rejected included
+            q = rec.extra["pool_quality"]
+            assert q["compared"] == len(answers[0])
+            assert q["compared_rejected"] == sum(a is False for a in answers[0].values())
+    assert compared_rejected > 0
+    # without the option the same episodes compare the accepted ones only and record no answers
+    for rec in _run(episodes, *overrides[:-1]):
+        assert "check_answers" not in rec.extra["notes"]

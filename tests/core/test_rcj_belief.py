@@ -399,3 +399,23 @@ def test_the_callers_prior_on_not_in_the_pool_replaces_the_configured_one():
     # the paper policy has no such hypothesis and ignores it
     paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
     assert paper.run(plain(list(stated)), "cabinet", user, prior_out=0.4).selected == 0
+
+
+# --- the category check's answers weigh the prior (rcj.belief_check_prior) ----------------------
+def test_a_candidate_the_check_rejected_starts_lower_but_is_not_lost():
+    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"}), "a green cabinet": frozenset({"green"})}
+    proposer = ScriptedProposer({}, default=["red", "blue", "green"])
+    nli = ThreeWayEntailment(stated)
+    user = TruthfulUser(frozenset({"blue"}))  # the target is the blue one, which the check rejected
+    rcj = RecursiveComparativeJudgment(BELIEF, proposer, nli)
+    checks = {0: True, 1: False, 2: True}
+    res = rcj.run(plain(list(stated)), "cabinet", user, check_answers=checks)
+    before = res.rounds[0].belief.before
+    assert before["1"] < before["0"] == pytest.approx(before["2"])
+    assert sum(before.values()) == pytest.approx(1.0)
+    assert res.status == "target_found" and res.selected == 1
+    # without answers the prior is uniform; the paper policy ignores them
+    uniform = rcj.run(plain(list(stated)), "cabinet", user).rounds[0].belief.before
+    assert uniform["0"] == pytest.approx(uniform["1"])
+    paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
+    assert paper.run(plain(list(stated)), "cabinet", user, check_answers=checks).selected == 1

@@ -84,7 +84,7 @@ class ProCompNavAgent(Agent):
     # -- stage 2 ---------------------------------------------------------------------------------
     def _compare(self, state: EpisodeState, last: bool = False) -> Action:
         """One RCJ run on the pool; ``last``: no more exploring, whatever the run concludes."""
-        cands = self.candidates(state)
+        cands = self.candidates(state, self._check_prior_ids(state))
         state.dialogue.show_candidates(cands)
         state.emit("rcj_start", pool=[c.id for c in cands], run=self.runs)
         with state.timer("rcj"):
@@ -157,6 +157,17 @@ class ProCompNavAgent(Agent):
             return False
         return not (self.exhausted(state) or self.budget_low(state))
 
+    def _check_prior_ids(self, state: EpisodeState) -> list[int] | None:
+        """``rcj.belief_check_prior``: every judged candidate, the rejected included; else ``None``.
+
+        ``None`` leaves :meth:`candidates` its default (the accepted ones with ``pool.verification``).
+        Pending candidates stay out either way: they have had no check.
+        """
+        rcj = self.cfg.rcj
+        if state.vetting is None or state.is_textnav or rcj.policy != "belief" or not rcj.belief_check_prior:
+            return None
+        return state.vetting.decided(state.pool.ids)
+
     def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
         m = state.models
         if state.is_textnav:
@@ -170,8 +181,19 @@ class ProCompNavAgent(Agent):
         prior_out = self.prior_out(state)
         if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
             state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
+        checks = None
+        if self._check_prior_ids(state) is not None:  # the check's answers weigh the belief's prior
+            assert state.vetting is not None
+            checks = state.vetting.check_answers([c.id for c in cands])
+            state.notes.setdefault("check_answers", []).append({str(k): v for k, v in sorted(checks.items())})
         return driver.run(
-            cands, state.category, state.dialogue, self.facts, self.questions_asked, prior_out=prior_out
+            cands,
+            state.category,
+            state.dialogue,
+            self.facts,
+            self.questions_asked,
+            prior_out=prior_out,
+            check_answers=checks,
         )
 
     def _goal_attributes(self, state: EpisodeState, goal: str) -> list[str]:

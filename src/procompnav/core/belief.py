@@ -14,12 +14,15 @@ probability 1 − (1 − ε)^k (:func:`compound_epsilons`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from procompnav.core.entailment import CONTRADICTION, ENTAILMENT, NEUTRAL, entailment_score
 
 __all__ = [
     "MAX_QUESTION_EPSILON",
+    "check_weights",
     "compound_epsilons",
     "entropy_bits",
     "expected_error_reduction",
@@ -123,10 +126,13 @@ def yes_likelihood(has: np.ndarray, epsilons: np.ndarray) -> np.ndarray:
     return e + (1.0 - 2.0 * e) * h
 
 
-def prior(n: int, prior_out: float, k: int = 1) -> np.ndarray:
+def prior(n: int, prior_out: float, k: int = 1, weights: np.ndarray | None = None) -> np.ndarray:
     """The joint prior (n + 1, k): uniform over candidates and ε, ``prior_out`` on "not in the pool".
 
-    With n = 0 the whole mass is on "not in the pool".
+    With ``weights`` (n,), candidate i's share is multiplied by weights[i] (the likelihood ratio of
+    evidence about it, e.g. :func:`check_weights`) and the whole is normalised, so "not in the
+    pool" gains what the weights take from the candidates. With n = 0 the whole mass is on "not in
+    the pool".
     """
     b = np.zeros((n + 1, k))
     if n == 0:
@@ -134,7 +140,48 @@ def prior(n: int, prior_out: float, k: int = 1) -> np.ndarray:
         return b
     b[:n, :] = (1.0 - prior_out) / (n * k)
     b[n, :] = prior_out / k
+    if weights is not None:
+        w = np.asarray(weights, dtype=np.float64).ravel()
+        if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
+            raise ValueError(f"prior weights must be {n} finite non-negative numbers, got {w}")
+        b[:n, :] *= w[:, None]
+        total = float(b.sum())
+        if not total > 0.0:
+            raise ValueError("prior weights of 0 everywhere and prior_out = 0 leave no hypothesis")
+        b /= total
     return b
+
+
+def check_weights(answers: Sequence[bool | None], false_reject: float, false_accept: float) -> np.ndarray:
+    """Likelihood ratios of category-check answers for "this candidate is the target", shape (n,).
+
+    A candidate is a real instance of the category or a false detection (a look-alike). The check
+    says "no" to a real instance with probability r (``false_reject``) and "yes" to a false one
+    with probability f (``false_accept``). Under "candidate i is the target", i is real; under every
+    other hypothesis it is real with the pool's share π of real candidates. So answer a_i weighs
+    the hypothesis by P(a_i | real) / (π P(a_i | real) + (1 − π) P(a_i | false)). π comes from the
+    share y of "yes" among the checked candidates (Laplace-smoothed, (yes + 1) / (checked + 2)):
+    y = π (1 − r) + (1 − π) f, so π = (y − f) / (1 − r − f), clipped to [0.05, 0.95]. A pool the
+    check likes almost everywhere (a clean detector) gives its few "no"s a weight near 1; a pool
+    of many "no"s (look-alikes) gives them little. ``None`` (not checked, or the check failed) is
+    no evidence: weight 1.
+
+    Example:
+        >>> check_weights([True, True, True, False], 0.1, 0.3).round(2).tolist()
+        [1.35, 1.35, 1.35, 0.3]
+        >>> check_weights([True, False, False, None], 0.1, 0.3).round(2).tolist()
+        [2.25, 0.17, 0.17, 1.0]
+    """
+    r, f = float(false_reject), float(false_accept)
+    if not (0.0 <= r < 1.0 and 0.0 <= f < 1.0 and r + f < 1.0):
+        raise ValueError(f"check error rates must lie in [0, 1) with r + f < 1, got r={r}, f={f}")
+    checked = [a for a in answers if a is not None]
+    y = (sum(1 for a in checked if a) + 1.0) / (len(checked) + 2.0)
+    pi = min(0.95, max(0.05, (y - f) / (1.0 - r - f)))
+    p_yes_real, p_yes_false = 1.0 - r, f
+    yes = p_yes_real / (pi * p_yes_real + (1.0 - pi) * p_yes_false)
+    no = r / (pi * r + (1.0 - pi) * (1.0 - p_yes_false))
+    return np.array([1.0 if a is None else (yes if a else no) for a in answers], dtype=np.float64)
 
 
 def marginal(belief: np.ndarray) -> np.ndarray:

@@ -184,6 +184,18 @@ class RCJConfig:
     # a pending confirmation is asked only when it pays: when its expected gain is at least the best
     # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
     belief_confirm_if_best: bool = False
+    # with pool.verification (beyond the paper and the authors' code): false = a candidate the
+    # category check rejected is left out of the comparison (a hard gate); true = it enters the
+    # comparison, and every candidate's check answer weighs its prior (core/belief.py:check_weights),
+    # so a real instance the check wrongly rejected is down-weighted, not lost. The rates are those of
+    # the offline check (models.offline.category_false_reject_rate, _lookalike_accept_rate)
+    belief_check_prior: bool = False
+    # P("no" | a real instance): POPE (Li et al., EMNLP 2023), yes/no object existence, open VLMs
+    # about 86 F1 (LLaVA-1.5 85.9): 10 % wrong answers
+    belief_check_false_reject: float = ranged(0.1, 0.0, 0.99)
+    # P("yes" | a false detection): HOPE (Xie et al. 2025, arXiv 2508.06530), visually similar
+    # negatives, precision 9-23 points below POPE's: a false "yes" on 0.21-0.44 of them; 0.3
+    belief_check_false_accept: float = ranged(0.3, 0.0, 0.99)
 
     @property
     def hypothesis_template(self) -> str:
@@ -206,6 +218,13 @@ class RCJConfig:
         _check_bool("rcj.belief_group_identical", self.belief_group_identical)
         _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
         _check_bool("rcj.belief_compound_answers", self.belief_compound_answers)
+        _check_bool("rcj.belief_check_prior", self.belief_check_prior)
+        if self.belief_check_false_reject + self.belief_check_false_accept >= 1.0:
+            raise ConfigError(
+                "rcj.belief_check_false_reject + rcj.belief_check_false_accept must be below 1 "
+                f"(got {self.belief_check_false_reject} + {self.belief_check_false_accept}): a check "
+                "that errs that often says nothing about a candidate"
+            )
 
 
 def _check_bool(name: str, value: object) -> None:

@@ -5,7 +5,8 @@ leaves out a fact the target has loses the target. This strategy keeps a probabi
 candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.core.belief`):
 
 * **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` (or the caller's ``prior_out``,
-  e.g. the early trigger's estimate from the map) on "not in the pool"; the facts
+  e.g. the early trigger's estimate from the map) on "not in the pool", or with the caller's
+  ``check_answers`` weighted by the category check's answers (``rcj.belief_check_prior``); the facts
   of earlier runs of the episode are evidence, applied at the start of every run (the soft
   counterpart of the paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
@@ -42,12 +43,13 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from procompnav.core.attributes import contrast
 from procompnav.core.belief import (
+    check_weights,
     compound_epsilons,
     expected_error_reduction,
     expected_information_gain,
@@ -172,6 +174,9 @@ class BeliefStrategy:
         entailment: the NLI model (its full E/N/C distribution is used).
         user: answers the yes/no questions.
         prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.belief_prior_out``.
+        check_answers: the category check's answer per candidate id (``None``: not checked); given,
+            the prior is weighted by :func:`~procompnav.core.belief.check_weights` with
+            ``rcj.belief_check_false_reject`` and ``belief_check_false_accept``; ``None``: uniform.
     """
 
     def __init__(
@@ -181,10 +186,12 @@ class BeliefStrategy:
         entailment: EntailmentModel,
         user: User,
         prior_out: float | None = None,
+        check_answers: Mapping[int, bool | None] | None = None,
     ) -> None:
         if prior_out is not None and not 0.0 <= prior_out < 1.0:
             raise ValueError(f"prior_out must lie in [0, 1), got {prior_out}")
         self.config = config
+        self.check_answers = None if check_answers is None else dict(check_answers)
         self.prior_out = config.belief_prior_out if prior_out is None else float(prior_out)
         self.proposer = proposer
         self.entailment = entailment
@@ -205,7 +212,12 @@ class BeliefStrategy:
 
     def begin(self, run: RunState) -> RCJResult | None:
         """The prior over the pool, updated with the facts of earlier runs."""
-        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons))
+        weights = None
+        if self.check_answers is not None:
+            answers = [self.check_answers.get(i) for i in run.ids]
+            cfg = self.config
+            weights = check_weights(answers, cfg.belief_check_false_reject, cfg.belief_check_false_accept)
+        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons), weights)
         self.category = run.category
         self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])

@@ -49,11 +49,14 @@ class Verdict:
         status: "pending" (not enough evidence yet), "accepted" or "rejected".
         reason: why: the missing evidence, the category check's answer, or its failure.
         step: the step of the decision (of the last evidence check while pending).
+        answer: the category check's answer (``None``: not asked, or the check failed); not in
+            :meth:`as_dict`, whose reason already says it.
     """
 
     status: str
     reason: str
     step: int
+    answer: bool | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {"status": self.status, "reason": self.reason, "step": self.step}
@@ -142,7 +145,8 @@ class CandidateVerification:
                 continue
             gap = self.evidence_gap(pool.get(cid)) or "enough evidence"
             verdict = self._check(pool.get(cid), verifier, int(step))
-            self._decided[cid] = Verdict(verdict.status, f"{verdict.reason} ({when}; {gap})", verdict.step)
+            reason = f"{verdict.reason} ({when}; {gap})"
+            self._decided[cid] = Verdict(verdict.status, reason, verdict.step, verdict.answer)
             self._pending.pop(cid, None)
             decided.append(cid)
         return decided
@@ -166,12 +170,20 @@ class CandidateVerification:
             logger.warning("category check of candidate %d failed: %s", cand.id, exc)
             return Verdict("accepted", f"category check failed ({type(exc).__name__}: {exc})", step)
         if ok:
-            return Verdict("accepted", f"category check: a {self.category}", step)
-        return Verdict("rejected", f"category check: not a {self.category}", step)
+            return Verdict("accepted", f"category check: a {self.category}", step, True)
+        return Verdict("rejected", f"category check: not a {self.category}", step, False)
 
     def accepted(self, ids: list[int]) -> list[int]:
         """The accepted ones among ``ids`` (order kept)."""
         return [i for i in ids if i in self._decided and self._decided[i].status == "accepted"]
+
+    def decided(self, ids: list[int]) -> list[int]:
+        """The accepted and rejected ones among ``ids`` (order kept): every candidate judged."""
+        return [i for i in ids if i in self._decided]
+
+    def check_answers(self, ids: list[int]) -> dict[int, bool | None]:
+        """The category check's answer for each judged one of ``ids`` (``None``: not asked or failed)."""
+        return {i: self._decided[i].answer for i in ids if i in self._decided}
 
     def not_rejected(self, ids: list[int]) -> list[int]:
         """The accepted and pending ones among ``ids`` (order kept)."""
