@@ -52,7 +52,8 @@ class Config:
             if self.agent.name != "procompnav":
                 raise ConfigError(
                     f"agent.trigger=early is for agent.name=procompnav (it re-explores on the user's "
-                    f"answers), got agent.name={self.agent.name!r}; use agent.trigger=adaptive"
+                    f"answers), got agent.name={self.agent.name!r}; use agent.trigger=adaptive "
+                    "(--preset robust sets early: add --set agent.trigger=adaptive, or agent.trigger=paper)"
                 )
 
     def to_dict(self) -> dict[str, Any]:

@@ -179,7 +179,10 @@ def test_real_matrix_shares_the_pool_stage_with_the_same_records_and_cleans_up(t
 def test_merged_presets_run_as_one_cell_like_eval(tmp_path):
     from procompnav.config import load_config
 
-    result = fake_matrix(tmp_path, splits=["val_seen"], presets=["robust+realistic"], report=False)
+    # robust's early trigger is for the procompnav agent (a config error for pooled, checked up front)
+    result = fake_matrix(
+        tmp_path, agents=["procompnav"], splits=["val_seen"], presets=["robust+realistic"], report=False
+    )
     (cell, summary), *_ = result.summaries
     assert cell.run_dir(tmp_path) == tmp_path / "runs" / "robust_realistic" / "val_seen" / "procompnav"
     saved = (cell.run_dir(tmp_path) / "config.yaml").read_text()

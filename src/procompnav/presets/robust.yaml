@@ -1,6 +1,8 @@
 # Beyond the paper: the belief policy of RCJ (core/rcj_belief.py). A probability per candidate plus
 # one for "target not in the pool yet", NLI neutral read as unknown, a user error rate, questions by
 # expected information gain, a confirmation of surprising answers; nothing is pruned for good.
+# With verified candidates and the early trigger (below); for agent procompnav (the early trigger
+# re-explores on the user's answers; another pool agent: --set agent.trigger=adaptive).
 # Every rcj value is named here so that a run's config says what it used; where the preset differs
 # from the field's default, the line says why (core/config.py comments each field).
 extends: paper.yaml
@@ -8,8 +10,11 @@ rcj:
   policy: belief
   belief_prior_out: 0.1
   belief_out_yes: 0.5
-  # P(yes | not in the pool) = the pool's mean P(has a): the pool as a sample of the category
-  belief_out_likelihood: pool
+  # P(yes | not in the pool) is a coin flip: with the early trigger a pool of one or two
+  # candidates is no sample of the category, and with the pool's mean ("pool") an attribute every
+  # candidate shares could never tell "one of these" from "elsewhere" (README "Early comparison").
+  # The preset before the early trigger joined it used "pool"
+  belief_out_likelihood: fixed
   belief_likelihood: nli3
   belief_neutral_yes: 0.2
   # P(has a | silent) by Bayes from the captioner's omission rate (AMBER, GPT-4V: 67.1 % of the
@@ -39,8 +44,21 @@ rcj:
 
 # Pool stage (the agent.*/pool.* keys; README "Verified candidates and an adaptive trigger"): a
 # candidate enters comparison only with enough evidence and a "yes" from the category check
-# (pool.verification, perception/verification.py), as in --preset verified_pool. The adaptive
-# trigger is not part of the preset: it did not raise SPL without losing SR (README, same section).
+# (pool.verification, perception/verification.py), as in --preset verified_pool.
 pool:
   verification:
     enabled: true
+# The early trigger (agents/trigger.py, README "Early comparison"): compare once the target is
+# probably among the counted candidates; that estimate is the belief's prior on "not in the pool",
+# and the answers decide whether to explore on. On 300 Val Seen episodes it raised this preset's
+# SPL 1.48x (clean) and 1.25x (realistic) at the same SR (README "Beyond the paper"). The preset
+# as it was before: --set agent.trigger=paper --set rcj.belief_out_likelihood=pool
+agent:
+  trigger: early
+  early:
+    # scripts/fit_in_pool.py --verified --all on realistic development traces
+    # (scripts/trigger_traces.py --preset realistic, prochouse:val_seen?n=100&seed=7 and
+    # val_unseen?n=100&seed=7; 10 629 rows; held-out log-loss 0.543 and 0.624, constant 0.69).
+    # The clean weights (the field's default, fit without verification) overrate verified pools:
+    # they predict 0.58-0.63 where 0.47-0.51 held
+    in_pool_weights: [-1.962, 1.549, 0.414, -0.224]
