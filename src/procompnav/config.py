@@ -46,14 +46,37 @@ class Config:
             if self.rcj.policy != "belief":
                 raise ConfigError(
                     "agent.trigger=early needs rcj.policy=belief: its estimate becomes the belief's "
-                    "P(target not in the pool), which the paper policy does not have; "
-                    "e.g. --preset robust --set agent.trigger=early (or --preset early_compare)"
+                    "P(target not in the pool), which the paper policy does not have; keep "
+                    "rcj.policy=belief (--preset robust or early_compare), or compare with the paper "
+                    "policy on the paper's trigger: --set agent.trigger=paper"
                 )
             if self.agent.name != "procompnav":
                 raise ConfigError(
                     f"agent.trigger=early is for agent.name=procompnav (it re-explores on the user's "
-                    f"answers), got agent.name={self.agent.name!r}; use agent.trigger=adaptive "
-                    "(--preset robust sets early: add --set agent.trigger=adaptive, or agent.trigger=paper)"
+                    f"answers), got agent.name={self.agent.name!r}; --preset robust sets it: add "
+                    "--set agent.trigger=paper (robust's pool stage before the early trigger joined it) "
+                    "or --set agent.trigger=adaptive"
+                )
+        if self.rcj.belief_check_prior:
+            missing = [
+                name
+                for name, ok in (
+                    ("rcj.policy=belief", self.rcj.policy == "belief"),
+                    ("pool.verification.enabled=true", self.pool.verification.enabled),
+                    ("pool.verification.category_check=true", self.pool.verification.category_check),
+                )
+                if not ok
+            ]
+            if missing:
+                raise ConfigError(
+                    "rcj.belief_check_prior=true weighs the belief's prior by the category check's "
+                    f"answers and needs {' and '.join(missing)}; set them, or drop the option"
+                )
+            if self.rcj.belief_check_false_reject <= 0.0:
+                raise ConfigError(
+                    "rcj.belief_check_prior=true with rcj.belief_check_false_reject=0 takes every "
+                    "'no' as certain, so a rejected candidate could never be chosen: that is the hard "
+                    "gate (rcj.belief_check_prior=false); give the check's real rate, e.g. 0.1"
                 )
 
     def to_dict(self) -> dict[str, Any]:

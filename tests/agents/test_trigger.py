@@ -211,3 +211,35 @@ def test_the_saturation_flag_holds_whichever_rule_fires():
     assert t.saturated  # stale for 19 steps, 1 m of frontier
     t.reason(20, 10_000, 3, 50.0, 1.0, (0, 0), [(1.0, 0.0)] * 3)  # the pool grew: not stale
     assert not t.saturated
+
+
+def test_robust_carries_the_early_trigger_and_says_how_to_leave_it():
+    robust = load_config("robust")
+    assert robust.agent.trigger == "early" and robust.pool.verification.enabled
+    assert robust.rcj.belief_out_likelihood == "fixed" and not robust.rcj.belief_check_prior
+    # early_compare_verified is an alias; early_compare is robust without the check, clean weights
+    assert load_config("early_compare_verified").to_dict() == robust.to_dict()
+    early = load_config("early_compare")
+    assert not early.pool.verification.enabled
+    assert early.agent.early.in_pool_weights == EarlyTriggerConfig().in_pool_weights
+    with pytest.raises(ConfigError, match="--set agent.trigger=paper"):
+        load_config("robust", ["agent.name=pooled"])
+    with pytest.raises(ConfigError, match="--set agent.trigger=paper"):
+        load_config("robust", ["rcj.policy=paper"])
+    # the old preset (the paper trigger) is two --set lines away and loads for any pool agent
+    old = load_config(
+        "robust", ["agent.trigger=paper", "rcj.belief_out_likelihood=pool", "agent.name=pooled"]
+    )
+    assert old.agent.trigger == "paper"
+
+
+def test_the_check_prior_option_says_what_it_needs():
+    with pytest.raises(ConfigError, match="pool.verification.enabled=true"):
+        load_config("robust", ["pool.verification.enabled=false", "rcj.belief_check_prior=true"])
+    with pytest.raises(ConfigError, match="rcj.policy=belief"):
+        load_config("verified_pool", ["rcj.belief_check_prior=true"])
+    with pytest.raises(ConfigError, match="hard gate"):
+        load_config("robust", ["rcj.belief_check_prior=true", "rcj.belief_check_false_reject=0"])
+    with pytest.raises(ConfigError, match="below 1"):
+        load_config("robust", ["rcj.belief_check_false_reject=0.6", "rcj.belief_check_false_accept=0.5"])
+    assert load_config("robust", ["rcj.belief_check_prior=true"]).rcj.belief_check_prior

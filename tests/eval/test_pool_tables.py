@@ -102,8 +102,7 @@ def test_report_adds_the_table_only_for_records_with_pool_quality():
 
 def test_a_check_prior_run_reports_what_its_first_comparison_held():
     # rcj.belief_check_prior: candidates 3 (junk) and 4 (the target, wrongly rejected) are compared too
-    cands = [{"id": 1, "instance_id": 8}, {"id": 3, "instance_id": 40}, {"id": 4, "instance_id": 7}]
-    q = compared_pool(EPISODE, cands, {"1": True, "3": False, "4": False})
+    q = compared_pool(EPISODE, {1: (8, True), 3: (40, False), 4: (7, False)})
     assert q == {"compared": 3, "compared_real": 2, "compared_rejected": 2, "target_compared": True}
     soft = Run("soft", "procompnav", [_rec(True, target_in_pool=False, selected_is_target=True, **q)])
     s = pool_quality_summary(soft.records)

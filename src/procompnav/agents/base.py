@@ -90,6 +90,9 @@ class EpisodeState:
     # the counted pool when the comparison stage first started (ids and their ground-truth
     # instance ids, for the record's pool quality only; never read by a strategy)
     pool_at_trigger: dict[str, Any] | None = None
+    # rcj.belief_check_prior: the first comparison's candidates, {id: (ground-truth instance id,
+    # check answer)}, taken then (a later merge may remove an id); record only, like pool_at_trigger
+    compared_at_first: dict[int, tuple[int, bool | None]] | None = None
     # called with every observation (the runner's ground-truth bookkeeping for the record)
     on_observation: Callable[[Observation], None] | None = None
     observer: StepObserver | None = None

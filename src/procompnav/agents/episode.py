@@ -138,15 +138,13 @@ def pool_quality(
     return out
 
 
-def compared_pool(
-    episode: Episode, candidates: Sequence[dict[str, Any]], answers: dict[Any, bool | None]
-) -> dict[str, Any]:
+def compared_pool(episode: Episode, compared: dict[int, tuple[int, bool | None]]) -> dict[str, Any]:
     """What the first comparison held with ``rcj.belief_check_prior`` (the rejected included).
 
     Args:
         episode: the episode (target and distractor ids).
-        candidates: the record's candidates (``instance_id`` of each).
-        answers: the first comparison's candidate ids and check answers (``notes.check_answers[0]``).
+        compared: ``EpisodeState.compared_at_first``: each candidate's ground-truth instance id and
+            check answer, taken at the first comparison (ids merged away later still count).
 
     Returns:
         compared (candidates), compared_real (on an instance of the category), compared_rejected
@@ -154,13 +152,11 @@ def compared_pool(
     """
     target = int(episode.goal.object_id)
     category = {target, *(int(d) for d in episode.goal.distractor_ids)}
-    inst = {int(c["id"]): int(c["instance_id"]) for c in candidates}
-    ids = [int(k) for k in answers]
     return {
-        "compared": len(ids),
-        "compared_real": sum(1 for i in ids if inst.get(i, 0) in category),
-        "compared_rejected": sum(1 for a in answers.values() if a is False),
-        "target_compared": any(inst.get(i, 0) == target for i in ids),
+        "compared": len(compared),
+        "compared_real": sum(1 for inst, _ in compared.values() if inst in category),
+        "compared_rejected": sum(1 for _, answer in compared.values() if answer is False),
+        "target_compared": any(inst == target for inst, _ in compared.values()),
     }
 
 
@@ -410,9 +406,9 @@ def _fill(
                     1 for c in record.candidates if c["verification"]["status"] == "rejected"
                 )
                 record.extra["pool_quality"]["category_checks"] = int(vetting.checks)
-                answers = (state.notes.get("check_answers") or [None])[0] if state is not None else None
-                if answers is not None:  # rcj.belief_check_prior: the first comparison's candidates
-                    record.extra["pool_quality"].update(compared_pool(episode, record.candidates, answers))
+                first = getattr(state, "compared_at_first", None)
+                if first is not None:  # rcj.belief_check_prior: the first comparison's candidates
+                    record.extra["pool_quality"].update(compared_pool(episode, first))
             stats = dict(pool.stats())
             # wall-clock stats go to the timings so that the rest of the record is deterministic
             for key in [k for k in stats if k.endswith("_ms")]:

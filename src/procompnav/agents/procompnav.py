@@ -186,6 +186,10 @@ class ProCompNavAgent(Agent):
             assert state.vetting is not None
             checks = state.vetting.check_answers([c.id for c in cands])
             state.notes.setdefault("check_answers", []).append({str(k): v for k, v in sorted(checks.items())})
+            if state.compared_at_first is None:  # for the record's pool quality (ground truth)
+                state.compared_at_first = {
+                    k: (int(getattr(state.pool.get(k), "instance_id", 0) or 0), v) for k, v in checks.items()
+                }
         return driver.run(
             cands,
             state.category,

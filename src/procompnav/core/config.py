@@ -187,8 +187,9 @@ class RCJConfig:
     # with pool.verification (beyond the paper and the authors' code): false = a candidate the
     # category check rejected is left out of the comparison (a hard gate); true = it enters the
     # comparison, and every candidate's check answer weighs its prior (core/belief.py:check_weights),
-    # so a real instance the check wrongly rejected is down-weighted, not lost. The rates are those of
-    # the offline check (models.offline.category_false_reject_rate, _lookalike_accept_rate)
+    # so a real instance the check wrongly rejected is down-weighted, not lost. The two rates below
+    # are the published ones the offline check also uses (models.offline.category_false_reject_rate,
+    # category_lookalike_accept_rate); they are not read from there: set them for your own check
     belief_check_prior: bool = False
     # P("no" | a real instance): POPE (Li et al., EMNLP 2023), yes/no object existence, open VLMs
     # about 86 F1 (LLaVA-1.5 85.9): 10 % wrong answers
@@ -223,7 +224,8 @@ class RCJConfig:
             raise ConfigError(
                 "rcj.belief_check_false_reject + rcj.belief_check_false_accept must be below 1 "
                 f"(got {self.belief_check_false_reject} + {self.belief_check_false_accept}): a check "
-                "that errs that often says nothing about a candidate"
+                "that errs that often says nothing about a candidate; lower one of them (defaults 0.1 "
+                "and 0.3)"
             )
 
 

@@ -41,6 +41,12 @@ rcj:
   belief_confirm_evidence: 0.6
   # a confirmation is asked only when its expected gain is at least the best new question's
   belief_confirm_if_best: true
+  belief_compound_answers: false
+  # the category check is a gate: a rejected candidate is not compared (README "The category check
+  # as evidence, not a gate": as a prior it kept the target in the comparison but did not raise SR)
+  belief_check_prior: false
+  belief_check_false_reject: 0.1
+  belief_check_false_accept: 0.3
 
 # Pool stage (the agent.*/pool.* keys; README "Verified candidates and an adaptive trigger"): a
 # candidate enters comparison only with enough evidence and a "yes" from the category check
@@ -50,9 +56,9 @@ pool:
     enabled: true
 # The early trigger (agents/trigger.py, README "Early comparison"): compare once the target is
 # probably among the counted candidates; that estimate is the belief's prior on "not in the pool",
-# and the answers decide whether to explore on. On 300 Val Seen episodes it raised this preset's
-# SPL 1.48x (clean) and 1.25x (realistic) at the same SR (README "Beyond the paper"). The preset
-# as it was before: --set agent.trigger=paper --set rcj.belief_out_likelihood=pool
+# and the answers decide whether to explore on. On 900 episodes (3 splits x 300) it raised this
+# preset's SPL 1.40x (clean) and 1.21x (realistic) at the same SR (README "Beyond the paper"). The
+# preset as it was before: --set agent.trigger=paper --set rcj.belief_out_likelihood=pool
 agent:
   trigger: early
   early:
