@@ -25,7 +25,7 @@ from procompnav.sim.types import Action, Episode, Observation, Simulator
 if TYPE_CHECKING:  # the run's Config sits above the agents (it holds eval's section too)
     from procompnav.config import Config
 
-__all__ = ["Agent", "EpisodeState", "StepObserver"]
+__all__ = ["Agent", "EpisodeState", "StepObserver", "instance_of"]
 
 log = logging.getLogger(__name__)
 
@@ -434,7 +434,7 @@ class Agent:
         state.pool_at_trigger = {
             "step": state.step,
             "reason": reason,
-            "candidates": {int(i): int(getattr(pool.get(i), "instance_id", 0) or 0) for i in ids},
+            "candidates": {int(i): instance_of(pool, i) for i in ids},
         }
 
     def candidates(self, state: EpisodeState, ids: Sequence[int] | None = None) -> list[Candidate]:
@@ -483,6 +483,11 @@ class Agent:
 #: crop margin of the collage files written for people (a fraction of the candidate's box on each
 #: side): three box widths of surroundings, enough to see what it is next to, on or under
 PEOPLE_CROP_MARGIN = 1.0
+
+
+def instance_of(pool: Any, cid: int) -> int:
+    """Ground-truth instance id of pool candidate ``cid`` (0: none known); for the record only."""
+    return int(getattr(pool.get(cid), "instance_id", 0) or 0)
 
 
 def _pose(obs: Observation) -> tuple[float, float, float]:

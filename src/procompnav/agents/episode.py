@@ -92,6 +92,12 @@ class SeenInstances:
         return sum(1 for s in self.first_step.values() if step is None or s <= step)
 
 
+def _target_and_category(episode: Episode) -> tuple[int, set[int]]:
+    """The target's instance id and every instance id of its category (target and distractors)."""
+    target = int(episode.goal.object_id)
+    return target, {target, *(int(d) for d in episode.goal.distractor_ids)}
+
+
 def pool_quality(
     episode: Episode, snapshot: dict[str, Any] | None, seen: SeenInstances | None, selected_instance: int
 ) -> dict[str, Any]:
@@ -109,8 +115,7 @@ def pool_quality(
         seen (instances of the category seen by then / in the episode), category_instances (in the
         house), selected_is_target.
     """
-    target = int(episode.goal.object_id)
-    category = {target, *(int(d) for d in episode.goal.distractor_ids)}
+    target, category = _target_and_category(episode)
     out: dict[str, Any] = {
         "trigger_step": None,
         "trigger_reason": None,
@@ -150,8 +155,7 @@ def compared_pool(episode: Episode, compared: dict[int, tuple[int, bool | None]]
         compared (candidates), compared_real (on an instance of the category), compared_rejected
         (those the check said no to) and target_compared (one of them is the target).
     """
-    target = int(episode.goal.object_id)
-    category = {target, *(int(d) for d in episode.goal.distractor_ids)}
+    target, category = _target_and_category(episode)
     return {
         "compared": len(compared),
         "compared_real": sum(1 for inst, _ in compared.values() if inst in category),

@@ -161,9 +161,10 @@ def check_weights(answers: Sequence[bool | None], false_reject: float, false_acc
     other hypothesis it is real with the pool's share π of real candidates. So answer a_i weighs
     the hypothesis by P(a_i | real) / (π P(a_i | real) + (1 − π) P(a_i | false)). π comes from the
     share y of "yes" among the checked candidates (Laplace-smoothed, (yes + 1) / (checked + 2)):
-    y = π (1 − r) + (1 − π) f, so π = (y − f) / (1 − r − f), clipped to [0.05, 0.95]. A pool the
-    check likes almost everywhere (a clean detector) gives its few "no"s a weight near 1; a pool
-    of many "no"s (look-alikes) gives them little. ``None`` (not checked, or the check failed) is
+    y = π (1 − r) + (1 − π) f, so π = (y − f) / (1 − r − f), clipped to [0.05, 0.95]. A "no" weighs
+    more in a pool the check likes (20 yes and 1 no: 0.77) than among many "no"s (1 yes and 4 no:
+    0.15); the smoothing pulls π toward a half, so in a small pool even one "no" weighs little
+    (4 yes and 1 no: 0.35). ``None`` (not checked, or the check failed) is
     no evidence: weight 1.
 
     Example:
