@@ -419,3 +419,27 @@ def test_a_candidate_the_check_rejected_starts_lower_but_is_not_lost():
     assert uniform["0"] == pytest.approx(uniform["1"])
     paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
     assert paper.run(plain(list(stated)), "cabinet", user, check_answers=checks).selected == 1
+
+
+# --- rounds shown as they happen ------------------------------------------------------------------
+@pytest.mark.parametrize("cfg", [BELIEF, RCJConfig()], ids=["belief", "paper"])
+def test_each_round_is_shown_after_its_answer_and_before_the_next_question(cfg):
+    events: list[str] = []
+
+    class Watched(TruthfulUser):
+        def answer(self, question):
+            events.append("question")
+            return super().answer(question)
+
+    shown = []
+
+    def on_round(rnd):
+        events.append("round")
+        shown.append(rnd)
+
+    cands = plain([D_OTHER, D_TARGET], ids=[1, 2])
+    rcj = RecursiveComparativeJudgment(cfg, SCRIPT, ThreeWayEntailment(STATED, SILENT))
+    res = rcj.run(cands, "cabinet", Watched(TARGET), on_round=on_round)
+    assert tuple(shown) == res.rounds and res.rounds  # the same rounds, in order, each once
+    asked = [i for i, e in enumerate(events) if e == "question"]
+    assert asked and all(events[i + 1] == "round" for i in asked)  # its round right after each answer

@@ -30,7 +30,7 @@ from procompnav.agents.record import jsonable
 from procompnav.core.matching import consistency_scores, most_consistent
 from procompnav.core.rcj import RCJResult, RecursiveComparativeJudgment
 from procompnav.core.textnav import TextNavRCJ
-from procompnav.core.types import Candidate, Fact
+from procompnav.core.types import Candidate, Fact, Round
 from procompnav.sim.types import Action
 
 __all__ = ["ProCompNavAgent"]
@@ -168,12 +168,16 @@ class ProCompNavAgent(Agent):
 
     def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
         m = state.models
+
+        def show(rnd: Round) -> None:  # each round as it happens, after its answer (a person watches)
+            state.emit("round", **self._round_entry(state, rnd))
+
         if state.is_textnav:
             goal = state.episode.text_goal.text  # type: ignore[union-attr]
             if self.goal_attributes is None:
                 self.goal_attributes = self._goal_attributes(state, goal)
             return TextNavRCJ(self.cfg.rcj, m.entailment, m.verifier).run(
-                cands, state.category, goal, self.goal_attributes
+                cands, state.category, goal, self.goal_attributes, on_round=show
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
         prior_out = self.prior_out(state)
@@ -193,6 +197,7 @@ class ProCompNavAgent(Agent):
             self.questions_asked,
             prior_out=prior_out,
             check_answers=checks,
+            on_round=show,
         )
 
     def _goal_attributes(self, state: EpisodeState, goal: str) -> list[str]:
@@ -229,14 +234,17 @@ class ProCompNavAgent(Agent):
         return self.go_to(state, chosen, "forced_choice", reason)
 
     # -- the record ------------------------------------------------------------------------------
+    def _round_entry(self, state: EpisodeState, rnd: Round) -> dict[str, Any]:
+        """The record's entry of one round (also the ``round`` event's payload)."""
+        entry: dict[str, Any] = jsonable(rnd)
+        if entry.get("belief") is None:  # only the belief policy traces its belief
+            entry.pop("belief", None)
+        entry.update(run=self.runs, step=state.step)
+        return entry
+
     def _record(self, state: EpisodeState, result: RCJResult) -> None:
-        for rnd in result.rounds:
-            entry: dict[str, Any] = jsonable(rnd)
-            if entry.get("belief") is None:  # only the belief policy traces its belief
-                entry.pop("belief", None)
-            entry.update(run=self.runs, step=state.step)
-            state.rounds.append(entry)
-            state.emit("round", **entry)
+        # (the "round" events went out as the rounds happened, see _run_rcj)
+        state.rounds.extend(self._round_entry(state, rnd) for rnd in result.rounds)
         state.notes["rcj_runs"].append(
             {
                 "run": self.runs,

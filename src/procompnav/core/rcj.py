@@ -33,7 +33,7 @@ strategy and documented once:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from procompnav.core.config import RCJConfig
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
@@ -41,7 +41,7 @@ from procompnav.core.questions import HUMAN_QUESTION_TEMPLATE, QUESTION_TEMPLATE
 from procompnav.core.rcj_belief import BeliefStrategy
 from procompnav.core.rcj_driver import RCJResult, RCJStatus, RCJStrategy, candidate_similarity, drive
 from procompnav.core.rcj_paper import PaperStrategy
-from procompnav.core.types import Candidate, Fact
+from procompnav.core.types import Candidate, Fact, Round
 from procompnav.errors import ConfigError
 
 __all__ = [
@@ -94,6 +94,7 @@ class RecursiveComparativeJudgment:
         questions_asked: int = 0,
         prior_out: float | None = None,
         check_answers: Mapping[int, bool | None] | None = None,
+        on_round: Callable[[Round], None] | None = None,
     ) -> RCJResult:
         """Run RCJ on ``candidates`` until a decision (bounded by ``rcj.max_rounds``).
 
@@ -110,6 +111,7 @@ class RecursiveComparativeJudgment:
             check_answers: the category check's answer per candidate id (``None``: not checked),
                 for the belief policy's prior (``rcj.belief_check_prior``); ``None``: a uniform
                 prior. The paper policy has no prior and ignores it.
+            on_round: called with each round as soon as it is recorded (see ``rcj_driver.drive``).
 
         Returns:
             An :class:`RCJResult`.
@@ -126,4 +128,6 @@ class RecursiveComparativeJudgment:
             )
         else:
             strategy = PaperStrategy(self.config, self.proposer, self.entailment, user)
-        return drive(strategy, candidates, category, self.config.max_rounds, facts, questions_asked)
+        return drive(
+            strategy, candidates, category, self.config.max_rounds, facts, questions_asked, on_round
+        )

@@ -11,7 +11,7 @@ variants as options, :mod:`procompnav.core.rcj_paper`), the TextNav adaptation (
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
@@ -147,8 +147,20 @@ def drive(
     max_rounds: int,
     facts: Sequence[Fact] = (),
     questions_asked: int = 0,
+    on_round: Callable[[Round], None] | None = None,
 ) -> RCJResult:
     """Run RCJ rounds of ``strategy`` on ``candidates`` until a decision, at most ``max_rounds``.
+
+    Args:
+        strategy: the policy (paper, belief, TextNav) that plans, asks and decides each round.
+        candidates: the pool C (any order; ascending ids decide ties).
+        category: the target category c.
+        max_rounds: the bound on rounds (``rcj.max_rounds``).
+        facts: facts collected by earlier runs of the episode.
+        questions_asked: valid questions already asked this episode (for the budget).
+        on_round: called with each :class:`Round` as soon as the strategy records it (so a
+            person watching sees a round, e.g. its belief, right after its answer); the same
+            rounds, in the same order, are the result's ``rounds``.
 
     Raises:
         ValueError: duplicate candidate ids.
@@ -158,18 +170,30 @@ def drive(
     if len(set(ids)) != len(ids):
         raise ValueError(f"candidate ids must be unique, got {ids}")
     run = RunState(cands=cands, ids=ids, category=category, facts=list(facts), asked=questions_asked)
+    shown = 0
+
+    def flush(outcome: RCJResult | None) -> RCJResult | None:
+        nonlocal shown
+        if on_round is not None:
+            for rnd in run.rounds[shown:]:
+                on_round(rnd)
+        shown = len(run.rounds)
+        return outcome
+
     strategy.prepare(run)
     if not cands:
         return run.result("need_more_candidates", None, [], "the pool is empty")
     run.pool = list(range(len(cands)))
-    early = strategy.begin(run)
+    early = flush(strategy.begin(run))
     if early is not None:
         return early
     for _ in range(max_rounds):
-        outcome = strategy.round(run)
+        outcome = flush(strategy.round(run))
         if outcome is not None:
             return outcome
-    return strategy.finish(run)
+    final = flush(strategy.finish(run))
+    assert final is not None
+    return final
 
 
 def stack_embeddings(cands: Sequence[Candidate], attr: str) -> np.ndarray | None:

@@ -14,7 +14,7 @@ one candidate, so at most N rounds run (also bounded by ``rcj.max_rounds``).
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -53,6 +53,7 @@ class TextNavRCJ:
         category: str,
         goal: str,
         attributes: Sequence[str],
+        on_round: Callable[[Round], None] | None = None,
     ) -> RCJResult:
         """Select the candidate matching the text ``goal``, or ask for more candidates.
 
@@ -62,6 +63,7 @@ class TextNavRCJ:
             goal: the detailed text goal (for the verifier).
             attributes: the attribute set parsed once from ``goal`` (by the proposer). Empty →
                 the goal text itself is the single attribute (authors' code, authors' code §1.29).
+            on_round: called with each round as soon as it is recorded (see ``rcj_driver.drive``).
 
         Returns:
             An :class:`RCJResult` with status ``"target_found"``, ``"need_more_candidates"``
@@ -70,7 +72,7 @@ class TextNavRCJ:
             ``facts`` holds the goal attributes as Yes-facts; no question is asked.
         """
         strategy = TextNavStrategy(self.config, self.entailment, self.verifier, goal, attributes)
-        return drive(strategy, candidates, category, self.config.max_rounds)
+        return drive(strategy, candidates, category, self.config.max_rounds, on_round=on_round)
 
 
 class TextNavStrategy:
