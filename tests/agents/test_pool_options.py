@@ -8,6 +8,7 @@ import pytest
 
 from procompnav.agents.episode import run_episode
 from procompnav.agents.models import build_models
+from procompnav.agents.record import TARGET_STAGES
 from procompnav.config import load_config
 from procompnav.sim.datasets import load_dataset
 from procompnav.sim.prochouse.simulator import ProcHouseSimulator
@@ -51,6 +52,13 @@ def test_verified_pool_compares_only_accepted_candidates_and_records_the_rejecte
                 rejected_junk += not c["is_target"] and not c["is_distractor"]
         q = rec.extra["pool_quality"]
         assert q["rejected"] == sum(v["status"] == "rejected" for v in verdicts.values())
+        if q["trigger_step"] is not None:  # where the target was, consistent with target_in_pool
+            assert q["target_stage"] in TARGET_STAGES
+            assert (q["target_stage"] == "in_pool") == q["target_in_pool"]
+            if q["target_stage"] == "rejected":  # a candidate on the target was rejected by then
+                assert any(
+                    c["is_target"] and c["verification"]["status"] == "rejected" for c in rec.candidates
+                )
         for run in rec.extra["notes"]["rcj_runs"]:  # comparison saw accepted candidates only
             assert all(verdicts[cid]["status"] == "accepted" for cid in run["pool"] if cid in verdicts)
     assert rejected_junk > 0  # the planted false positives were caught
@@ -171,3 +179,19 @@ def test_check_prior_compares_the_rejected_candidates_with_their_answer_as_evide
     # without the option the same episodes compare the accepted ones only and record no answers
     for rec in _run(episodes, *overrides[:-1]):
         assert "check_answers" not in rec.extra["notes"]
+
+
+def test_a_belief_round_reaches_the_progress_callback_right_after_its_answer(tmp_path):
+    # what `procompnav demo` prints: each answer, then the belief it left, then the next question
+    ds = load_dataset("prochouse:val_seen?n=3", cache_dir=tmp_path)
+    ep = dataclasses.replace(ds.episodes[2], max_steps=150)  # one that asks its 4 questions
+    cfg = load_config(None, [*FAST, "rcj.policy=belief"])
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    events: list[tuple[str, dict]] = []
+    rec = run_episode(cfg, ep, sim, build_models(cfg), seed=0, progress=lambda e, p: events.append((e, p)))
+    names = [e for e, _ in events]
+    answers = [i for i, name in enumerate(names) if name == "answer"]
+    assert len(answers) == rec.nq > 0
+    assert all(names[i + 1] == "round" and "belief" in events[i + 1][1] for i in answers)
+    shown = [(p["chosen_attribute"], p["belief"]) for e, p in events if e == "round"]
+    assert shown == [(r["chosen_attribute"], r["belief"]) for r in rec.rounds]  # the record's, in order

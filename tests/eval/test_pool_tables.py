@@ -8,8 +8,16 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from procompnav.agents.episode import SeenInstances, compared_pool, pool_quality
-from procompnav.eval.pool_tables import has_pool_quality, pool_quality_summary, table_pool_quality
+from procompnav.agents.episode import SeenInstances, compared_pool, pool_quality, target_stage
+from procompnav.agents.record import TARGET_STAGES
+from procompnav.eval.pool_tables import (
+    has_pool_quality,
+    has_target_stage,
+    pool_quality_summary,
+    table_pool_quality,
+    table_target_stage,
+    target_stage_summary,
+)
 from procompnav.eval.report import render_tables
 from procompnav.eval.tables import Run
 
@@ -48,9 +56,26 @@ def test_pool_quality_of_a_pool_with_the_target_a_distractor_and_a_false_candida
         "seen": 3,
         "category_instances": 3,
         "selected_is_target": True,
+        "target_stage": "in_pool",
     }
     never = pool_quality(EPISODE, None, seen, selected_instance=0)
     assert never["trigger_step"] is None and never["target_in_pool"] is False and never["pool"] == 0
+    assert never["target_stage"] is None
+
+
+def test_target_stage_says_where_a_target_outside_the_pool_was():
+    seen = SeenInstances([7, 8], min_fraction=0.0)
+    seen(_obs(50, [[8, 0], [0, 0]]))
+    seen(_obs(150, [[7, 0], [0, 0]]))
+    snap = {"step": 100, "reason": "n_min", "candidates": {1: 8}}
+    assert target_stage(7, snap, seen) == "not_seen"  # in view only at step 150
+    assert target_stage(7, {**snap, "step": 200}, seen) == "seen_not_detected"
+    # a wrongly rejected candidate on the target wins over a pending one on it
+    uncounted = {2: (7, "pending"), 3: (7, "rejected"), 4: (40, "rejected")}
+    assert target_stage(7, {**snap, "uncounted": uncounted}, seen) == "rejected"
+    assert target_stage(7, {**snap, "uncounted": {2: (7, "pending")}}, seen) == "pending"
+    assert target_stage(8, {**snap, "uncounted": uncounted}, seen) == "in_pool"
+    assert target_stage(7, snap, None) is None  # no ground truth of what was in view
 
 
 def _rec(success, **q):
@@ -97,7 +122,7 @@ def test_report_adds_the_table_only_for_records_with_pool_quality():
     assert "table_pool_quality" in render_tables([with_q])
     assert "table_pool_quality" not in render_tables([without])
     md = table_pool_quality([with_q]).to_markdown()
-    assert r"Target chosen \| in pool" in md and "| procompnav | 1.0 | 100.0 | 100.0 |" in md
+    assert r"Target chosen \| in pool" in md and "| procompnav | 1 | 100.0 | 100.0 |" in md
 
 
 def test_a_check_prior_run_reports_what_its_first_comparison_held():
@@ -112,3 +137,19 @@ def test_a_check_prior_run_reports_what_its_first_comparison_held():
     hard = Run("hard", "procompnav", [_rec(True, target_in_pool=True, selected_is_target=True)])
     assert "Target compared" not in table_pool_quality([hard]).to_markdown()
     assert math.isnan(pool_quality_summary(hard.records)["target_compared"])
+
+
+def test_target_stage_table_rows_sum_to_the_compared_episodes():
+    stages = ["in_pool", "in_pool", "rejected", "not_seen"]
+    records = [_rec(True, target_in_pool=st == "in_pool", target_stage=st) for st in stages]
+    records.append(_rec(False, trigger_step=None, target_stage=None))  # never compared
+    s = target_stage_summary(records)
+    assert s["episodes"] == 4
+    assert s["in_pool"] == 0.5 and s["rejected"] == 0.25 and s["not_seen"] == 0.25
+    assert sum(s[k] for k in TARGET_STAGES) == pytest.approx(1.0)
+    run = Run("robust", "procompnav", records)
+    md = table_target_stage([run]).to_markdown()
+    assert "Rejected by the check" in md and "| robust | 4 | 50.0 | 25.0 | 0.0 | 0.0 | 25.0 |" in md
+    assert "table_target_stage" in render_tables([run])
+    old = Run("old", "procompnav", [_rec(True, target_in_pool=True)])  # records before the field
+    assert not has_target_stage([old]) and "table_target_stage" not in render_tables([old])

@@ -23,7 +23,7 @@ from procompnav.core import metrics
 from procompnav.errors import DatasetError
 from procompnav.sim.types import Episode, Simulator
 
-__all__ = ["SeenInstances", "majority_instance", "pool_quality", "run_episode"]
+__all__ = ["SeenInstances", "majority_instance", "pool_quality", "run_episode", "target_stage"]
 
 log = logging.getLogger(__name__)
 
@@ -91,6 +91,28 @@ class SeenInstances:
         """Instances seen at or before ``step`` (all steps when ``None``)."""
         return sum(1 for s in self.first_step.values() if step is None or s <= step)
 
+    def saw(self, instance_id: int, step: int) -> bool:
+        """Whether ``instance_id`` had come into view at or before ``step``."""
+        first = self.first_step.get(int(instance_id))
+        return first is not None and first <= step
+
+
+def target_stage(target: int, snapshot: dict[str, Any], seen: SeenInstances | None) -> str | None:
+    """Where the target was at the trigger of ``snapshot``: an entry of ``TARGET_STAGES``.
+
+    ``None`` when the record cannot tell a target never detected from one never seen (no
+    :class:`SeenInstances`).
+    """
+    if target in {int(v) for v in snapshot["candidates"].values()}:
+        return "in_pool"
+    statuses = {str(st) for inst, st in snapshot.get("uncounted", {}).values() if int(inst) == target}
+    for stage in ("rejected", "pending"):
+        if stage in statuses:
+            return stage
+    if seen is None:
+        return None
+    return "seen_not_detected" if seen.saw(target, int(snapshot["step"])) else "not_seen"
+
 
 def _target_and_category(episode: Episode) -> tuple[int, set[int]]:
     """The target's instance id and every instance id of its category (target and distractors)."""
@@ -113,7 +135,8 @@ def pool_quality(
         trigger_step/trigger_reason, pool (counted candidates), real (those on an instance of the
         category), instances (distinct such instances), target_in_pool, seen_at_trigger and
         seen (instances of the category seen by then / in the episode), category_instances (in the
-        house), selected_is_target.
+        house), selected_is_target, and target_stage (where the target was at the trigger, one of
+        :data:`~procompnav.agents.record.TARGET_STAGES`).
     """
     target, category = _target_and_category(episode)
     out: dict[str, Any] = {
@@ -127,6 +150,7 @@ def pool_quality(
         "seen": None if seen is None else seen.seen_by(None),
         "category_instances": len(category),
         "selected_is_target": bool(selected_instance) and selected_instance == target,
+        "target_stage": None,
     }
     if snapshot is not None:
         inst = [int(v) for v in snapshot["candidates"].values()]
@@ -139,6 +163,7 @@ def pool_quality(
             instances=len(set(real)),
             target_in_pool=target in real,
             seen_at_trigger=None if seen is None else seen.seen_by(int(snapshot["step"])),
+            target_stage=target_stage(target, snapshot, seen),
         )
     return out
 

@@ -24,6 +24,7 @@ from procompnav.core.types import answer_problem
 __all__ = [
     "RECORD_VERSION",
     "ROUND_ANSWER_FIELDS",
+    "TARGET_STAGES",
     "EpisodeRecord",
     "jsonable",
     "link_to_dialogue",
@@ -33,6 +34,12 @@ __all__ = [
 
 #: The layout of the records this version writes (see the module docstring); layout 1 had none.
 RECORD_VERSION = 2
+
+#: Where the target was at the first trigger (``extra.pool_quality.target_stage``), from the
+#: farthest along to the least: a counted candidate; a candidate the category check rejected; a
+#: candidate still waiting for evidence; in view by then (covering the detector's minimum share
+#: of a frame) but on no candidate; not in view yet.
+TARGET_STAGES = ("in_pool", "rejected", "pending", "seen_not_detected", "not_seen")
 
 #: A layout-1 round's copy of its question and answer: round field -> dialogue entry field.
 ROUND_ANSWER_FIELDS = {

@@ -13,6 +13,11 @@ candidates counted at the first trigger and their ground-truth instances. Per ru
   target, and false / compared, its candidates on no instance of the category;
 * target chosen | in pool: share of the target-in-pool episodes whose selected candidate is the
   target (the comparison stage's own accuracy); SR | in pool likewise for success.
+
+``table_target_stage`` says where the target was at the first trigger when it was not in the pool
+(``pool_quality.target_stage``, records since it was added): rejected by the category check,
+waiting for evidence, in view but on no candidate, or not yet seen; each a share of the episodes
+that compared, so a row sums to 100 %.
 """
 
 from __future__ import annotations
@@ -21,9 +26,17 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.tables import Column, Run, Table, split_title
 
-__all__ = ["has_pool_quality", "pool_quality_summary", "table_pool_quality"]
+__all__ = [
+    "has_pool_quality",
+    "has_target_stage",
+    "pool_quality_summary",
+    "table_pool_quality",
+    "table_target_stage",
+    "target_stage_summary",
+]
 
 
 def has_pool_quality(runs: Sequence[Run]) -> bool:
@@ -75,7 +88,7 @@ def pool_quality_summary(records: Sequence[dict[str, Any]]) -> dict[str, float]:
 def table_pool_quality(runs: Sequence[Run]) -> Table:
     """One row per run: the pool at the first trigger against ground truth (module docstring)."""
     cols = [
-        Column("", "Compared", "compared", "num"),
+        Column("", "Compared", "compared", "int"),
         Column("", "Trigger step", "trigger_step", "num"),
         Column("", "Target in pool (compared)", "target_in_pool", "pct", "up"),
         Column("", "Pool", "pool", "num2"),
@@ -98,3 +111,45 @@ def table_pool_quality(runs: Sequence[Run]) -> Table:
     splits = sorted({str(r.get("split", "")) for run in runs for r in run.records})
     title = ", ".join(split_title(s) for s in splits) or "no episodes"
     return Table(f"Pool quality at the comparison trigger ({title})", "Method", cols, rows)
+
+
+_STAGE_TITLES = {
+    "in_pool": "In pool",
+    "rejected": "Rejected by the check",
+    "pending": "Waiting for evidence",
+    "seen_not_detected": "Seen, no candidate",
+    "not_seen": "Not seen yet",
+}
+
+
+def has_target_stage(runs: Sequence[Run]) -> bool:
+    """Whether any record says where its target was at the trigger (``pool_quality.target_stage``)."""
+    return any((_quality(r) or {}).get("target_stage") is not None for run in runs for r in run.records)
+
+
+def target_stage_summary(records: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """Share of the compared episodes in each of ``TARGET_STAGES`` (NaN when none tells)."""
+    stages = [
+        str(q["target_stage"])
+        for r in records
+        if (q := _quality(r)) is not None and q.get("trigger_step") is not None and q.get("target_stage")
+    ]
+    out = {stage: _ratio(stages.count(stage), len(stages)) for stage in TARGET_STAGES}
+    out["episodes"] = float(len(stages))
+    return out
+
+
+def table_target_stage(runs: Sequence[Run]) -> Table:
+    """One row per run: where the target was at the first trigger (module docstring)."""
+    cols = [Column("", "Compared", "episodes", "int")]
+    cols += [
+        Column("", _STAGE_TITLES[stage], stage, "pct", "up" if stage == "in_pool" else "down")
+        for stage in TARGET_STAGES
+    ]
+    rows = []
+    for run in runs:
+        s = target_stage_summary(run.records)
+        rows.append((run.label, [s[c.key] for c in cols]))
+    splits = sorted({str(r.get("split", "")) for run in runs for r in run.records})
+    title = ", ".join(split_title(s) for s in splits) or "no episodes"
+    return Table(f"Where the target was at the comparison trigger ({title})", "Method", cols, rows)

@@ -15,6 +15,7 @@ Output directory layout::
                                     target in pool, false / pool, trigger step (both means and
                                     the paired difference with intervals), target chosen | in final pool
     table_pool_quality.{csv,tex}    the pool at the comparison trigger (eval/pool_tables.py)
+    table_target_stage.{csv,tex}    where the target was at that trigger (records with target_stage)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
     sr_vs_rl.png                    SR against RL per method and split
     maps/<label>/<episode>.png      top-down map with trajectory, candidates, goal and dialogue
@@ -37,7 +38,12 @@ from procompnav.eval.metrics import aggregate
 from procompnav.eval.paired import paired_comparisons, table_paired
 from procompnav.eval.paired_metrics import paired_metrics, table_paired_metrics
 from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
-from procompnav.eval.pool_tables import has_pool_quality, table_pool_quality
+from procompnav.eval.pool_tables import (
+    has_pool_quality,
+    has_target_stage,
+    table_pool_quality,
+    table_target_stage,
+)
 from procompnav.eval.records import RECORDS_FILE, read_records, record_key
 from procompnav.eval.rundir import CONFIG_FILE, identity_diff, read_run_meta
 from procompnav.eval.tables import (
@@ -192,6 +198,8 @@ def render_tables(runs: Sequence[Run], ci: Intervals | None = None) -> dict[str,
     tables["table_cost"] = table_cost(runs)
     if has_pool_quality(runs):
         tables["table_pool_quality"] = table_pool_quality(runs)
+    if has_target_stage(runs):
+        tables["table_target_stage"] = table_target_stage(runs)
     return tables
 
 
