@@ -57,6 +57,12 @@ class Config:
                     "--set agent.trigger=paper (robust's pool stage before the early trigger joined it) "
                     "or --set agent.trigger=adaptive"
                 )
+        if self.agent.early.oracle != "off" and self.agent.trigger != "early":
+            raise ConfigError(
+                "agent.early.oracle puts the ground truth in place of the early trigger's estimate "
+                f"and does nothing with agent.trigger={self.agent.trigger!r}; add --set agent.trigger=early "
+                "(with rcj.policy=belief, as in --preset robust)"
+            )
         if self.rcj.belief_check_prior:
             missing = [
                 name

@@ -195,3 +195,20 @@ def test_a_belief_round_reaches_the_progress_callback_right_after_its_answer(tmp
     assert all(names[i + 1] == "round" and "belief" in events[i + 1][1] for i in answers)
     shown = [(p["chosen_attribute"], p["belief"]) for e, p in events if e == "round"]
     assert shown == [(r["chosen_attribute"], r["belief"]) for r in rec.rounds]  # the record's, in order
+
+
+def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path):
+    # agent.early.oracle reads the ground truth: its in_pool rule fires only with the target counted
+    ds = load_dataset("prochouse:val_seen?n=5", cache_dir=tmp_path)
+    cfg = load_config("robust", [*FAST[:2], "agent.early.oracle=trigger_and_prior"])
+    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
+    models = build_models(cfg)
+    fired = 0
+    for ep in ds.episodes:
+        rec = run_episode(cfg, dataclasses.replace(ep, max_steps=300), sim, models, seed=0)
+        assert rec.error is None, rec.error
+        q = rec.extra["pool_quality"]
+        if q["trigger_reason"] == "in_pool":
+            fired += 1
+            assert q["target_in_pool"] and rec.extra["notes"]["prior_out"][0] == pytest.approx(0.01)
+    assert fired > 0

@@ -12,7 +12,12 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "navigation"))
 from nav_synth import BoxSim, room_boxes  # noqa: E402
 
-from procompnav.agents.config import AdaptiveTriggerConfig, AgentConfig, EarlyTriggerConfig  # noqa: E402
+from procompnav.agents.config import (  # noqa: E402
+    ORACLE_IN_POOL,
+    AdaptiveTriggerConfig,
+    AgentConfig,
+    EarlyTriggerConfig,
+)
 from procompnav.agents.trigger import AdaptiveTrigger, in_pool_features, p_in_pool  # noqa: E402
 from procompnav.config import load_config  # noqa: E402
 from procompnav.core.embodiment import Embodiment
@@ -189,6 +194,31 @@ def test_the_early_rule_fires_once_the_estimate_reaches_its_threshold():
     assert "p_in_pool" not in plain.last and plain.p_in_pool(300, 2) == 0.0
 
 
+@pytest.mark.parametrize("oracle", ["trigger", "trigger_and_prior"])
+def test_the_oracle_diagnostic_fires_the_step_the_target_is_counted_and_only_then(oracle):
+    early = EarlyTriggerConfig(oracle=oracle)
+    t = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, early)
+    fired = None
+    for s in range(300):
+        counted = 1 if s < 40 else 3
+        # three candidates from step 40 on, the target among them only from step 120
+        why = t.reason(s, 10_000, counted, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * counted, s >= 120)
+        if why is not None:
+            fired = (s, why)
+            break
+    assert fired == (120, "in_pool")  # however many candidates came before it
+    estimate = t.p_in_pool(120, 3)  # what the belief is told: the estimate, or the ground truth
+    assert t.p_in_pool_now == (ORACLE_IN_POOL[1] if oracle == "trigger_and_prior" else estimate)
+    with pytest.raises(ValueError, match="ground truth"):
+        t.reason(301, 10_000, 3, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * 3)
+    # off (the default), the ground truth is ignored and the estimate decides
+    plain = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, EarlyTriggerConfig())
+    plain.reason(10, 10_000, 1, 30.0, 30.0, (0, 0), [(1.0, 0.0)], True)
+    assert plain.p_in_pool_now == pytest.approx(
+        p_in_pool(EarlyTriggerConfig().in_pool_weights, in_pool_features(1, 10, 0))
+    )
+
+
 def test_early_trigger_options_are_validated():
     with pytest.raises(ConfigError, match="in_pool_weights needs 4"):
         EarlyTriggerConfig(in_pool_weights=(1.0, 2.0))
@@ -199,6 +229,11 @@ def test_early_trigger_options_are_validated():
     with pytest.raises(ConfigError, match="agent.name=procompnav"):
         load_config("robust", ["agent.trigger=early", "agent.name=pooled"])
     assert load_config("early_compare").agent.trigger == "early"
+    with pytest.raises(ConfigError, match="add --set agent.trigger=early"):
+        load_config("paper", ["agent.early.oracle=trigger"])
+    assert load_config("robust", ["agent.early.oracle=trigger"]).agent.early.oracle == "trigger"
+    with pytest.raises(ConfigError, match="agent.early.oracle"):
+        EarlyTriggerConfig(oracle="always")
 
 
 def test_the_saturation_flag_holds_whichever_rule_fires():

@@ -352,6 +352,10 @@ class Agent:
         """
         cover = state.explorer.coverage()
         pose = state.obs.pose
+        target_counted = None
+        if state.adaptive.early is not None and state.adaptive.early.oracle != "off":  # diagnostic bound
+            target = int(state.episode.goal.object_id)
+            target_counted = any(instance_of(state.pool, i) == target for i in self.counted_ids(state))
         why = state.adaptive.reason(
             state.step,
             state.max_steps,
@@ -360,6 +364,7 @@ class Agent:
             cover.frontier_m,
             (float(pose.x), float(pose.y)),
             self._candidate_xy(state),
+            target_counted,
         )
         return why, float(cover.frontier_m)
 

@@ -103,6 +103,12 @@ class AdaptiveTriggerConfig:
 # agent.early.in_pool_weights (agents/trigger.py:in_pool_features computes them)
 IN_POOL_FEATURES = ("bias", "log_counted", "step_per_100", "stale_per_100")
 
+# agent.early.oracle=trigger_and_prior's estimate: (target not among the counted candidates, among them);
+# kept off 0 and 1 like the estimate's prior for the belief (agents/base.py:prior_out clips to it)
+ORACLE_IN_POOL = (0.01, 0.99)
+# agent.early.oracle's values
+EARLY_ORACLES = ("off", "trigger", "trigger_and_prior")
+
 
 @dataclass(frozen=True)
 class EarlyTriggerConfig:
@@ -134,6 +140,14 @@ class EarlyTriggerConfig:
     # choice; the forced choice comes when the steps left only suffice to reach the candidates
     # (agent.adaptive's budget rule) or nothing is left to explore. 1.0 = always accept the forced choice
     resume_forced_out: float = ranged(0.3, 0.0, 1.0)
+    # diagnostic, not a method (never in a preset): ground truth in place of the estimate. "trigger":
+    # the in_pool rule fires the step a counted candidate is on the target (never before), and the
+    # belief still gets 1 - the estimate as P(not in the pool); "trigger_and_prior": the estimate
+    # itself becomes ORACLE_IN_POOL[1] when the target is counted and ORACLE_IN_POOL[0] otherwise,
+    # so the belief is also told whether it is there. Both read the simulator's instance ids (as
+    # the record's pool quality does) and bound what a better estimate could reach (README
+    # "Early comparison")
+    oracle: str = one_of("off", EARLY_ORACLES)
 
     def __post_init__(self) -> None:
         validate(self, "agent.early")

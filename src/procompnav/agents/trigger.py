@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from procompnav.agents.config import AdaptiveTriggerConfig, EarlyTriggerConfig
+from procompnav.agents.config import ORACLE_IN_POOL, AdaptiveTriggerConfig, EarlyTriggerConfig
 
 __all__ = ["AdaptiveTrigger", "in_pool_features", "p_in_pool"]
 
@@ -96,6 +96,7 @@ class AdaptiveTrigger:
         frontier_m: float,
         agent_xy: tuple[float, float],
         candidate_xy: Sequence[tuple[float, float]],
+        target_counted: bool | None = None,
     ) -> str | None:
         """Why to start comparing at this step: "saturated", "budget", or ``None`` (keep exploring).
 
@@ -107,6 +108,8 @@ class AdaptiveTrigger:
             frontier_m: total frontier length left (m).
             agent_xy: the agent's position (m).
             candidate_xy: positions of the candidates that may enter comparison (m).
+            target_counted: ground truth, whether a counted candidate is on the target; read
+                only with ``agent.early.oracle`` (a diagnostic bound), else ignored.
         """
         cfg = self.config
         if counted > self._best:
@@ -129,13 +132,23 @@ class AdaptiveTrigger:
             and step - self._grew_at >= cfg.stale_steps
             and (frontier_m <= cfg.max_frontier_m or (stalled and frontier_m <= cfg.large_frontier_m))
         )
-        if self.early is not None:
+        early = self.early
+        fire_in_pool = False
+        if early is not None:
             self.p_in_pool_now = self.p_in_pool(step, counted)
+            fire_in_pool = counted >= early.min_candidates and self.p_in_pool_now >= early.min_in_pool
+            if early.oracle != "off":  # a diagnostic bound: the ground truth decides
+                if target_counted is None:
+                    raise ValueError(
+                        f"agent.early.oracle={early.oracle!r} needs the ground truth (target_counted)"
+                    )
+                fire_in_pool = bool(counted) and target_counted
+                if early.oracle == "trigger_and_prior":
+                    self.p_in_pool_now = ORACLE_IN_POOL[int(target_counted)] if counted else 0.0
             self.last["p_in_pool"] = round(self.p_in_pool_now, 4)
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
             return "budget"
-        early = self.early
-        if early is not None and counted >= early.min_candidates and self.p_in_pool_now >= early.min_in_pool:
+        if fire_in_pool:
             return "in_pool"
         return "saturated" if self.saturated else None
 

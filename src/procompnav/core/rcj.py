@@ -128,6 +128,4 @@ class RecursiveComparativeJudgment:
             )
         else:
             strategy = PaperStrategy(self.config, self.proposer, self.entailment, user)
-        return drive(
-            strategy, candidates, category, self.config.max_rounds, facts, questions_asked, on_round
-        )
+        return drive(strategy, candidates, category, self.config.max_rounds, facts, questions_asked, on_round)
