@@ -197,18 +197,24 @@ def test_a_belief_round_reaches_the_progress_callback_right_after_its_answer(tmp
     assert shown == [(r["chosen_attribute"], r["belief"]) for r in rec.rounds]  # the record's, in order
 
 
-def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path):
+@pytest.mark.parametrize("oracle", ["trigger", "trigger_and_prior"])
+def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path, oracle):
     # agent.early.oracle reads the ground truth: its in_pool rule fires only with the target counted
     ds = load_dataset("prochouse:val_seen?n=5", cache_dir=tmp_path)
-    cfg = load_config("robust", [*FAST[:2], "agent.early.oracle=trigger_and_prior"])
+    cfg = load_config("robust", [*FAST[:2], f"agent.early.oracle={oracle}"])
     sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
     models = build_models(cfg)
-    fired = 0
+    fired = told_out = 0
     for ep in ds.episodes:
         rec = run_episode(cfg, dataclasses.replace(ep, max_steps=300), sim, models, seed=0)
         assert rec.error is None, rec.error
-        q = rec.extra["pool_quality"]
+        q, first = rec.extra["pool_quality"], rec.extra["notes"]["prior_out"][:1]
         if q["trigger_reason"] == "in_pool":
             fired += 1
-            assert q["target_in_pool"] and rec.extra["notes"]["prior_out"][0] == pytest.approx(0.01)
-    assert fired > 0
+            assert q["target_in_pool"]
+            if oracle == "trigger_and_prior":  # ... and the belief is told it is there
+                assert first == [pytest.approx(0.01)]
+        elif oracle == "trigger_and_prior" and first and first[0] is not None and not q["target_in_pool"]:
+            told_out += 1  # another rule compared without the target: the belief is told so
+            assert first == [pytest.approx(0.99)]
+    assert fired > 0  # (told_out: N_min or the trigger step without the target; rare in 5 episodes)

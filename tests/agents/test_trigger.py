@@ -217,6 +217,14 @@ def test_the_oracle_diagnostic_fires_the_step_the_target_is_counted_and_only_the
     assert plain.p_in_pool_now == pytest.approx(
         p_in_pool(EarlyTriggerConfig().in_pool_weights, in_pool_features(1, 10, 0))
     )
+    sequences = []
+    for truth in (True, False, None):
+        off = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, EarlyTriggerConfig())
+        seq = [
+            off.reason(s, 10_000, 1 + s // 60, 30.0, 30.0, (0, 0), [(1.0, 0.0)], truth) for s in range(200)
+        ]
+        sequences.append((seq, off.p_in_pool_now))
+    assert sequences[0] == sequences[1] == sequences[2] and "in_pool" in sequences[0][0]
 
 
 def test_early_trigger_options_are_validated():

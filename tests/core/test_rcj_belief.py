@@ -375,7 +375,10 @@ def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(robus
             belief_confirm_if_best=True,
         )
     res = run_belief(cfg, plain(descs), stated, TruthfulUser(sets[target]), margin=60.0)
-    assert res.status == "target_found" and res.selected == target
+    # the target is chosen; a forced choice only when it states no attribute at all (code 0):
+    # once the answers leave it alone, no proposed attribute tells it from "not in the pool"
+    assert res.selected == target
+    assert res.status == "target_found" or (res.status == "forced_choice" and not sets[target])
     assert res.questions_asked <= bits
 
 

@@ -39,6 +39,11 @@ def test_textnav_narrows_to_target_and_verifies_it():
     assert res.rounds[0].pool == (0, 1, 2, 3) and res.rounds[0].attribute_source == "goal"
     assert res.rounds[-1].note == "verifier accepted candidate 0"
     assert res.questions_asked == 0
+    shown = []  # each round also goes to on_round, once and in order (the agent's live events)
+    again = TextNavRCJ(RCJConfig(), nli(), Verifier({D[0]})).run(
+        cands(), "cabinet", GOAL, ["white", "next to a fridge"], on_round=shown.append
+    )
+    assert tuple(shown) == again.rounds == res.rounds
 
 
 def test_textnav_rejection_resumes_pool_construction():

@@ -75,7 +75,8 @@ def test_target_stage_says_where_a_target_outside_the_pool_was():
     assert target_stage(7, {**snap, "uncounted": uncounted}, seen) == "rejected"
     assert target_stage(7, {**snap, "uncounted": {2: (7, "pending")}}, seen) == "pending"
     assert target_stage(8, {**snap, "uncounted": uncounted}, seen) == "in_pool"
-    assert target_stage(7, snap, None) is None  # no ground truth of what was in view
+    # without ground truth of what was in view no stage at all (a table would count only the others)
+    assert target_stage(7, snap, None) is None and target_stage(8, snap, None) is None
 
 
 def _rec(success, **q):

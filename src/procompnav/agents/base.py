@@ -436,16 +436,18 @@ class Agent:
         """Keep the comparison pool of the first trigger for the record's pool quality."""
         pool = state.pool
         ids = pool.ids if state.vetting is None else state.vetting.accepted(pool.ids)
-        counted = set(ids)
+        vetting, compared = state.vetting, set(ids)
         state.pool_at_trigger = {
             "step": state.step,
             "reason": reason,
             "candidates": {int(i): instance_of(pool, i) for i in ids},
-            # the candidates that do not count, with their verdict ("rejected" or "pending")
-            "uncounted": {
-                int(i): (instance_of(pool, i), state.vetting.verdict(i).status)
+            # the candidates left out of the comparison, with their verdict ("rejected" or "pending")
+            "uncounted": {}
+            if vetting is None
+            else {
+                int(i): (instance_of(pool, i), vetting.verdict(i).status)
                 for i in pool.ids
-                if i not in counted and state.vetting is not None
+                if i not in compared
             },
         }
 

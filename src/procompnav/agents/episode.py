@@ -100,17 +100,18 @@ class SeenInstances:
 def target_stage(target: int, snapshot: dict[str, Any], seen: SeenInstances | None) -> str | None:
     """Where the target was at the trigger of ``snapshot``: an entry of ``TARGET_STAGES``.
 
-    ``None`` when the record cannot tell a target never detected from one never seen (no
-    :class:`SeenInstances`).
+    ``None`` without :class:`SeenInstances` (observations without instance ids): the record
+    could not tell a target never detected from one never seen, and a table of stages would
+    count the other stages only.
     """
+    if seen is None:
+        return None
     if target in {int(v) for v in snapshot["candidates"].values()}:
         return "in_pool"
     statuses = {str(st) for inst, st in snapshot.get("uncounted", {}).values() if int(inst) == target}
     for stage in ("rejected", "pending"):
         if stage in statuses:
             return stage
-    if seen is None:
-        return None
     return "seen_not_detected" if seen.saw(target, int(snapshot["step"])) else "not_seen"
 
 

@@ -36,9 +36,9 @@ __all__ = [
 RECORD_VERSION = 2
 
 #: Where the target was at the first trigger (``extra.pool_quality.target_stage``), from the
-#: farthest along to the least: a counted candidate; a candidate the category check rejected; a
-#: candidate still waiting for evidence; in view by then (covering the detector's minimum share
-#: of a frame) but on no candidate; not in view yet.
+#: farthest along to the least: on a candidate of the comparison pool; on a candidate the category
+#: check rejected; on a candidate still waiting for evidence; in view by then (covering the
+#: detector's minimum share of a frame) but no candidate's majority instance; not in view yet.
 TARGET_STAGES = ("in_pool", "rejected", "pending", "seen_not_detected", "not_seen")
 
 #: A layout-1 round's copy of its question and answer: round field -> dialogue entry field.

@@ -158,9 +158,10 @@ def drive(
         max_rounds: the bound on rounds (``rcj.max_rounds``).
         facts: facts collected by earlier runs of the episode.
         questions_asked: valid questions already asked this episode (for the budget).
-        on_round: called with each :class:`Round` as soon as the strategy records it (so a
-            person watching sees a round, e.g. its belief, right after its answer); the same
-            rounds, in the same order, are the result's ``rounds``.
+        on_round: called with each :class:`Round` the strategy recorded, after each of its steps
+            (a paper or belief round records one, so a person watching sees a round, e.g. its
+            belief, right after its answer); the same rounds, in the same order, are the
+            result's ``rounds``.
 
     Raises:
         ValueError: duplicate candidate ids.
@@ -172,27 +173,28 @@ def drive(
     run = RunState(cands=cands, ids=ids, category=category, facts=list(facts), asked=questions_asked)
     shown = 0
 
-    def flush(outcome: RCJResult | None) -> RCJResult | None:
+    def flush() -> None:
         nonlocal shown
         if on_round is not None:
             for rnd in run.rounds[shown:]:
                 on_round(rnd)
         shown = len(run.rounds)
-        return outcome
 
     strategy.prepare(run)
     if not cands:
         return run.result("need_more_candidates", None, [], "the pool is empty")
     run.pool = list(range(len(cands)))
-    early = flush(strategy.begin(run))
+    early = strategy.begin(run)
+    flush()
     if early is not None:
         return early
     for _ in range(max_rounds):
-        outcome = flush(strategy.round(run))
+        outcome = strategy.round(run)
+        flush()
         if outcome is not None:
             return outcome
-    final = flush(strategy.finish(run))
-    assert final is not None
+    final = strategy.finish(run)
+    flush()
     return final
 
 

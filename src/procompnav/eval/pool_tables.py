@@ -108,9 +108,13 @@ def table_pool_quality(runs: Sequence[Run]) -> Table:
     for run in runs:
         s = pool_quality_summary(run.records)
         rows.append((run.label, [s[c.key] for c in cols]))
+    return Table(f"Pool quality at the comparison trigger ({_splits(runs)})", "Method", cols, rows)
+
+
+def _splits(runs: Sequence[Run]) -> str:
+    """The splits of the runs' records, for a table title."""
     splits = sorted({str(r.get("split", "")) for run in runs for r in run.records})
-    title = ", ".join(split_title(s) for s in splits) or "no episodes"
-    return Table(f"Pool quality at the comparison trigger ({title})", "Method", cols, rows)
+    return ", ".join(split_title(s) for s in splits) or "no episodes"
 
 
 _STAGE_TITLES = {
@@ -150,6 +154,4 @@ def table_target_stage(runs: Sequence[Run]) -> Table:
     for run in runs:
         s = target_stage_summary(run.records)
         rows.append((run.label, [s[c.key] for c in cols]))
-    splits = sorted({str(r.get("split", "")) for run in runs for r in run.records})
-    title = ", ".join(split_title(s) for s in splits) or "no episodes"
-    return Table(f"Where the target was at the comparison trigger ({title})", "Method", cols, rows)
+    return Table(f"Where the target was at the comparison trigger ({_splits(runs)})", "Method", cols, rows)
