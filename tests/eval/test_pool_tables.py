@@ -154,3 +154,25 @@ def test_target_stage_table_rows_sum_to_the_compared_episodes():
     assert "table_target_stage" in render_tables([run])
     old = Run("old", "procompnav", [_rec(True, target_in_pool=True)])  # records before the field
     assert not has_target_stage([old]) and "table_target_stage" not in render_tables([old])
+
+
+def test_the_target_stage_plot_draws_one_bar_per_run(tmp_path):
+    from PIL import Image
+
+    from procompnav.eval.plots import plot_target_stages
+
+    def red_pixels(path):
+        with Image.open(path) as im:
+            assert im.format == "PNG"
+            px = np.asarray(im.convert("RGB")).astype(int).reshape(-1, 3)
+        return int(((px[:, 0] > 200) & (px[:, 1] < 60) & (px[:, 2] < 60)).sum())
+
+    a = Run("a", "procompnav", [_rec(True, target_in_pool=True, target_stage="in_pool")])
+    b = Run("b", "procompnav", [_rec(False, target_stage="rejected"), _rec(False, target_stage="not_seen")])
+    one = plot_target_stages([a], tmp_path / "one.png")
+    same = plot_target_stages([a, a], tmp_path / "same.png")
+    two = plot_target_stages([a, b], tmp_path / "two.png")
+    with Image.open(one) as i1, Image.open(two) as i2:
+        assert i2.height > i1.height  # a bar more
+    # half of run b's bar is the check's red; the same two bars without a rejection have only the legend's
+    assert red_pixels(two) > red_pixels(same) + 1000

@@ -369,7 +369,7 @@ def write_html_report(
         )
     body.append('</ul><h2 id="tables">Tables</h2>')
     body += [markdown_table_html(t.to_markdown()) for t in tables.values()]
-    plots = [name for name in ("termination_steps.png", "sr_vs_rl.png") if name in files]
+    plots = [name for name in ("termination_steps.png", "sr_vs_rl.png", "target_stages.png") if name in files]
     if plots:
         body.append('<h2 id="plots">Plots</h2><div class="plots">')
         body += [f'<a href="{p}"><img src="{p}" alt="{p}"></a>' for p in plots]

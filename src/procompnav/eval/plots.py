@@ -8,7 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.metrics import aggregate, termination_histogram
+from procompnav.eval.pool_tables import STAGE_TITLES, target_stage_summary
 from procompnav.eval.tables import Run, split_title
 
 __all__ = ["max_steps_of", "plot_sr_vs_rl", "plot_termination_histogram"]
@@ -112,5 +114,51 @@ def plot_sr_vs_rl(runs: Sequence[Run], path: str | Path) -> Path:
     fig.tight_layout()
     out = Path(path)
     fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+# one colour per TARGET_STAGES entry: reached (green), lost at the check (red), waiting (orange),
+# missed by the detector (purple), not found by exploring yet (grey)
+_STAGE_COLORS = ("#2ca02c", "#d62728", "#ff7f0e", "#9467bd", "#9a9a9a")
+
+
+def plot_target_stages(runs: Sequence[Run], path: str | Path) -> Path:
+    """Where the target was at the first trigger: one stacked bar per run (``table_target_stage``).
+
+    Each bar is 100 % of the run's episodes that compared, split into ``TARGET_STAGES``; shares of
+    at least 4 % are written on the bar.
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 0.9 + 0.45 * len(runs)), dpi=120)
+    for k, run in enumerate(runs):
+        s = target_stage_summary(run.records)
+        left = 0.0
+        for stage, color in zip(TARGET_STAGES, _STAGE_COLORS, strict=True):
+            share = 0.0 if np.isnan(s[stage]) else 100.0 * s[stage]
+            ax.barh(k, share, left=left, color=color, label=STAGE_TITLES[stage] if k == 0 else None)
+            if share >= 4.0:
+                ax.text(
+                    left + share / 2, k, f"{share:.0f}", ha="center", va="center", fontsize=7, color="white"
+                )
+            left += share
+    ax.set_yticks(
+        range(len(runs)),
+        [f"{run.label} (n={int(target_stage_summary(run.records)['episodes'])})" for run in runs],
+    )
+    ax.invert_yaxis()  # the first run on top, as in the table
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("episodes that compared (%)")
+    ax.set_title("Where the target was at the comparison trigger")
+    ax.legend(
+        fontsize=7,
+        ncol=len(TARGET_STAGES),
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.35 - 0.05 / max(1, len(runs))),
+        frameon=False,
+    )
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, bbox_inches="tight")
     plt.close(fig)
     return out

@@ -30,6 +30,7 @@ from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.tables import Column, Run, Table, split_title
 
 __all__ = [
+    "STAGE_TITLES",
     "has_pool_quality",
     "has_target_stage",
     "pool_quality_summary",
@@ -117,7 +118,8 @@ def _splits(runs: Sequence[Run]) -> str:
     return ", ".join(split_title(s) for s in splits) or "no episodes"
 
 
-_STAGE_TITLES = {
+#: each TARGET_STAGES entry as a column or legend title
+STAGE_TITLES = {
     "in_pool": "In pool",
     "rejected": "Rejected by the check",
     "pending": "Waiting for evidence",
@@ -147,7 +149,7 @@ def table_target_stage(runs: Sequence[Run]) -> Table:
     """One row per run: where the target was at the first trigger (module docstring)."""
     cols = [Column("", "Compared", "episodes", "int")]
     cols += [
-        Column("", _STAGE_TITLES[stage], stage, "pct", "up" if stage == "in_pool" else "down")
+        Column("", STAGE_TITLES[stage], stage, "pct", "up" if stage == "in_pool" else "down")
         for stage in TARGET_STAGES
     ]
     rows = []

@@ -18,6 +18,7 @@ Output directory layout::
     table_target_stage.{csv,tex}    where the target was at that trigger (records with target_stage)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
     sr_vs_rl.png                    SR against RL per method and split
+    target_stages.png               table_target_stage as stacked bars, one per run
     maps/<label>/<episode>.png      top-down map with trajectory, candidates, goal and dialogue
     index.html                      all of it as one browsable page (eval.html_report), offline
 """
@@ -37,7 +38,7 @@ from procompnav.eval.html_report import INDEX_FILE, write_html_report
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.paired import paired_comparisons, table_paired
 from procompnav.eval.paired_metrics import paired_metrics, table_paired_metrics
-from procompnav.eval.plots import plot_sr_vs_rl, plot_termination_histogram
+from procompnav.eval.plots import plot_sr_vs_rl, plot_target_stages, plot_termination_histogram
 from procompnav.eval.pool_tables import (
     has_pool_quality,
     has_target_stage,
@@ -318,6 +319,8 @@ def write_report(
     files["tables.md"].write_text("\n".join(md), encoding="utf-8")
     files["termination_steps.png"] = plot_termination_histogram(runs, out / "termination_steps.png", step_bin)
     files["sr_vs_rl.png"] = plot_sr_vs_rl(runs, out / "sr_vs_rl.png")
+    if has_target_stage(runs):
+        files["target_stages.png"] = plot_target_stages(runs, out / "target_stages.png")
     limits = {run.label: saved[run.label].maps_limit if maps is None else maps for run in runs}
     if any(limits.values()):
         from procompnav.eval.viz import draw_episode_map, episode_background
