@@ -204,7 +204,7 @@ def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path, ora
     cfg = load_config("robust", [*FAST[:2], f"agent.early.oracle={oracle}"])
     sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
     models = build_models(cfg)
-    fired = told_out = 0
+    fired = 0
     for ep in ds.episodes:
         rec = run_episode(cfg, dataclasses.replace(ep, max_steps=300), sim, models, seed=0)
         assert rec.error is None, rec.error
@@ -215,6 +215,5 @@ def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path, ora
             if oracle == "trigger_and_prior":  # ... and the belief is told it is there
                 assert first == [pytest.approx(0.01)]
         elif oracle == "trigger_and_prior" and first and first[0] is not None and not q["target_in_pool"]:
-            told_out += 1  # another rule compared without the target: the belief is told so
-            assert first == [pytest.approx(0.99)]
-    assert fired > 0  # (told_out: N_min or the trigger step without the target; rare in 5 episodes)
+            assert first == [pytest.approx(0.99)]  # another rule compared without it: told so
+    assert fired > 0  # (the 0.99 branch, N_min or the trigger step without the target, is rare here)

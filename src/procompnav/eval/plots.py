@@ -13,7 +13,7 @@ from procompnav.eval.metrics import aggregate, termination_histogram
 from procompnav.eval.pool_tables import STAGE_TITLES, target_stage_summary
 from procompnav.eval.tables import Run, split_title
 
-__all__ = ["max_steps_of", "plot_sr_vs_rl", "plot_termination_histogram"]
+__all__ = ["max_steps_of", "plot_sr_vs_rl", "plot_target_stages", "plot_termination_histogram"]
 
 DEFAULT_MAX_STEPS = 500  # paper Sec. 5.1: CoIN episodes end at 500 steps
 
@@ -131,8 +131,8 @@ def plot_target_stages(runs: Sequence[Run], path: str | Path) -> Path:
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 0.9 + 0.45 * len(runs)), dpi=120)
-    for k, run in enumerate(runs):
-        s = target_stage_summary(run.records)
+    summaries = [target_stage_summary(run.records) for run in runs]
+    for k, s in enumerate(summaries):
         left = 0.0
         for stage, color in zip(TARGET_STAGES, _STAGE_COLORS, strict=True):
             share = 0.0 if np.isnan(s[stage]) else 100.0 * s[stage]
@@ -144,7 +144,7 @@ def plot_target_stages(runs: Sequence[Run], path: str | Path) -> Path:
             left += share
     ax.set_yticks(
         range(len(runs)),
-        [f"{run.label} (n={int(target_stage_summary(run.records)['episodes'])})" for run in runs],
+        [f"{run.label} (n={int(s['episodes'])})" for run, s in zip(runs, summaries, strict=True)],
     )
     ax.invert_yaxis()  # the first run on top, as in the table
     ax.set_xlim(0, 100)
