@@ -1,1 +1,1 @@
-"""Worked examples (README "Extending"); importable as ``examples.*`` from the repository root."""
+"""Worked examples (docs/extending.md); importable as ``examples.*`` from the repository root."""

@@ -37,7 +37,7 @@ def test_package_and_cli_import_no_optional_extra():
     assert _imported_after("import procompnav, procompnav.config, procompnav.cli", EXTRAS) == []
 
 
-# DESIGN.md's layers, lowest first: a module may import its own layer and the ones below it.
+# The layers of docs/architecture.md, lowest first: a module may import its own layer and the ones below it.
 # cfg and errors sit under everything; config (the whole run's Config) composes every package's
 # section, eval's included, so it sits with eval: only eval and cli may load it.
 LAYER = {

@@ -1,4 +1,4 @@
-"""The plug-in tables (procompnav.plugins): names, typed errors, and README "Extending"'s examples end to end."""
+"""The plug-in tables (procompnav.plugins): names, typed errors, and the examples of docs/extending.md end to end."""
 
 from __future__ import annotations
 
@@ -121,7 +121,7 @@ def test_no_dataset_kind_is_registered_on_import():
     assert out.stdout.split() == ["False", "False", "['coin',", "'prochouse',", "'textnav']"]
 
 
-# --- the README "Extending" examples, each through `procompnav eval` ------------------------------
+# --- the examples of docs/extending.md, each through `procompnav eval` -----------------------------
 
 
 @pytest.fixture(autouse=True)

@@ -19,7 +19,7 @@ Tables, and what the object a name resolves to is called with:
 * ``models.<seam>`` (:data:`MODELS`): a model class per seam, built by
   :mod:`procompnav.backends.factory` (``Class.from_models_config(cfg, seed)`` or ``Class()``).
 
-README "Extending" has a worked example of each (``examples/plugins/``).
+docs/extending.md has a worked example of each (``examples/plugins/``).
 
 Example:
     >>> resolve("agent", "pooled")

@@ -185,7 +185,7 @@ def test_user_seed_moves_only_the_user_stream(world):
 
 
 def test_default_user_seed_keeps_the_streams_of_earlier_releases(world):
-    # the README's evidence was recorded with SeedSequence([seed, episode seed, key, 0]).spawn(2)
+    # the evidence in docs/results/ was recorded with SeedSequence([seed, episode seed, key, 0]).spawn(2)
     import zlib
 
     from procompnav.agents.episode import _seeds

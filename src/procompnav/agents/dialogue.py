@@ -26,7 +26,7 @@ class Dialogue:
     yes/no answer needs a parsed value); RL sums their tokens
     (paper Sec. 5.1). A user that fails (an :class:`Answer` with ``error``, or a raised
     :class:`~procompnav.errors.ProCompNavError`) is recorded with its message and never counted,
-    and its answer is never turned into a default "yes" (DESIGN "Errors"; unlike authors' code §1.20).
+    and its answer is never turned into a default "yes" (docs/architecture.md "Errors"; unlike authors' code §1.20).
 
     Args:
         user: the user back-end.

@@ -39,7 +39,7 @@ def _seeds(cfg: Any, episode: Episode, seed: int) -> list[np.random.Generator]:
     entropy = [int(cfg.seed), int(seed), key]
     # Children (0,) and (1,) of one sequence are independent streams. The explorer's entropy ends
     # in a fixed 0, the user's in user.seed: with the default user.seed = 0 both equal the streams
-    # of earlier releases (whose evidence in the README stays reproducible).
+    # of earlier releases (whose evidence in docs/results/ stays reproducible).
     explorer_ss = np.random.SeedSequence([*entropy, 0], spawn_key=(0,))
     user_ss = np.random.SeedSequence([*entropy, int(cfg.user.seed)], spawn_key=(1,))
     return [np.random.default_rng(explorer_ss), np.random.default_rng(user_ss)]

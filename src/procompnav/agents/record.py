@@ -80,7 +80,7 @@ def jsonable(value: Any) -> Any:
 
 @dataclass
 class EpisodeRecord:
-    """Everything one episode produced (contract ``episode.py``; DESIGN "Evaluation").
+    """Everything one episode produced (contract ``episode.py``; docs/architecture.md "Evaluation and records").
 
     Attributes:
         nq: questions the user answered validly (a user error is not counted).

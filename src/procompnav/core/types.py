@@ -118,7 +118,7 @@ def checked_answer(kind: str, answer: Answer) -> Answer:
     """``answer`` under :func:`answer_problem`: an invalid one carries its reason in ``error``.
 
     A valid answer, or one that already carries an ``error``, comes back as it is; a yes/no answer
-    without a value gets ``error`` :data:`NOT_YES_NO` (never a default "yes", DESIGN "Errors").
+    without a value gets ``error`` :data:`NOT_YES_NO` (never a default "yes", docs/architecture.md "Errors").
     """
     problem = answer_problem(kind, answer.value, answer.error)
     if problem is None or answer.error is not None:

@@ -9,7 +9,7 @@ Specs:
 * ``"coin:<split>"`` / ``"textnav:<split>"`` (habitat, paper Sec. 5.1): read from ``episodes_dir``
   by :mod:`procompnav.sim.habitat.datasets`, imported on first use (no habitat-sim needed to
   read episodes; the dataset's simulator needs it).
-* ``"package.module:loader:<rest>"``: a dataset kind of your own (README "Extending").
+* ``"package.module:loader:<rest>"``: a dataset kind of your own (docs/extending.md).
 
 Each ``<kind>`` is a name of the plug-in table :data:`procompnav.plugins.DATASET_KINDS`, whose
 loader is imported only when a spec of that kind is loaded (in the worker process).

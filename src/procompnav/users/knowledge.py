@@ -190,7 +190,7 @@ class OracleKnowledge:
         """Whether the attribute phrase makes any claim in the vocabulary ("looks nice" makes none).
 
         The oracle user asks this first: an attribute it cannot read gets an error answer, never a
-        silent "No" (DESIGN "Errors").
+        silent "No" (docs/architecture.md "Errors").
         """
         return bool(parse_claims(attribute, self.category, self.vocab))
 

@@ -68,7 +68,7 @@ class OracleUser:
         if question.kind == "yes_no":
             if not question.attribute:
                 return Answer(text="", error="yes/no question without an attribute cannot be answered")
-            # an attribute the oracle cannot read is an error, never a silent "No" (DESIGN "Errors")
+            # an attribute the oracle cannot read is an error, never a silent "No" (docs/architecture.md "Errors")
             understands = getattr(self.knowledge, "understands", None)
             if callable(understands) and not understands(question.attribute):
                 return Answer(

@@ -14,8 +14,8 @@ appearance ("a wooden cabinet"), and because look-alikes in ProcHouse differ in 
 out (an absolute size cannot be judged from the frames). ``attributes=("color", "shape")`` is the
 prompt's literal reading. This is the embedded default, never presented as the paper's Qwen3-VL.
 
-Noise (all off by default; the ``realistic`` preset sets the rates a VLM shows, README "Realistic
-profile"): facts left out (``omit_rate``, the own colour at ``color_omit_rate``), an object that
+Noise (all off by default; the ``realistic`` preset sets the rates a VLM shows, docs/models.md
+"The realistic profile"): facts left out (``omit_rate``, the own colour at ``color_omit_rate``), an object that
 is not there (``hallucination_rate``), a colour said as a confusable one, a material or shape
 said wrong, a relation said wrong, and paraphrase (a colour or material said with another word,
 :mod:`~procompnav.backends.offline.drift`). Every draw is seeded by the views' content (the

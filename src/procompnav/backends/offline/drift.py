@@ -10,7 +10,7 @@ a word may stand for, so that a paraphrase-aware model (an NLI model or an LLM) 
 against "white" as open, not as a contradiction (:func:`may_denote`).
 
 No published measurement gives how often a VLM re-words a colour; the rate is an assumption of
-the ``realistic`` preset (README "Realistic profile").
+the ``realistic`` preset (docs/models.md "The realistic profile").
 """
 
 from __future__ import annotations

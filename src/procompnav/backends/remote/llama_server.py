@@ -258,7 +258,7 @@ class LlamaServer:
                 "llama-cpp-python's server is not installed"
                 + (f" in {cfg.python}" if cfg.python else "")
                 + '. Install it with: pip install "procompnav[local-llm]" (pip builds llama.cpp from '
-                "source; see the README's CPU section for the build flags and time)"
+                "source; see docs/reproducing.md for the build flags and time)"
             )
         model = cfg.model_path or str(default_model_path())
         if not Path(model).is_file():
@@ -356,7 +356,9 @@ class LlamaServer:
 
 def _signal_hint(code: int) -> str:
     if code == -11 or code == 139:
-        return "a segmentation fault: rebuild llama-cpp-python with explicit CPU flags, see the README"
+        return (
+            "a segmentation fault: rebuild llama-cpp-python with explicit CPU flags, see docs/reproducing.md"
+        )
     if code < 0:
         return f"killed by signal {-code}"
     return "see its log"

@@ -61,7 +61,7 @@ _FIXED: dict[str, tuple[int, int, int]] = {
     "mirror": (190, 215, 225),
 }
 
-#: Room types (DESIGN.md "The embedded world").
+#: Room types (docs/prochouse.md "Houses").
 ROOM_TYPES: tuple[str, ...] = (
     "living room",
     "kitchen",

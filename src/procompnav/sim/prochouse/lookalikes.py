@@ -21,7 +21,7 @@ class LookalikeSampler:
     """Draws each placed object's colour, material, size and base dims from one seeded stream.
 
     The first instance of a category is its prototype; with probability ``lookalike_strength``
-    a later instance copies it and changes 0-2 intrinsic attributes (DESIGN.md: look-alikes that
+    a later instance copies it and changes 0-2 intrinsic attributes (docs/prochouse.md "Houses": look-alikes that
     share most attributes), otherwise it is drawn independently.
     """
 
