@@ -102,21 +102,23 @@ def _docstring_attributes(cls: type) -> dict[str, str]:
     """``Attributes:`` entries of a Google-style class docstring: name -> text (continuations joined)."""
     doc = inspect.getdoc(cls) or ""
     entries: dict[str, str] = {}
-    in_block, current = False, None
+    in_block, current = False, []
     for line in doc.splitlines():
         if re.match(r"^(Attributes|Args):\s*$", line):
-            in_block, current = True, None
+            in_block, current = True, []
             continue
         if not in_block:
             continue
         if line and not line.startswith(" "):
             break  # the next section
-        match = re.match(r"^ {4}(\w+)(?: \([^)]*\))?:\s*(.*)$", line)
+        match = re.match(r"^ {4}(\w+(?:, \w+)*)(?: \([^)]*\))?:\s*(.*)$", line)
         if match:
-            current = match.group(1)
-            entries[current] = match.group(2).strip()
+            current = match.group(1).split(", ")
+            for name in current:
+                entries[name] = match.group(2).strip()
         elif current and line.strip():
-            entries[current] += " " + line.strip()
+            for name in current:
+                entries[name] += " " + line.strip()
     return entries
 
 

@@ -33,9 +33,12 @@ class _Inner:
 
     Attributes:
         depth: how deep, in metres (from the docstring).
+        width, height: one entry for two fields.
     """
 
     depth: float = ranged(1.0, 0.0, 5.0)
+    width: int = 2
+    height: int = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,7 +88,11 @@ def test_meaning_comes_from_the_comments_above_inline_or_the_docstring():
         "inner": "",
     }
     assert groups == {"mode": "group of the belief fields"}
-    assert gen.field_comments(_Inner)[0] == {"depth": "how deep, in metres (from the docstring)."}
+    assert gen.field_comments(_Inner)[0] == {
+        "depth": "how deep, in metres (from the docstring).",
+        "width": "one entry for two fields.",
+        "height": "one entry for two fields.",
+    }
 
 
 def test_a_section_table_shows_defaults_ranges_and_subsections():
