@@ -165,7 +165,7 @@ class AgentConfig:
     Defaults are the paper's; the authors' code behaviour is offered as options (reference doc §).
     """
 
-    # one of AGENT_NAMES or your own "package.module:Class" (README "Extending"); ablation presets
+    # one of AGENT_NAMES or your own "package.module:Class" (docs/extending.md); ablation presets
     # all run "procompnav" with rcj.*/pool.* changes
     name: str = "procompnav"
     # paper Sec. 5.1: RCJ starts once |C| >= N_min = 5 (App. H ablates 4 and 6)

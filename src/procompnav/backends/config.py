@@ -59,8 +59,7 @@ class OfflineNoise:
         entailment_logit_noise: std of Gaussian noise on each NLI logit.
         reasoner_score_noise: std of Gaussian noise on each matching score (0-10 scale).
         detector_lookalike_rate: probability per frame that a visible instance of a look-alike
-            category (:func:`~procompnav.backends.offline.confusion.confusable_categories`) is
-            detected as the queried one.
+            category (``offline.confusion.confusable_categories``) is detected as the queried one.
         detector_small_miss_rate: miss probability of an instance at the smallest detectable
             area; it falls linearly to ``detector_miss_rate`` at 2 % of the frame.
         caption_color_omit_rate: probability the described object's own colour is left out
@@ -85,7 +84,7 @@ class OfflineNoise:
     entailment_flip_rate: float = 0.0
     entailment_logit_noise: float = ranged(0.0, 0.0, 100.0)
     reasoner_score_noise: float = ranged(0.0, 0.0, 10.0)
-    # the realistic profile's error models (presets/realistic*.yaml; rates cited there and in README)
+    # the realistic profile's error models (presets/realistic*.yaml; rates and sources in docs/models.md)
     detector_lookalike_rate: float = 0.0
     detector_small_miss_rate: float = 0.0
     caption_color_omit_rate: float | None = None
@@ -145,8 +144,7 @@ class OfflineSettings:
         wordllama_dim: WordLlama embedding size (64, 128 or 256).
         image_grid: cells per side of the colour-layout image descriptor.
         paraphrase_aware: the NLI stand-in and the matching reasoner know which colour words may
-            stand for one another (:data:`~procompnav.backends.offline.drift.RELATED_COLORS`):
-            "cream" against "white" is open, not a contradiction, as for a real NLI model or LLM.
+            stand for one another (``offline.drift.RELATED_COLORS``): "cream" for "white" is open.
     """
 
     detector_min_area_frac: float = ranged(0.002, 0.0, 1.0)
@@ -158,17 +156,12 @@ class OfflineSettings:
     entailment_margin: float = positive(3.5)
     proposer_max_attributes: int = ranged(10, 1, 100)  # paper App. H, authors' code §1.6
     verifier_min_overlap: float = ranged(0.5, -1.0, 1.0)
-    # Offline category check ("is this a {category}?"). Assumption, not a measurement of Qwen3-VL on
-    # collages: POPE (Li et al., EMNLP 2023) measures yes/no object-existence questions, on which
-    # current open VLMs score about 86 F1 (LLaVA-1.5 reports 85.9); we take 10 % wrong answers on
-    # each side. Used only when pool.verification.category_check is on.
+    # offline category check: an assumption from POPE (Li et al., EMNLP 2023: open VLMs about 86 F1
+    # on yes/no existence), 10 % wrong each way (docs/models.md "The offline category check's rates")
     category_false_accept_rate: float = ranged(0.1, 0.0, 1.0)
     category_false_reject_rate: float = ranged(0.1, 0.0, 1.0)
-    # ... and for a look-alike (offline.confusion.CONFUSABLE_CATEGORIES, the detector's confusion
-    # table: a dresser asked "is this a cabinet?"). HOPE (Xie et al. 2025, arXiv 2508.06530) probes
-    # VLMs with image-specific, visually similar negatives instead of POPE's sampled ones and
-    # measures precision 9 to 23 points lower on every model tested; at the recall above (0.9) that
-    # is a false-"yes" rate of 0.21 to 0.44 on such negatives; we take 0.3, near the middle
+    # ... "yes" to a look-alike (offline.confusion): HOPE (Xie et al. 2025, arXiv 2508.06530), a
+    # false "yes" on 0.21-0.44 of visually similar negatives; 0.3 (docs/models.md)
     category_lookalike_accept_rate: float = ranged(0.3, 0.0, 1.0)
     hashing_dim: int = ranged(512, 8, 1 << 20)
     wordllama_dim: int = one_of(256, (64, 128, 256))

@@ -21,16 +21,13 @@ class ExplorationConfig:
     """
 
     # --- maps (navigation/maps.py) ---
-    # 0.05 m cells: finer than the reference's 1/30 m would cost time, coarser loses 0.8 m doors.
+    # metres per map cell: coarser loses 0.8 m doors (authors' code §3.3: 1/30 m)
     map_resolution: float = ranged(0.05, 0.01, 0.5)
-    # Fixed square extent centred on the episode start: 40 m covers a 250 m² ProcHouse (DESIGN.md)
-    # from any start; the reference uses 1500 px at 30 px/m = 50 m (authors' code §3.3).
+    # metres: side of the square map centred on the start; covers a 250 m² ProcHouse from any start
+    # (docs/prochouse.md; authors' code §3.3: 50 m)
     map_extent: float = ranged(40.0, 2.0, 500.0)
-    # Obstacle height band above the floor (z = 0). The reference's 0.61-0.88 m is relative to
-    # habitat's camera (authors' code §3.3). Above the floor: 0.05 m skips rugs (ProcHouse rugs are
-    # <= 0.02 m) and a few cm of floor noise (raise it to ~0.1 m on noisy scans), yet keeps low
-    # furniture; 1.50 m is the agent height 1.41 m (authors' code §3.11) plus a margin, so things
-    # above the agent (shelves, lamps) do not block.
+    # metres above the floor: the obstacle height band (skips rugs; above 1.5 m, higher than the
+    # 1.41 m agent, nothing blocks; authors' code §3.3, §3.11)
     obstacle_min_height: float = ranged(0.05, 0.0, 3.0)
     obstacle_max_height: float = ranged(1.50, 0.0, 5.0)
     # The agent's radius (obstacle dilation), forward step and turn angle are not set here: the
@@ -43,11 +40,8 @@ class ExplorationConfig:
     # Depth range used for mapping: habitat's depth sensor is 0-5 m (authors' code §3.11).
     max_depth: float = positive(5.0)
     min_depth: float = 0.1  # returns closer than this are ignored (habitat's depth sensor min is 0)
-    # Depth 0 ("no return") means nothing within the sensor range: ProcHouse reads 0 beyond its
-    # 5 m depth_max, and with the paper's 30° FOV the floor is only seen beyond ~4.9 m, so a wall
-    # farther than 5 m gives whole columns of zeros. True: such columns are free up to max_depth
-    # (for the fog of war only; zeros never make obstacles), as VLFM does when it fills zeros with
-    # the maximum depth. False: zeros are ignored (a sensor with holes).
+    # depth 0 ("no return") marks free space up to max_depth for the fog of war, as VLFM; never an
+    # obstacle. False: zeros are ignored (a sensor with holes)
     no_return_as_free: bool = True
     # Use every n-th depth pixel in both axes (speed; 4 on 256x256 = 4096 points).
     depth_stride: int = ranged(4, 1, 64)
@@ -91,16 +85,13 @@ class ExplorationConfig:
     rotation_openness: float = ranged(0.1, 0.0, 1.0)  # openness ≥ 0.1 (paper App. E.2)
     rotation_strict: bool = False  # True: openness > 0.1 as the reference (§3.8)
     rotation_radius: float = ranged(1.0, 0.0)  # ≥ 1.0 m from the previous rotation point (paper App. E.2)
-    # "any": at least rotation_radius from every previous rotation point (authors' code §3.8); the
-    # paper's "the previous rotation point" reads either way, and "any" serves its stated aim of
-    # avoiding redundant rotations (no re-spins when passing through visited places; on three
-    # ProcHouse houses coverage in 500 steps was equal or higher). "previous": only the last one.
+    # "any": at least rotation_radius from every earlier rotation point (authors' code §3.8);
+    # "previous": from the last one only (paper App. E.2 reads either way)
     rotation_radius_rule: str = one_of("any", ("previous", "any"))
     rotation_turns: int = ranged(12, 0, 360)  # 12 × 30° = 360° (authors' code §3.8)
     rotation_bins: int = ranged(360, 4, 3600)  # 1° bins (paper App. E.2)
-    # A bin is occluded if an obstacle lies in its direction within this range (metres); 0 = no
-    # limit, the paper's "the ray in that direction intersects an obstacle" (and the reference).
-    # A limit (e.g. the 5 m depth range) makes more places "open" and spins more often.
+    # metres: a bin is occluded if an obstacle lies in its direction within this range; 0 = no limit,
+    # the paper's "the ray in that direction intersects an obstacle" (App. E.2)
     rotation_range: float = ranged(0.0, 0.0)
     # "obstacles": raw obstacle cells (paper); "non_navigable": dilated map as the reference (§3.8).
     rotation_occupancy: str = one_of("obstacles", ("obstacles", "non_navigable"))
@@ -117,22 +108,19 @@ class ExplorationConfig:
     # Floor never actually in view (closer than the camera's lowest ray, or unexplored) costs
     # this much extra: low furniture near the agent is below a horizontal camera's view.
     unseen_penalty: float = ranged(1.0, 0.0, 100.0)
-    # Before a forward step, the 0.25 m segment must keep agent_radius + half a cell from obstacle
-    # cells of the map (or not get closer if already nearer); otherwise the agent turns to the
-    # nearest free heading first.
+    # a forward step must keep agent_radius + obstacle_margin from mapped obstacles (or not get
+    # closer); otherwise the agent turns to the nearest free heading first
     safe_forward: bool = True
     lookahead: float = positive(0.5)  # look-ahead point on the path (metres)
     waypoint_tolerance: float = positive(0.3)  # a frontier waypoint counts as reached within this distance
     recovery_turns: int = ranged(2, 0, 12)  # turns after a collision before replanning
-    # Not in the paper: after this many collisions on the way to one frontier (cell of loop_cell),
-    # that frontier is set aside for blacklist_steps, as a loop would be (App. E.1's escape).
-    # 0 = off (default): on 20 ProcHouse houses, 3 lowered coverage 0.920 -> 0.904.
+    # collisions on the way to one frontier before it is set aside for blacklist_steps, as a loop
+    # would be (not in the paper; App. E.1's escape); 0 = off
     collision_blacklist: int = ranged(0, 0)
 
     # --- approach (driving to a chosen candidate) ---
-    # "paper": drive to the nearest reachable free cell within stop_radius of the object's points
-    # and STOP within stop_radius of the nearest point; "reference": goal = centroid, STOP within
-    # 0.75 m of it or by the stall rule (authors' code §3.10, §8.12).
+    # "paper": STOP within stop_radius of the object's nearest point; "reference": the centroid,
+    # STOP within reference_stop_radius or on a stall (authors' code §3.10, §8.12)
     approach_mode: str = one_of("paper", ("paper", "reference"))
     # 0.8 m of the nearest object point: inside the 1.0 m success distance to a view point
     # (authors' code §3.12) with 0.2 m to spare.

@@ -16,16 +16,11 @@ class VerificationConfig:
 
     # off = every candidate counts at once (the paper, Sec. 4.2); records are then unchanged
     enabled: bool = False
-    # a candidate seen in one frame only is the typical detector false positive (a real detector's
-    # spurious boxes, like the offline detector's per-frame false positives, rarely repeat across
-    # viewpoints); two views are the least multi-view evidence (paper App. B aggregates views)
+    # views a candidate needs before it counts (one-frame detections are the typical false positive)
     min_views: int = 2
-    # at least this many 5 cm voxels in the cloud P_i (pool.voxel_size): about 0.025 m² of
-    # surface, less than a book's cover, so only slivers and depth-edge speckle are held back
+    # points (5 cm voxels, pool.voxel_size) its cloud P_i needs: about 0.025 m² of surface
     min_points: int = 10
-    # at least one view from within this distance of the centroid (m): a 0.5 m object then spans
-    # about a fifth of the paper's 30 deg frame, enough to judge its category; the detector range
-    # is 5 m (authors' code §3.11). None = no distance requirement
+    # metres: at least one view from within this distance of its centroid; None = no requirement
     max_view_distance_m: float | None = 3.0
     # ask models.category_verifier "is this a {category}?" once the evidence suffices
     category_check: bool = True
@@ -59,27 +54,16 @@ class PoolConfig:
     epsilon: float = positive(0.03)
     # paper App. B: assign to the best candidate when its overlap is >= 0.3, else start a new one
     overlap_threshold: float = ranged(0.3, 0.0, 1.0)
-    # snap points to their voxel centre before the overlap test (off = the paper's rule on the
-    # voxel-averaged clouds; on = a shared-voxel count, robust when views see different pixels of
-    # the same surface; see perception/association.py)
+    # snap points to their voxel centre before the overlap test (a shared-voxel count); off = App. B
     snap_to_voxel: bool = False
-    # (not in the paper) a detection whose mask touches the image border - an object cut by the
-    # frame - may also join the candidate whose cloud comes within this many metres of its own
-    # when no candidate passes the overlap rule. With the paper's 30 deg FOV and 30 deg turns,
-    # consecutive frames do not overlap, so an object across the frame edge is seen as disjoint
-    # pieces. Measured (benchmarks/bench_perception.py, 50 ProcHouse episodes): candidates per
-    # detected instance 1.61 -> 1.13 at 0.1 m, no instance mixed. On by default because split
-    # candidates break comparative judgment (two candidates of one object cannot be told apart);
-    # None = off, the paper's rule alone (preset `paper_strict`).
+    # metres: a detection cut by the image border may join a candidate this close (not in the paper;
+    # docs/agents-and-users.md "Pool construction"); None = App. B alone (preset paper_strict)
     truncation_gap_m: float | None = 0.1
     # authors' code §2.4 fallback (not in the paper): with no overlap >= threshold, assign to the
     # nearest candidate whose 2-D centroid is within this many metres; None = off (paper)
     centroid_fallback_m: float | None = None
-    # after a candidate's cloud grows, merge it with any other candidate it now overlaps by >=
-    # overlap_threshold (not in the paper, whose rule never revisits candidates; the reference
-    # de-duplicates by captions instead, §2.14). Off = the paper. Measured: 1.61 -> 1.34
-    # candidates per detected instance (1.11 with truncation_gap_m=0.1), no instance mixed.
-    # On by default for the same reason; False = the paper's rule alone (preset `paper_strict`).
+    # merge candidates that grow to overlap by >= overlap_threshold (not in the paper; authors' code
+    # de-duplicates by captions, §2.14); False = App. B alone (preset paper_strict)
     merge_overlapping: bool = True
     # authors' code §2.7 (not in the paper): a candidate counts towards N_min only `maturity_steps`
     # steps after it was first seen; 0 = every candidate counts at once (paper). Reference: 20.
@@ -88,13 +72,10 @@ class PoolConfig:
     # ---- back-projection of a detection (authors' code §2.3, §2.5) ------------------------------
     # authors' code §2.3: the mask is eroded 5 iterations before back-projection (edge pixels bleed)
     erosion_iterations: int = ranged(5, 0)
-    # erosion stops early rather than leave fewer than this many mask pixels: at 256x256 five
-    # iterations erase small objects (measured on ProcHouse: every book detection of an episode);
-    # 0 = always erode fully (the reference)
+    # pixels: erosion stops before leaving fewer mask pixels (small objects survive); 0 = erode fully
     erosion_keep_pixels: int = ranged(30, 0)
-    # back-project at most about this many mask pixels (a regular pixel-grid subsample; a 5 cm
-    # voxel holds hundreds of pixels at 1 m, so the voxelised cloud barely changes); reference
-    # §2.3 randomly subsamples to 5000 points; 0 = every pixel
+    # back-project at most about this many mask pixels (a regular grid; authors' code §2.3: 5000
+    # random points); 0 = every pixel
     max_pixels: int = ranged(5000, 0)
     # valid depth range (m); 0 depth is "no return" and always dropped. authors' code §2.3: [0, 5] m
     min_depth: float = ranged(0.0, 0.0)
@@ -127,8 +108,7 @@ class PoolConfig:
     # paper App. B: K = 6 K-means clusters, the view nearest each centroid is kept
     n_views: int = ranged(6, 1)
     kmeans_seed: int = 42  # authors' code §2.9: random_state 42
-    # restarts of the seeded k-means++; authors' code §2.9 uses sklearn n_init "auto", which is ONE
-    # k-means++ run: 4 restarts make the selection less sensitive to the seed (not in the paper)
+    # restarts of the seeded k-means++ (authors' code §2.9: sklearn "auto", one run; not in the paper)
     kmeans_n_init: int = ranged(4, 1)
     # collage panel side in pixels (authors' code §2.10 draws 3-inch panels)
     panel_size: int = ranged(224, 32)
@@ -138,8 +118,7 @@ class PoolConfig:
     seed: int = 0  # seed of the point-cap subsampling
 
     # ---- optional candidate verification (not in the paper; perception/verification.py) -------
-    # evidence thresholds and a category check before a candidate counts towards N_min or enters
-    # comparison; off by default (the paper's pool takes every detection)
+    # evidence and a category check before a candidate counts; off by default (the paper's pool)
     verification: VerificationConfig = field(default_factory=VerificationConfig)
 
     def __post_init__(self) -> None:

@@ -12,6 +12,6 @@ pool:
     enabled: false
 agent:
   early:
-    # the field's default, fit on clean development traces without verification (README "Early
-    # comparison"); robust's weights were refit on verified realistic traces
+    # the field's default, fit on clean development traces without verification (docs/results/early-trigger.md
+    # "How the estimate was fit"); robust's weights were refit on verified realistic traces
     in_pool_weights: [-1.509, 1.871, 0.344, -0.048]

@@ -1,14 +1,14 @@
 # Realistic profile, captioner alone: the scene-graph captioner makes a VLM's description errors. Rates
-# and sources: README "Realistic profile"; each value's source is on its line. Composable with any
+# and sources: docs/models.md "The realistic profile"; each value's source is on its line. Composable with any
 # preset: --preset NAME+realistic_captioner.
 models:
   noise:
     # AMBER (Wang et al. 2023, arXiv 2311.07397), generative task: GPT-4V's descriptions name 67.1 %
-    # of the annotated objects (Cover) -> 1 - 0.671 of the facts are left out (recalled, README note 1)
+    # of the annotated objects (Cover) -> 1 - 0.671 of the facts are left out (recalled, docs/models.md note 1)
     caption_omit_rate: 0.33
     # assumption (no measurement): the main object's colour is the fact a VLM names first
     caption_color_omit_rate: 0.05
-    # AMBER, generative task: GPT-4V CHAIR 4.6 % of the named objects are not there (README note 1); a ProcHouse
+    # AMBER, generative task: GPT-4V CHAIR 4.6 % of the named objects are not there (docs/models.md note 1); a ProcHouse
     # description names about two objects -> 2 x 0.046 / (1 - 0.046) per description
     caption_hallucination_rate: 0.094
     # MME colour subtask, Qwen-VL-Chat 170.0 / 200 (QwenLM/Qwen-VL eval_mm/mme/EVAL_MME.md):

@@ -1,5 +1,5 @@
 # Realistic profile, detector alone: the ground-truth detector makes an open-vocabulary detector's errors
-# (misses that grow for small instances, half masks, look-alike categories). README "Realistic profile".
+# (misses that grow for small instances, half masks, look-alike categories). docs/models.md "The realistic profile".
 # Composable with any preset: --preset NAME+realistic_detector.
 models:
   noise:

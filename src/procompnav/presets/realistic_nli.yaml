@@ -1,5 +1,5 @@
 # Realistic profile, NLI alone: graded, calibrated NLI logits with the error rates of the paper's NLI model
-# (DeBERTa-v3-large mnli-fever-anli-ling-wanli). README "Realistic profile". Composable with any preset:
+# (DeBERTa-v3-large mnli-fever-anli-ling-wanli). docs/models.md "The realistic profile". Composable with any preset:
 # --preset NAME+realistic_nli.
 models:
   noise:

@@ -1,5 +1,5 @@
-# Realistic profile, reasoner alone: noise on the AIUTA-style matching scores (0-10). README "Realistic
-# profile". Composable with any preset: --preset NAME+realistic_reasoner.
+# Realistic profile, reasoner alone: noise on the AIUTA-style matching scores (0-10). docs/models.md
+# "The realistic profile". Composable with any preset: --preset NAME+realistic_reasoner.
 models:
   noise:
     # assumption: no measurement of an LLM's 0-10 matching-score spread was found; std 1 point

@@ -1,5 +1,5 @@
 # Realistic profile, user alone: the oracle user answers as a VLM looking at the target image (yes/no errors
-# by how hard the attribute is to see; open answers at a VLM's length). README "Realistic profile".
+# by how hard the attribute is to see; open answers at a VLM's length). docs/models.md "The realistic profile".
 # Composable with any preset: --preset NAME+realistic_user.
 user:
   # MME (Fu et al. 2023) subtasks, Qwen-VL-Chat (QwenLM/Qwen-VL eval_mm/mme/EVAL_MME.md): score =

@@ -1,4 +1,4 @@
-# Beyond the paper: the belief policy of RCJ (core/rcj_belief.py). A probability per candidate plus
+# Beyond the paper: the belief policy of RCJ with verified candidates and the early trigger (core/rcj_belief.py). A probability per candidate plus
 # one for "target not in the pool yet", NLI neutral read as unknown, a user error rate, questions by
 # expected information gain, a confirmation of surprising answers; nothing is pruned for good.
 # With verified candidates and the early trigger (below); for agent procompnav (the early trigger

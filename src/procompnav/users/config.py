@@ -21,7 +21,7 @@ USER_KINDS = tuple(plugins.USERS)
 class UserConfig:
     """The user who knows the target (owner: ``procompnav.users``)."""
 
-    # one of USER_KINDS or your own "package.module:factory" (README "Extending")
+    # one of USER_KINDS or your own "package.module:factory" (docs/extending.md)
     kind: str = "oracle"
     # probability that the oracle flips a yes/no answer (robustness studies; 0 = truthful user)
     error_rate: float = ranged(0.0, 0.0, 1.0)
@@ -34,13 +34,16 @@ class UserConfig:
     show_collages: bool = True
     # human user: how many unparsable replies to a yes/no question before giving up (error answer)
     max_reasks: int = ranged(5, 0, 1000)
-    # oracle user as a VLM that looks at the target image (presets/realistic_user.yaml cites the
-    # rates): probability of misjudging a colour / a material, shape or size / whether a nearby
-    # object is there / its relation; each is multiplied by small_object_factor for small objects
+    # oracle as a VLM looking at the target: probability of misjudging a colour (realistic profile:
+    # MME colour, docs/models.md)
     color_error_rate: float = 0.0
+    # ... a material, shape or size
     attribute_error_rate: float = 0.0
+    # ... whether a nearby object is there (MME existence)
     existence_error_rate: float = 0.0
+    # ... a nearby object's relation (MME position)
     relation_error_rate: float = 0.0
+    # the four error rates above are multiplied by this for small objects
     small_object_factor: float = ranged(1.0, 0.0, 100.0)
     # oracle user: open answers of about this many tokens, the asked facts then the target's
     # salient facts as a VLM describes it (paper Table 1: RL/NQ ≈ 91-140); 0 = one exact sentence

@@ -21,20 +21,19 @@ class HouseConfig:
     """Procedural house generation. Owner: sim/prochouse.
 
     Attributes:
-        min_rooms: fewest rooms (DESIGN.md "The embedded world": 4–10 rooms).
+        min_rooms: fewest rooms (docs/prochouse.md "Houses": 4–10 rooms).
         max_rooms: most rooms.
-        min_area_m2: smallest house floor area in m² (DESIGN.md: 60–250 m²).
+        min_area_m2: smallest house floor area in m² (docs/prochouse.md: 60–250 m²).
         max_area_m2: largest house floor area in m².
         min_room_side: shortest room side in metres (a room narrower than this holds no furniture).
-        wall_height: wall height in metres (DESIGN.md: 2.5 m).
+        wall_height: wall height in metres (docs/prochouse.md: 2.5 m).
         wall_thickness: wall thickness in metres.
         door_width: doorway width in metres (a common interior door leaf is 0.8–0.9 m).
         door_height: doorway height in metres; a lintel closes the wall above.
         extra_door_prob: probability of a doorway between adjacent rooms beyond a spanning tree
             (more loops, fewer dead ends).
         lookalike_strength: probability that a further instance of a category copies the first
-            one's attributes and then differs in one or two of them (DESIGN.md: look-alikes that
-            share most attributes); 0 draws every instance independently.
+            one's attributes and differs in one or two of them; 0 draws every instance independently.
         multi_instance_categories: how many furniture categories per house get several instances.
         min_instances: fewest instances of such a category (CoIN condition: at least 2).
         max_instances: most instances of such a category.
@@ -89,9 +88,8 @@ class ProcHouseConfig:
         hfov_deg: horizontal field of view (paper §3: a restricted 30° FOV).
         camera_height: camera height above the floor in metres (authors' code §3.11: CoIN's sensor
             height 1.31 m).
-        camera_pitch_deg: camera pitch in degrees, negative looks down. 0 = a level camera, as the
-            paper and the authors' runs (habitat's tilt actions are never used). A downward pitch
-            lets the agent see low furniture close ahead (see README "Exploration and navigation").
+        camera_pitch_deg: camera pitch in degrees, negative looks down; 0 = level, as the paper and
+            the authors' runs (docs/results/navigation.md: a downward pitch sees low furniture).
         agent_height: agent body height in metres for collisions (authors' code §3.11: 1.41 m).
         agent_radius: agent radius in metres (habitat objectnav / VLFM: 0.18 m; CoIN: 0.17 m).
         forward_step: ``move_forward`` distance in metres (habitat default 0.25 m).
