@@ -40,6 +40,7 @@ from typing import Any
 import procompnav
 from procompnav import plugins
 from procompnav.errors import ProCompNavError, UnknownPlugin, WorkerCrashed
+from procompnav.eval.untrusted import terminal_text
 
 __all__ = ["build_parser", "main"]
 
@@ -368,7 +369,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             f"SPL {100 * summary.spl:5.1f}  errors {summary.errors}  {summary.run_dir}"
         )
     if result.report_dir is not None:
-        print((result.report_dir / "tables.md").read_text(encoding="utf-8"))
+        print(terminal_text((result.report_dir / "tables.md").read_text(encoding="utf-8")))
         print(f"wrote {len(result.report)} files to {result.report_dir}")
     if result.errors:
         print(f"{result.errors} episode(s) errored; see 'error' in the cells' records", file=sys.stderr)
@@ -512,7 +513,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         step_bin=args.step_bin,
         baseline=args.baseline,
     )
-    print((Path(args.out) / "tables.md").read_text(encoding="utf-8"))
+    print(terminal_text((Path(args.out) / "tables.md").read_text(encoding="utf-8")))
     print(f"wrote {len(files)} files to {args.out}")
     return 0
 
@@ -535,10 +536,10 @@ def _print_event(event: str, payload: dict[str, Any]) -> None:
         )
     elif event == "question":
         question = " ".join(str(payload.get("question", "")).split())  # prompts span lines
-        print(f"[step {payload.get('step')}] Robot: {question}", flush=True)
+        print(terminal_text(f"[step {payload.get('step')}] Robot: {question}"), flush=True)
     elif event == "answer":
         err = f"  (error: {payload['error']})" if payload.get("error") else ""
-        print(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}", flush=True)
+        print(terminal_text(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}"), flush=True)
     elif event == "rcj_start":
         print(
             f"[step {payload.get('step')}] comparing {len(payload.get('pool') or [])} candidates", flush=True

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from procompnav.eval.untrusted import one_line
 from procompnav.eval.viz import OTHER_COLOR, SELECTED_COLOR, TARGET_COLOR, Background
 
 __all__ = ["Frame", "FrameRecorder", "RecordingSimulator", "write_episode_gif"]
@@ -209,7 +210,8 @@ def _paste_fit(sheet: Any, img: Any, x0: int) -> None:
 
 
 def _clip(text: str, width: int) -> str:
-    """Cut a caption to what the default 6-pixel font fits in ``width`` pixels."""
+    """Cut a caption to what the default 6-pixel font fits in ``width`` pixels (one line, no control)."""
+    text = one_line(text)
     room = max(8, (width - 12) // 6)
     return text if len(text) <= room else text[: room - 3] + "..."
 

@@ -26,6 +26,7 @@ import numpy as np
 from procompnav.agents.record import round_answer
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.tables import Run, Table
+from procompnav.eval.untrusted import inside, markdown_plain, warn_outside
 
 __all__ = ["INDEX_FILE", "episode_anchor", "markdown_table_html", "write_html_report"]
 
@@ -109,12 +110,15 @@ def episode_anchor(label: str, episode_id: str) -> str:
 
 
 def markdown_table_html(markdown: str) -> str:
-    """A table rendered by :meth:`Table.to_markdown` as HTML (title, header, rows)."""
+    """A table rendered by :meth:`Table.to_markdown` as HTML (title, header, rows).
+
+    Each cell's text (:func:`~procompnav.eval.untrusted.markdown_plain`) is escaped once, for HTML.
+    """
     lines = [ln for ln in markdown.strip().splitlines() if ln.strip()]
-    title = lines[0].strip("* ") if lines and lines[0].startswith("**") else ""
+    title = markdown_plain(lines[0].strip("* ")) if lines and lines[0].startswith("**") else ""
     rows = [ln.strip().strip("|").split(" | ") for ln in lines if ln.lstrip().startswith("|")]
     rows = [
-        [c.strip().replace("\\|", "|") for c in r]  # an escaped | is part of the cell
+        [markdown_plain(c.strip()) for c in r]  # the cell's text (an escaped | is part of it)
         for r in rows
         if not re.fullmatch(r"[:\-| ]+", "|".join(r))
     ]
@@ -262,7 +266,10 @@ def _safe_episode(episode_id: str) -> str:
 
 
 def _copy_collages(run: Run, record: dict[str, Any], out: Path) -> dict[int, str]:
-    """Copy the run's collages of this episode into the report; candidate id -> relative path."""
+    """Copy the run's collages of this episode into the report; candidate id -> relative path.
+
+    A collage that is a link out of its run directory is skipped with a warning.
+    """
     found: dict[int, str] = {}
     ep = _safe_episode(str(record.get("episode_id", "")))
     for d in run.dirs:
@@ -270,6 +277,9 @@ def _copy_collages(run: Run, record: dict[str, Any], out: Path) -> dict[int, str
         for png in sorted(folder.glob("candidate_*.png")) if folder.is_dir() else []:
             m = re.fullmatch(r"candidate_(\d+)\.png", png.name)
             if not m or int(m.group(1)) in found:
+                continue
+            if not inside(d, png):
+                warn_outside(d, png)
                 continue
             rel = Path("collages") / _slug(run.label) / ep / png.name
             (out / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -284,7 +294,9 @@ def _recording(run: Run, record: dict[str, Any]) -> Path | None:
     for d in run.dirs:
         path = Path(d) / "recordings" / recording_name(str(record.get("episode_id", "")))
         if path.is_file():
-            return path
+            if inside(d, path):
+                return path
+            warn_outside(d, path)
     return None
 
 

@@ -1,10 +1,15 @@
-"""Report plots from records: the termination-step histogram (paper Fig. 4) and SR vs RL."""
+r"""Report plots from records: the termination-step histogram (paper Fig. 4) and SR vs RL.
+
+Every picture draws its text literally (:func:`drawn_literally`): a label, a category or an answer
+holding ``$`` is text, not TeX for matplotlib's mathtext (where ``$\frac{1}{2$`` raised).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -12,8 +17,15 @@ from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.metrics import aggregate, termination_histogram
 from procompnav.eval.pool_tables import STAGE_TITLES, target_stage_summary
 from procompnav.eval.tables import Run, split_title
+from procompnav.eval.untrusted import one_line
 
-__all__ = ["max_steps_of", "plot_sr_vs_rl", "plot_target_stages", "plot_termination_histogram"]
+__all__ = [
+    "drawn_literally",
+    "max_steps_of",
+    "plot_sr_vs_rl",
+    "plot_target_stages",
+    "plot_termination_histogram",
+]
 
 DEFAULT_MAX_STEPS = 500  # paper Sec. 5.1: CoIN episodes end at 500 steps
 
@@ -27,6 +39,27 @@ def _pyplot() -> Any:
     return plt
 
 
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def drawn_literally(draw: _F) -> _F:
+    """Run ``draw`` (a function that makes and saves a figure) with every text drawn as typed.
+
+    Inside it matplotlib parses no ``$...$`` mathtext and uses no TeX (``text.parse_math`` and
+    ``text.usetex`` off), so model and user text can neither crash a report nor be drawn as
+    other symbols. The caller's own matplotlib settings are left as they were.
+    """
+
+    @functools.wraps(draw)
+    def literal(*args: Any, **kwargs: Any) -> Any:
+        import matplotlib
+
+        with matplotlib.rc_context({"text.parse_math": False, "text.usetex": False}):
+            return draw(*args, **kwargs)
+
+    return literal  # type: ignore[return-value]
+
+
 def max_steps_of(records: Sequence[dict[str, Any]]) -> int:
     """The step limit of the episodes (from ``episode_info``), the paper's 500 if unknown."""
     limits = [int((r.get("episode_info") or {}).get("max_steps") or 0) for r in records]
@@ -34,6 +67,7 @@ def max_steps_of(records: Sequence[dict[str, Any]]) -> int:
     return max(limits) if limits else DEFAULT_MAX_STEPS
 
 
+@drawn_literally
 def plot_termination_histogram(runs: Sequence[Run], path: str | Path, bin_width: int = 100) -> Path:
     """Paper Fig. 4: terminated episodes per step bin and cumulative successes, one colour per run.
 
@@ -63,9 +97,9 @@ def plot_termination_histogram(runs: Sequence[Run], path: str | Path, bin_width:
             width=width,
             color=color,
             alpha=0.55,
-            label=f"{run.label} (terminated)",
+            label=f"{one_line(run.label)} (terminated)",
         )
-        ax2.plot(x, np.cumsum(succ), marker="o", color=color, label=f"{run.label} (cum. successes)")
+        ax2.plot(x, np.cumsum(succ), marker="o", color=color, label=f"{one_line(run.label)} (cum. successes)")
     ax.set_xticks(np.arange(len(labels)))
     ax.set_xticklabels(labels, rotation=30, ha="right")
     ax.set_xlabel("termination step")
@@ -83,6 +117,7 @@ def plot_termination_histogram(runs: Sequence[Run], path: str | Path, bin_width:
     return out
 
 
+@drawn_literally
 def plot_sr_vs_rl(runs: Sequence[Run], path: str | Path) -> Path:
     """SR (%) against RL (tokens per episode), one marker per run and split."""
     plt = _pyplot()
@@ -99,7 +134,7 @@ def plot_sr_vs_rl(runs: Sequence[Run], path: str | Path) -> Path:
                 [100.0 * m["sr"]],
                 color=colors[k % len(colors)],
                 marker=markers[j % len(markers)],
-                label=f"{run.label} / {split_title(split)}",
+                label=one_line(f"{run.label} / {split_title(split)}"),
                 clip_on=False,  # a marker at SR 100 or RL 0 is drawn whole, over the frame
             )
     positive = [v for v in rls if v > 0]
@@ -123,6 +158,7 @@ def plot_sr_vs_rl(runs: Sequence[Run], path: str | Path) -> Path:
 _STAGE_COLORS = ("#2ca02c", "#d62728", "#ff7f0e", "#9467bd", "#9a9a9a")
 
 
+@drawn_literally
 def plot_target_stages(runs: Sequence[Run], path: str | Path) -> Path:
     """Where the target was at the first trigger: one stacked bar per run (``table_target_stage``).
 
@@ -144,7 +180,7 @@ def plot_target_stages(runs: Sequence[Run], path: str | Path) -> Path:
             left += share
     ax.set_yticks(
         range(len(runs)),
-        [f"{run.label} (n={int(s['episodes'])})" for run, s in zip(runs, summaries, strict=True)],
+        [f"{one_line(run.label)} (n={int(s['episodes'])})" for run, s in zip(runs, summaries, strict=True)],
     )
     ax.invert_yaxis()  # the first run on top, as in the table
     ax.set_xlim(0, 100)

@@ -46,7 +46,7 @@ from procompnav.eval.pool_tables import (
     table_target_stage,
 )
 from procompnav.eval.records import RECORDS_FILE, read_records, record_key
-from procompnav.eval.rundir import CONFIG_FILE, identity_diff, read_run_meta
+from procompnav.eval.rundir import CONFIG_FILE, RUN_FILE, identity_diff, read_run_meta
 from procompnav.eval.tables import (
     Intervals,
     Run,
@@ -59,6 +59,7 @@ from procompnav.eval.tables import (
     table_textnav,
     table_user_burden,
 )
+from procompnav.eval.untrusted import inside, markdown_text, warn_outside
 
 __all__ = ["load_runs", "render_tables", "run_eval_config", "write_report"]
 
@@ -88,7 +89,12 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         path = Path(d)
         if not (path / RECORDS_FILE).exists():
             raise EvaluationError(f"{path} is not a run directory (no {RECORDS_FILE})")
-        meta = read_run_meta(path)
+        if not inside(path, path / RECORDS_FILE):
+            raise EvaluationError(
+                f"{path / RECORDS_FILE} is a link to {(path / RECORDS_FILE).resolve()}, outside the run "
+                "directory; a report reads only files inside it: copy the file into the run directory"
+            )
+        meta = _run_meta(path)
         identity = meta.get("identity", {})
         records = read_records(path)
         agent = str(identity.get("agent") or (records[0].get("agent") if records else "") or "")
@@ -114,6 +120,14 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
     return list(runs.values())
 
 
+def _run_meta(run_dir: Path) -> dict[str, Any]:
+    """The run's ``run.json``, unless it is a link out of the run dir (then ``{}``, with a warning)."""
+    if (run_dir / RUN_FILE).exists() and not inside(run_dir, run_dir / RUN_FILE):
+        warn_outside(run_dir, run_dir / RUN_FILE)
+        return {}
+    return read_run_meta(run_dir)
+
+
 # identity fields that name the episodes rather than the method: one label may span splits
 _DATASET_FIELDS = ("dataset", "episodes_dir")
 
@@ -137,6 +151,9 @@ def _saved_config(run: Run) -> tuple[Path | None, dict[str, Any]]:
 
     for d in run.dirs:
         path = Path(d) / CONFIG_FILE
+        if path.exists() and not inside(d, path):
+            warn_outside(d, path)
+            continue
         if path.exists():
             try:
                 data = load_yaml(path)
@@ -270,8 +287,9 @@ def write_report(
     for run in runs:
         m = aggregate(run.records)
         md.append(
-            f"- **{run.label}** ({run.agent}): {m['episodes']} episodes, {m['errors']} errored, "
-            f"distractor SR {100 * m['distractor_sr']:.1f}, from {', '.join(run.dirs)}"
+            f"- **{markdown_text(run.label)}** ({markdown_text(run.agent)}): {m['episodes']} episodes, "
+            f"{m['errors']} errored, distractor SR {100 * m['distractor_sr']:.1f}, from "
+            f"{markdown_text(', '.join(run.dirs))}"
         )
     md.append("")
     for stem, table in tables.items():
@@ -306,7 +324,7 @@ def write_report(
             + "\n"
             + legend_metrics
             + "\n"
-            + "".join(f"\n- not compared: {n}" for n in notes)
+            + "".join(f"\n- not compared: {markdown_text(n)}" for n in notes)
         )
         md += [text]
         for ext, body in (("md", text), ("csv", paired.to_csv()), ("tex", paired.to_latex())):

@@ -18,7 +18,6 @@ import csv
 import dataclasses
 import io
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -26,6 +25,7 @@ from typing import Any
 from procompnav.core.stats import DEFAULT_LEVEL, DEFAULT_RESAMPLES, Interval
 from procompnav.errors import ConfigError
 from procompnav.eval.metrics import aggregate, metric_intervals
+from procompnav.eval.untrusted import latex_comment, latex_text, markdown_text
 
 __all__ = [
     "AGENT_TRAITS",
@@ -204,7 +204,7 @@ class Table:
         heads = [self.label_header] + [
             (f"{c.group} " if c.group else "") + self._header(c, latex=False) for c in self.columns
         ]
-        lines = [f"**{self.title}**", "", "| " + " | ".join(_md_escape(h) for h in heads) + " |"]
+        lines = [f"**{_md_escape(self.title)}**", "", "| " + " | ".join(_md_escape(h) for h in heads) + " |"]
         lines.append("|" + "|".join([":---"] + [":---:"] * len(self.columns)) + "|")
         for label, values in self.rows:
             cells = [label] + [self._fmt(c, v) for c, v in zip(self.columns, values, strict=True)]
@@ -256,8 +256,8 @@ class Table:
                 groups[-1] = (name, first, span + 1)
             else:
                 groups.append((c.group, i, 1))
-        esc = _latex_escape
-        lines = [f"% {self.title}", r"\begin{tabular}{l" + "c" * len(self.columns) + "}", r"\toprule"]
+        esc, title = _latex_escape, latex_comment(self.title)  # a newline would end the comment
+        lines = [f"% {title}", r"\begin{tabular}{l" + "c" * len(self.columns) + "}", r"\toprule"]
         if any(g for g, _, _ in groups):
             cells = [esc(self.label_header)]
             for name, _, span in groups:
@@ -281,15 +281,15 @@ class Table:
                 v = v.value if isinstance(v, Cell) else v
                 if c.n_key and isinstance(v, Interval):
                     sizes.setdefault(c.n_key, v.n)
-            note = (" % " + ", ".join(f"{k}={n}" for k, n in sizes.items())) if sizes else ""
+            note = (" % " + latex_comment(", ".join(f"{k}={n}" for k, n in sizes.items()))) if sizes else ""
             lines.append(" & ".join(cells) + r" \\" + note)
         lines += [r"\bottomrule", r"\end{tabular}"]
         return "\n".join(lines) + "\n"
 
 
 def _md_escape(cell: str) -> str:
-    r"""A Markdown table cell: a literal ``|`` (e.g. "chosen | in pool") as ``\|``, not a new cell."""
-    return cell.replace("|", r"\|")
+    r"""A Markdown table cell as text: one line, ``|`` as ``\|``, no raw HTML (:func:`markdown_text`)."""
+    return markdown_text(cell)
 
 
 def _csv_value(v: Any) -> Any:
@@ -300,32 +300,9 @@ def _csv_value(v: Any) -> Any:
     return "" if v is None else v
 
 
-# LaTeX's ten special characters, replaced in one pass: the braces that a replacement adds (a
-# backslash becomes \textbackslash{}) must not be escaped again by a later replacement
-_LATEX_SPECIALS = {
-    "\\": r"\textbackslash{}",
-    "{": r"\{",
-    "}": r"\}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
-    "Δ": r"$\Delta$",  # the paired table's difference columns
-}
-_LATEX_SPECIAL_RE = re.compile("|".join(re.escape(c) for c in _LATEX_SPECIALS))
-
-
 def _latex_escape(text: str) -> str:
-    r"""``text`` as literal LaTeX text: every special character escaped.
-
-    Example:
-        >>> print(_latex_escape(r"a_b & {c} ~ ^ \ 5% #1 $x$"))
-        a\_b \& \{c\} \textasciitilde{} \textasciicircum{} \textbackslash{} 5\% \#1 \$x\$
-    """
-    return _LATEX_SPECIAL_RE.sub(lambda m: _LATEX_SPECIALS[m.group(0)], text)
+    """``text`` as literal LaTeX text on one line (:func:`procompnav.eval.untrusted.latex_text`)."""
+    return latex_text(text)
 
 
 def _splits(runs: Sequence[Run]) -> list[str]:

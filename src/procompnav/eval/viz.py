@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from procompnav.eval.plots import _pyplot, drawn_literally
+from procompnav.eval.untrusted import one_line
 from procompnav.users.human import short_question
 
 __all__ = [
@@ -144,7 +146,7 @@ def dialogue_lines(record: dict[str, Any], width: int = 48) -> list[str]:
         lines.append("(no questions asked)")
     if record.get("error"):
         lines += ["", "ERROR:"] + textwrap.wrap(str(record["error"]).splitlines()[0], width)
-    return lines
+    return [one_line(line) for line in lines]  # a record's text breaks no line, holds no control
 
 
 def draw_map_axes(
@@ -184,7 +186,11 @@ def draw_map_axes(
             pos[0], pos[1], "o", mfc="none", mec=color, mew=2.0, ms=12, label=None if kind in seen else kind
         )
         ax.annotate(
-            str(cand.get("id")), (pos[0], pos[1]), xytext=(6, 6), textcoords="offset points", fontsize=7
+            one_line(str(cand.get("id"))),
+            (pos[0], pos[1]),
+            xytext=(6, 6),
+            textcoords="offset points",
+            fontsize=7,
         )
         seen.add(kind)
     ax.set_aspect("equal")
@@ -194,14 +200,13 @@ def draw_map_axes(
         ax.legend(fontsize=6, loc="best")
 
 
+@drawn_literally
 def draw_episode_map(record: dict[str, Any], path: str | Path, background: Background | None = None) -> Path:
-    """Write a PNG: the top-down map (left) and the dialogue as text (right)."""
-    from procompnav.eval.plots import _pyplot
-
+    """Write a PNG: the top-down map (left) and the dialogue as text (right), drawn literally."""
     plt = _pyplot()
     fig, (ax, tx) = plt.subplots(1, 2, figsize=(10.0, 5.0), dpi=110, gridspec_kw={"width_ratios": [3, 2]})
     draw_map_axes(ax, record, background)
-    ax.set_title(f"{record.get('scene_id', '')}: find the {record.get('object_category', '')}")
+    ax.set_title(one_line(f"{record.get('scene_id', '')}: find the {record.get('object_category', '')}"))
     tx.axis("off")
     tx.text(
         0.0, 1.0, "\n".join(dialogue_lines(record)[:40]), va="top", ha="left", family="monospace", fontsize=7
