@@ -198,7 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="DIR",
         help="procompnav and pooled: leave each episode's state where their common pool stage ends "
-        "in DIR, or play on from one left there by the other (the same records; 10-15 MB a file)",
+        "in DIR, or play on from one left there by the other (the same records; 10-15 MB a file). "
+        "DIR must be owned by you and not writable by others (else exit 2): the files are pickles, "
+        "signed with DIR/hmac-key, and one this cache did not write is refused, never loaded",
     )
     p.add_argument("--out", required=True, help="run directory")
     _add_config_args(p)
@@ -326,7 +328,9 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--no-share-prefix",
         action="store_true",
         help="play every episode of pooled from its start, not on from procompnav's state where their "
-        "common pool stage ends (the same records; pooled then costs about as much as procompnav, not a fifth)",
+        "common pool stage ends (the same records; pooled then costs about as much as procompnav, not a fifth). "
+        "Without it those states go to OUT/prefix-cache/, which must be owned by you and not writable "
+        "by others (else exit 2; made 0700)",
     )
     p.add_argument(
         "--set",

@@ -16,6 +16,7 @@ fix it. ``assert`` is kept for internal invariants only.
     │   ├── BackendTimeout          ... by timing out after all retries
     │   └── MalformedResponse       ... by answering something that cannot be parsed
     ├── SimulatorError              a simulator or renderer cannot start or was misused
+    ├── UntrustedCache              a cache directory (or its key) others can write or own: not read
     └── EvaluationError             an evaluation run cannot proceed (e.g. a config mismatch on resume)
         └── WorkerCrashed           a worker process died mid-run (finished episodes are kept)
 """
@@ -34,6 +35,7 @@ __all__ = [
     "ProCompNavError",
     "SimulatorError",
     "UnknownPlugin",
+    "UntrustedCache",
     "WorkerCrashed",
     "WorkerSetupFailed",
     "require_package",
@@ -109,6 +111,21 @@ class MalformedResponse(BackendError):
 
 class SimulatorError(ProCompNavError):
     """A simulator or renderer could not start, or was used out of order."""
+
+
+class UntrustedCache(ProCompNavError):
+    """A cache directory that others can write or that another user owns: nothing in it is loaded.
+
+    A saved prefix is a pickle, and loading a pickle runs code: a file planted there would run
+    as the user who evaluates. The message names the directory and the fix.
+
+    Attributes:
+        path: the directory (or the key file in it) that was refused.
+    """
+
+    def __init__(self, path: object, message: str) -> None:
+        self.path = path
+        super().__init__(message)
 
 
 class EvaluationError(ProCompNavError):

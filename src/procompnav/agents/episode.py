@@ -266,7 +266,7 @@ def run_episode(
         )
         key = PrefixCache.key(agent, cfg, episode, seed) if share else ""
         restored = None
-        if share and prefix_cache is not None and prefix_cache.path(key).is_file():
+        if share and prefix_cache is not None and prefix_cache.holds(key):
             restored = prefix_cache.load(key, cfg, episode, simulator, models)
             if restored is None:  # an unusable file (logged): the episode from its start
                 with timer("render"):

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from procompnav.agents.prefix_cache import usable_prefix_dir
 from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError, WorkerCrashed
@@ -225,12 +226,15 @@ def evaluate(
             ``workers`` (those that will start), ``backend`` and ``out`` (the CLI's header line).
         prefix_cache: a directory where agents sharing the pool stage (procompnav and pooled)
             leave and find the episode state at its end (``agents.prefix_cache``): the second of
-            them plays only its own decision. The records are the same without it.
+            them plays only its own decision. The records are the same without it. It must be
+            yours and writable by nobody else; one that cannot be used (a file, read-only) costs
+            one warning and no sharing.
 
     Returns:
         The :class:`Summary` of the selected episodes (also in ``out_dir/summary.json``).
 
     Raises:
+        UntrustedCache: ``prefix_cache`` is another user's or others can write it (nothing runs).
         ConfigError: bad arguments. EvaluationError: config mismatch on resume, a locked run dir,
         a worker process that died. WorkerSetupFailed: a worker could not build its models or
         simulator (nothing is recorded for the episodes not run). DatasetError: the dataset
@@ -271,7 +275,7 @@ def evaluate(
         user=None if isinstance(user, str) else user,
         episode_fn=episode_fn,
         models_fn=models_fn,
-        prefix_cache=None if prefix_cache is None else str(prefix_cache),
+        prefix_cache=usable_prefix_dir(prefix_cache),  # UntrustedCache: before anything runs
         **_recording_spec(cfg, out, selected),
     )
     show = cfg.eval.progress if progress is None else progress
