@@ -283,9 +283,14 @@ class PrefixCache:
             _check_directory(self.directory)
             self._secret = _open_key(self.directory)
         except OSError as exc:  # a file, a read-only place: no sharing, the episodes run alike
+            why = (
+                "it is not a directory"
+                if isinstance(exc, FileExistsError)
+                else f"{type(exc).__name__}: {exc}"
+            )
             _warn_once(
-                f"the prefix cache {self.directory} cannot be used ({type(exc).__name__}: {exc}); "
-                "each agent plays its episodes from the start"
+                f"the prefix cache {self.directory} cannot be used ({why}); each agent plays its "
+                "episodes from the start"
             )
 
     @property
