@@ -40,6 +40,7 @@ from typing import Any
 import procompnav
 from procompnav import plugins
 from procompnav.errors import ProCompNavError, UnknownPlugin, WorkerCrashed
+from procompnav.eval.untrusted import terminal_text
 
 __all__ = ["build_parser", "main"]
 
@@ -197,7 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="DIR",
         help="procompnav and pooled: leave each episode's state where their common pool stage ends "
-        "in DIR, or play on from one left there by the other (the same records; 10-15 MB a file)",
+        "in DIR, or play on from one left there by the other (the same records; 10-15 MB a file). "
+        "DIR must be owned by you and not writable by others (else exit 2): the files are pickles, "
+        "signed with DIR/hmac-key, and one this cache did not write is refused, never loaded",
     )
     p.add_argument("--out", required=True, help="run directory")
     _add_config_args(p)
@@ -325,7 +328,9 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--no-share-prefix",
         action="store_true",
         help="play every episode of pooled from its start, not on from procompnav's state where their "
-        "common pool stage ends (the same records; pooled then costs about as much as procompnav, not a fifth)",
+        "common pool stage ends (the same records; pooled then costs about as much as procompnav, not a fifth). "
+        "Without it those states go to OUT/prefix-cache/, which must be owned by you and not writable "
+        "by others (else exit 2; made 0700)",
     )
     p.add_argument(
         "--set",
@@ -368,7 +373,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             f"SPL {100 * summary.spl:5.1f}  errors {summary.errors}  {summary.run_dir}"
         )
     if result.report_dir is not None:
-        print((result.report_dir / "tables.md").read_text(encoding="utf-8"))
+        print(terminal_text((result.report_dir / "tables.md").read_text(encoding="utf-8")))
         print(f"wrote {len(result.report)} files to {result.report_dir}")
     if result.errors:
         print(f"{result.errors} episode(s) errored; see 'error' in the cells' records", file=sys.stderr)
@@ -512,7 +517,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         step_bin=args.step_bin,
         baseline=args.baseline,
     )
-    print((Path(args.out) / "tables.md").read_text(encoding="utf-8"))
+    print(terminal_text((Path(args.out) / "tables.md").read_text(encoding="utf-8")))
     print(f"wrote {len(files)} files to {args.out}")
     return 0
 
@@ -535,10 +540,10 @@ def _print_event(event: str, payload: dict[str, Any]) -> None:
         )
     elif event == "question":
         question = " ".join(str(payload.get("question", "")).split())  # prompts span lines
-        print(f"[step {payload.get('step')}] Robot: {question}", flush=True)
+        print(terminal_text(f"[step {payload.get('step')}] Robot: {question}"), flush=True)
     elif event == "answer":
         err = f"  (error: {payload['error']})" if payload.get("error") else ""
-        print(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}", flush=True)
+        print(terminal_text(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}"), flush=True)
     elif event == "rcj_start":
         print(
             f"[step {payload.get('step')}] comparing {len(payload.get('pool') or [])} candidates", flush=True
