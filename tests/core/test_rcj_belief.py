@@ -264,7 +264,7 @@ def test_no_question_is_asked_that_cannot_lower_the_error_of_choosing_now():
 
 
 def test_overlapping_attributes_are_not_asked_twice():
-    assert content_words("A pink chair next to it") == {"pink", "chair", "next", "to"}
+    assert content_words("A pink chair next to it") == {"pink", "chair", "next-to"}
     assert overlaps("a chair next to it", ["a pink chair next to it"])
     assert not overlaps("orange color", ["green color"])
 

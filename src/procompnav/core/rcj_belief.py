@@ -83,14 +83,54 @@ def _words(text: str) -> list[str]:
     return "".join(ch if ch.isalnum() else " " for ch in text.lower()).split()
 
 
+# A spatial relation said in other words is one word ("next to" = "beside"). The generic relation
+# ("nearby", "near", "close to", "around") says less than any specific one (a chair next to it is a
+# chair nearby), so it adds no word: "a pink chair nearby" repeats "a pink chair next to it", the
+# more general form the proposer offers once the specific one was asked (its documented fallback).
+_RELATION_PHRASES: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("on", "top", "of"), "on-top"),
+    (("on", "top"), "on-top"),
+    (("atop",), "on-top"),
+    (("next", "to"), "next-to"),
+    (("beside",), "next-to"),
+    (("underneath",), "under"),
+    (("beneath",), "under"),
+    (("below",), "under"),
+    (("close", "to"), ""),
+    (("nearby",), ""),
+    (("near",), ""),
+    (("around",), ""),
+)
+
+
 def content_words(attribute: str) -> frozenset[str]:
-    """The lower-case words of ``attribute`` without filler words.
+    """The lower-case words of ``attribute`` without filler words, each relation as one word.
+
+    A relation's synonyms are one word (``"next-to"`` for "next to" and "beside", ``"on-top"``,
+    ``"under"``), and the generic relation ("nearby", "near", "close to", "around") none, since
+    any specific relation implies it.
 
     Example:
         >>> sorted(content_words("A pink chair next to it"))
-        ['chair', 'next', 'pink', 'to']
+        ['chair', 'next-to', 'pink']
+        >>> content_words("a pink chair nearby") <= content_words("a pink chair beside it")
+        True
     """
-    return frozenset(w for w in _words(attribute) if w not in _FILLER)
+    words = _words(attribute)
+    out: list[str] = []
+    i = 0
+    while i < len(words):
+        for phrase, word in _RELATION_PHRASES:
+            if tuple(words[i : i + len(phrase)]) == phrase:
+                i += len(phrase)
+                if word:
+                    out.append(word)
+                break
+        else:
+            if words[i] not in _FILLER:
+                out.append(words[i])
+            i += 1
+    return frozenset(out)
 
 
 # words that name the slot of a claim, not a claim ("beige color", "made of metal")
@@ -160,7 +200,14 @@ def judgements(attribute: str, category: str) -> int:
 
 
 def overlaps(attribute: str, asked: Sequence[str]) -> bool:
-    """Whether ``attribute``'s content words contain or are contained in an asked attribute's."""
+    """Whether ``attribute``'s content words (:func:`content_words`) contain or are contained in an asked attribute's.
+
+    Example:
+        >>> overlaps("a pink tall chair nearby", ["a pink tall chair next to it"])
+        True
+        >>> overlaps("a pink tall chair on top of it", ["a pink tall chair next to it"])
+        False
+    """
     mine = content_words(attribute)
     return any(mine <= other or other <= mine for other in map(content_words, asked) if other and mine)
 
