@@ -134,4 +134,6 @@ def test_doctor_says_which_paper_weights_are_in_the_hub_cache(tmp_path, monkeypa
     rows = {r["name"]: r for r in _weights_rows(cfg)}
     assert rows[f"weights: {nli}"]["available"] and str(tmp_path) in rows[f"weights: {nli}"]["hint"]
     dino = rows[f"weights: {cfg.models.remote.image_embedder.model}"]
-    assert not dino["available"] and "huggingface-cli download facebook/dinov2-large" in dino["hint"]
+    # `hf` is huggingface_hub's command line; current releases no longer install `huggingface-cli`
+    assert not dino["available"] and "`hf download facebook/dinov2-large`" in dino["hint"]
+    assert "huggingface-cli" not in dino["hint"]

@@ -183,7 +183,7 @@ def _weights_rows(config: Any) -> list[Row]:
                     name,
                     False,
                     hint=f"needed for models.{seam} (paper_models preset) only; download once with "
-                    f"`huggingface-cli download {model}` or point the config at a local directory",
+                    f"`hf download {model}` or point the config at a local directory",
                 )
             )
     return rows

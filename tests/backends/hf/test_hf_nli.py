@@ -96,5 +96,6 @@ def test_missing_model_is_an_actionable_error(tmp_path):
     pytest.importorskip("transformers")
     from procompnav.backends.hf import NLIConfig, TransformersNLI
 
-    with pytest.raises(BackendError, match="huggingface-cli download"):
+    with pytest.raises(BackendError, match="`hf download no-such-org/no-such-nli-model`") as err:
         TransformersNLI(NLIConfig(model="no-such-org/no-such-nli-model", device="cpu"))
+    assert "huggingface-cli" not in str(err.value)

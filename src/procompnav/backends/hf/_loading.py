@@ -57,7 +57,7 @@ def from_pretrained(loader: Callable[..., Any], model: str, allow_download: bool
         return loader.from_pretrained(source, local_files_only=not allow_download, **kwargs)  # type: ignore[attr-defined]
     except (OSError, ValueError, KeyError) as exc:
         hint = (
-            f"download it once with `huggingface-cli download {model}` (or `hf download {model}`), "
+            f"download it once with `hf download {model}` (huggingface_hub's command line), "
             "point the config at a local directory, or allow downloads (allow_download=true)"
         )
         raise BackendError(
