@@ -23,13 +23,15 @@ Usage examples::
     procompnav config presets
     procompnav serve-llm                             # a real LLM on this CPU (the local-llm extra)
 
-Exit codes: 0 success; 1 some episodes errored (``eval``) or the demo episode errored;
-2 a usage, configuration, dataset or dependency error (the message says what to fix).
+Exit codes: 0 success; 1 some episodes errored (``eval``, ``benchmark``), the user answered none
+of the questions of a run, or the demo episode errored; 2 a usage, configuration, dataset,
+dependency or output error (one ``error:`` line says what to fix; docs/runs.md lists them).
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import math
 import sys
@@ -241,7 +243,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--out", required=True)
     _add_config_args(g)
     s = dsub.add_parser("stats", help="statistics of a dataset")
-    s.add_argument("dataset", help="DIR or prochouse:SPLIT")
+    s.add_argument("dataset", help="DIR, prochouse:SPLIT, coin:SPLIT or textnav:SPLIT (with --episodes-dir)")
+    s.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")
+    s.add_argument("--scenes-dir", default=None, help="scene cache directory")
     _add_config_args(s)
     r = dsub.add_parser(
         "render",
@@ -368,11 +372,21 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
             f"SPL {100 * summary.spl:5.1f}  errors {summary.errors}  {summary.run_dir}"
         )
     if result.report_dir is not None:
+        from procompnav.eval.html_report import INDEX_FILE
+
         print((result.report_dir / "tables.md").read_text(encoding="utf-8"))
         print(f"wrote {len(result.report)} files to {result.report_dir}")
+        print(f"open: {result.report[INDEX_FILE]}")
     if result.errors:
         print(f"{result.errors} episode(s) errored; see 'error' in the cells' records", file=sys.stderr)
-    return 1 if result.errors else 0
+    silent = [(cell, s) for cell, s in result.summaries if s.no_answers]
+    for cell, summary in silent:
+        print(
+            f"{cell.label} on {cell.split}: "
+            + _NO_ANSWERS.format(asked=summary.data["user_questions"]).removeprefix("error: "),
+            file=sys.stderr,
+        )
+    return 1 if result.errors or silent else 0
 
 
 def _add_verbose(parser: argparse.ArgumentParser) -> None:
@@ -498,10 +512,20 @@ def _cmd_eval(args: argparse.Namespace) -> int:
             "retries); those answers were never taken as yes: see 'error' in each record's dialogue",
             file=sys.stderr,
         )
-    return 0 if summary.ok else 1
+    if summary.no_answers:
+        print(_NO_ANSWERS.format(asked=summary.data["user_questions"]), file=sys.stderr)
+    return 0 if summary.ok and not summary.no_answers else 1
+
+
+_NO_ANSWERS = (
+    "error: the user answered none of the {asked} question(s) of this run: these results measure a "
+    "broken user (server down, or replies that are neither yes nor no), not the method; fix the "
+    "user and re-run with --force"
+)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
+    from procompnav.eval.html_report import INDEX_FILE
     from procompnav.eval.report import write_report
 
     files = write_report(
@@ -514,6 +538,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     )
     print((Path(args.out) / "tables.md").read_text(encoding="utf-8"))
     print(f"wrote {len(files)} files to {args.out}")
+    print(f"open: {files[INDEX_FILE]}")
     return 0
 
 
@@ -521,7 +546,8 @@ def _print_event(event: str, payload: dict[str, Any]) -> None:
     if event == "episode_start":
         print(f"Episode {payload.get('episode_id')}: find the {payload.get('category')}")
     elif event == "target_image":
-        print(f"The {payload.get('category')} the user means (what the VLM user sees): {payload.get('path')}")
+        seen = _TARGET_VIEW.get(str(payload.get("user")), f"the {payload.get('user')} user's target")
+        print(f"The {payload.get('category')} the user means ({seen}): {payload.get('path')}")
         print(
             f"Exploring the house for every {payload.get('category')} it could be; the questions start "
             "once enough candidates are found ...",
@@ -554,6 +580,15 @@ def _print_event(event: str, payload: dict[str, Any]) -> None:
             f"({payload.get('termination')}{why})",
             flush=True,
         )
+
+
+# who looks at the demo's target.png, by user kind (a plug-in user: its own name)
+_TARGET_VIEW = {
+    "vlm": "what the VLM user sees and answers from",
+    "oracle": "for you; the oracle user answers from the scene's ground truth, not from a picture",
+    "human": "look at it to answer the questions",
+    "llm": "for you; the LLM user reads the target's description, not a picture",
+}
 
 
 def _print_progress_only(event: str, payload: dict[str, Any]) -> None:
@@ -597,13 +632,54 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    import subprocess
-
     from procompnav.eval.recording import viewer_command
 
     command = viewer_command(args.files, web=args.web)
     print("running: " + " ".join(command), flush=True)
-    return subprocess.call(command)
+    return run_child(command)
+
+
+def run_child(command: Sequence[str], grace_s: float = 10.0) -> int:
+    """Run ``command`` and return its exit code, taking it down with this process.
+
+    The child runs in a process group of its own; SIGTERM, SIGINT and SIGHUP sent to this
+    process go to that whole group (the Rerun viewer's launcher and the viewer it starts), and
+    this process waits for the child, killing the group after ``grace_s`` seconds if it does
+    not exit. A signal received gives ``128 + signal`` (130 for Ctrl-C), as a shell reports.
+    """
+    import os
+    import signal
+    import subprocess
+
+    child = subprocess.Popen(list(command), start_new_session=True)
+    received: list[int] = []
+
+    def to_group(signum: int) -> None:
+        try:
+            os.killpg(child.pid, signum)
+        except (ProcessLookupError, PermissionError):  # the group is gone already
+            pass
+
+    def forward(signum: int, _frame: Any) -> None:
+        received.append(signum)
+        to_group(signum)
+
+    handled = [signal.SIGTERM, signal.SIGINT, signal.SIGHUP]
+    previous = {s: signal.signal(s, forward) for s in handled}
+    try:
+        while True:
+            try:
+                code = child.wait(timeout=grace_s if received else None)
+                break
+            except subprocess.TimeoutExpired:
+                to_group(signal.SIGKILL)
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if received:
+        to_group(signal.SIGTERM)  # what the launcher started and left behind
+        return 128 + received[0]
+    return int(code)
 
 
 def _cmd_dataset(args: argparse.Namespace) -> int:
@@ -619,7 +695,10 @@ def _cmd_dataset(args: argparse.Namespace) -> int:
         import yaml
 
         cfg = _config(args)
-        stats = datasets.dataset_stats(datasets.load_dataset(args.dataset, config=cfg.sim))
+        ds = datasets.load_dataset(
+            args.dataset, episodes_dir=args.episodes_dir, cache_dir=args.scenes_dir, config=cfg.sim
+        )
+        stats = datasets.dataset_stats(ds)
         print(yaml.safe_dump(stats, sort_keys=False).rstrip())
     elif args.dataset_command == "render":
         from procompnav.eval.render import render_target
@@ -676,6 +755,9 @@ COMMANDS = {
 }
 
 
+_WRITE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EROFS}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code (0 ok, 1 episodes errored, 2 usage/config error)."""
     parser = build_parser()
@@ -697,6 +779,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except ProCompNavError as exc:  # anything a user can fix: message, no traceback
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        if exc.errno not in _WRITE_ERRNOS:
+            raise
+        # a write outside the paths that check it themselves (a report's picture on a full disk)
+        print(f"error: cannot write {exc.filename or 'a file'}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # `procompnav ... | head`: the reader left; not an error
         import os

@@ -16,6 +16,7 @@ fix it. ``assert`` is kept for internal invariants only.
     │   ├── BackendTimeout          ... by timing out after all retries
     │   └── MalformedResponse       ... by answering something that cannot be parsed
     ├── SimulatorError              a simulator or renderer cannot start or was misused
+    ├── OutputError                 an output path cannot be written (a file, read-only, disk full)
     └── EvaluationError             an evaluation run cannot proceed (e.g. a config mismatch on resume)
         └── WorkerCrashed           a worker process died mid-run (finished episodes are kept)
 """
@@ -30,6 +31,7 @@ __all__ = [
     "DependencyNotInstalled",
     "EvaluationError",
     "MalformedResponse",
+    "OutputError",
     "PluginImportError",
     "ProCompNavError",
     "SimulatorError",
@@ -109,6 +111,14 @@ class MalformedResponse(BackendError):
 
 class SimulatorError(ProCompNavError):
     """A simulator or renderer could not start, or was used out of order."""
+
+
+class OutputError(ProCompNavError):
+    """An output path cannot be written: ``--out`` is a file, empty, read-only, or the disk is full.
+
+    Nothing half-written is left behind; what was complete before (records of finished episodes)
+    stays, so re-running the same command after the fix resumes.
+    """
 
 
 class EvaluationError(ProCompNavError):

@@ -236,7 +236,8 @@ def load(table: str, value: str) -> Any:
         UnknownPlugin: ``value`` is neither a name of ``table`` nor a well-formed path.
         DependencyNotInstalled: a built-in entry needs an optional package that is not
             installed; the message says which extra to install.
-        PluginImportError: the module does not import, or has no such attribute.
+        PluginImportError: the module does not import (also when its own code raises as it
+            loads), or has no such attribute.
     """
     return load_path(resolve(table, value), table)
 
@@ -265,6 +266,11 @@ def load_path(path: str, table: str = "plug-in") -> Any:
                 f'Install it with: pip install "procompnav[{extra}]"'
             ) from exc
         raise PluginImportError(table, path, f"cannot import module {module_name!r}: {exc}") from exc
+    except Exception as exc:  # a plug-in whose own code fails as it loads: one line, not a traceback
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise PluginImportError(
+            table, path, f"importing module {module_name!r} failed: {type(exc).__name__}: {first}"
+        ) from exc
     obj: Any = module
     for part in attr.split("."):
         if not hasattr(obj, part):

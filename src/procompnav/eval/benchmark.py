@@ -28,6 +28,7 @@ from typing import Any
 from procompnav import plugins
 from procompnav.agents.prefix_cache import declared_prefix
 from procompnav.errors import ConfigError, EvaluationError
+from procompnav.eval.rundir import prepare_out_dir
 from procompnav.eval.runner import Summary
 from procompnav.eval.tables import Intervals, Run
 
@@ -175,6 +176,23 @@ def _sharing_agents(agents: Sequence[str]) -> set[str]:
     return {name for name, prefix in prefixes.items() if counts[prefix] > 1}
 
 
+def _check_generated(spec: Any) -> None:
+    """Refuse a ProcHouse spec whose ``?n=`` is more than a generated split holds (before any cell runs).
+
+    Raises:
+        ConfigError: see :func:`procompnav.sim.datasets.check_generated_size`.
+    """
+    if not isinstance(spec, str) or not spec.startswith("prochouse:"):
+        return
+    from urllib.parse import parse_qs
+
+    from procompnav.sim.datasets import check_generated_size
+
+    n = parse_qs(spec.partition("?")[2]).get("n", [""])[-1]
+    if n.isdigit():
+        check_generated_size(int(n))
+
+
 def _prefix_dir(out: Path, cell: MatrixCell) -> Path:
     """Where the cells of one preset and split keep their shared prefixes."""
     return out / "prefix-cache" / _slug(cell.preset) / _slug(cell.split)
@@ -272,7 +290,9 @@ def run_matrix(
 
     cells = matrix_cells(agents, splits, presets)
     configs = check_matrix(presets, overrides, agents)
-    out = Path(out)
+    for split in splits:  # a split this matrix generates must fit, before any cell runs
+        _check_generated(dataset_fn(split, episodes))
+    out = prepare_out_dir(out)
     result = MatrixResult()
     sharing = _sharing_agents(agents) if share_prefix else set()
     for i, cell in enumerate(cells, start=1):
@@ -296,6 +316,7 @@ def run_matrix(
             retry_errors=retry_errors,
             label=cell.label,
             progress=progress,
+            progress_label=f"cell {i}/{len(cells)} {cell.label} {cell.split}",
             prefix_cache=prefix_dir,
             **evaluate_kw,
         )

@@ -12,7 +12,9 @@ from typing import Any
 from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError
+from procompnav.eval.rundir import output_error, prepare_out_dir, write_atomic
 from procompnav.eval.worker import (
+    check_plugins,
     dataset_episodes,
     episode_info,
     episode_seed,
@@ -78,7 +80,8 @@ def run_demo(
 
     ``target.png`` is the target object as the VLM user sees it (``user.target_image_*``); its
     path goes to ``on_event("target_image", ...)`` right after ``episode_start``, before the
-    first question.
+    first question, with ``user``: the user kind (``user.kind``, or the User object's class name)
+    so that a caller can say who answers from it.
 
     Args:
         cfg: the run config (its agent runs; ``procompnav`` by default).
@@ -92,26 +95,30 @@ def run_demo(
         rerun: also write ``episode.rrd``, a Rerun recording (needs the ``viz`` extra).
 
     Raises:
-        ConfigError: an unknown episode id or user kind. DatasetError: the dataset cannot load.
-        DependencyNotInstalled: ``rerun`` without ``rerun-sdk``.
+        ConfigError: an unknown episode id or user kind; a plug-in (``module:Name`` user, agent or
+        model) that does not import. DatasetError: the dataset cannot load.
+        DependencyNotInstalled: ``rerun`` without ``rerun-sdk``. OutputError: ``out_dir`` is
+        empty, a file or unwritable, or the disk filled up (checked before the episode runs).
     """
     from procompnav.agents.episode import run_episode
     from procompnav.agents.models import build_models
     from procompnav.eval.episode_viz import FrameRecorder, write_episode_gif
     from procompnav.eval.viz import draw_episode_map, episode_background
 
-    out = Path(out_dir)
     if rerun:  # without the viz extra: stop before anything runs or is written
         from procompnav.eval.recording import require_rerun
 
         require_rerun()
-    collage_dir = out / "collages"
-    cfg = _maybe(cfg, {"agent.write_collages": True, "agent.collage_dir": str(collage_dir)})
     user_obj = None
     if isinstance(user, str):
         cfg = _maybe(cfg, {"user.kind": user})
     else:
         user_obj = user
+    check_plugins(cfg)  # a plug-in that does not import: its error, nothing written
+    out = prepare_out_dir(out_dir)
+    collage_dir = out / "collages"
+    cfg = _maybe(cfg, {"agent.write_collages": True, "agent.collage_dir": str(collage_dir)})
+    user_kind = str(cfg.user.kind) if user_obj is None else type(user_obj).__name__
     ds = load_dataset_from_spec(dataset, None, None, cfg)
     episodes = dataset_episodes(ds)
     if not episodes:
@@ -126,7 +133,6 @@ def run_demo(
     models = build_models(cfg)
     # the simulator starts its renderer here: one that cannot start fails before anything is written
     sim = make_simulator(ds, cfg)
-    out.mkdir(parents=True, exist_ok=True)
     recorder = _recorder(out / "episode.rrd") if rerun else None
     keeper = FrameRecorder()
     ep_seed = episode_seed(seed, str(episode.episode_id))
@@ -140,7 +146,10 @@ def run_demo(
             return
         on_event(event, payload)
         if event == "episode_start" and target is not None:  # before the first question
-            on_event("target_image", {"path": str(target), "category": episode.object_category})
+            on_event(
+                "target_image",
+                {"path": str(target), "category": episode.object_category, "user": user_kind},
+            )
 
     observers: list[Any] = [keeper] if gif else []
     if recorder is not None:
@@ -164,12 +173,26 @@ def run_demo(
         if callable(close):
             close()
     files["record"] = out / "record.json"
-    files["record"].write_text(json.dumps(jsonable(record), indent=2, sort_keys=True), encoding="utf-8")
-    files["map"] = draw_episode_map(record, out / "map.png", background)
+    write_atomic(files["record"], json.dumps(jsonable(record), indent=2, sort_keys=True))
+    pictures: list[tuple[str, Path, Callable[[], Path]]] = [
+        ("map", out / "map.png", lambda: draw_episode_map(record, out / "map.png", background))
+    ]
     if gif:
-        files["gif"] = write_episode_gif(record, out / "episode.gif", keeper.frames, background)
+        pictures.append(
+            (
+                "gif",
+                out / "episode.gif",
+                lambda: write_episode_gif(record, out / "episode.gif", keeper.frames, background),
+            )
+        )
     if recorder is not None:
-        files["rrd"] = recorder.finish(record)
+        pictures.append(("rrd", out / "episode.rrd", lambda: recorder.finish(record)))
+    for name, path, write in pictures:
+        try:
+            files[name] = write()
+        except OSError as exc:  # a full disk: one error line, no half-written picture
+            path.unlink(missing_ok=True)
+            raise output_error(path, exc) from None
     collages = sorted(collage_dir.glob("**/*.png")) if collage_dir.exists() else []
     return DemoResult(record=record, files=files, collages=collages)
 

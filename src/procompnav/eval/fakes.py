@@ -131,6 +131,7 @@ def fake_run_episode(
             "answer": "Yes",
             "tokens": 2,
             "kind": "yes_no",
+            "value": True,
             "error": None,
         }
         for q in range(nq)

@@ -28,6 +28,7 @@ __all__ = [
     "aggregate",
     "metric_intervals",
     "termination_histogram",
+    "user_answers",
     "user_failed",
 ]
 
@@ -52,6 +53,26 @@ def user_failed(record: dict[str, Any]) -> bool:
         and not e.get("unanswerable")
         for e in record.get("dialogue") or ()
     )
+
+
+def user_answers(records: Iterable[dict[str, Any]]) -> tuple[int, int]:
+    """(questions put to the user, how many of them it answered) over ``records``.
+
+    A reply that the attribute cannot be judged (``unanswerable``) is an answer; a timeout or a
+    reply that is neither yes nor no after the retries is not (:func:`user_failed`'s rule).
+
+    Example:
+        >>> user_answers([{"dialogue": [{"kind": "yes_no", "value": None, "error": "timeout"},
+        ...                             {"kind": "yes_no", "value": True, "error": None}]}])
+        (2, 1)
+    """
+    asked = answered = 0
+    for record in records:
+        for e in record.get("dialogue") or ():
+            asked += 1
+            failed = answer_problem(str(e.get("kind", "")), e.get("value"), e.get("error")) is not None
+            answered += not failed or bool(e.get("unanswerable"))
+    return asked, answered
 
 
 def aggregate(records: Iterable[dict[str, Any]]) -> Metrics:

@@ -4,6 +4,8 @@ One JSON object per line, one line per finished episode, appended by a single wr
 process; workers send their records to it) and flushed and fsynced as each episode ends. A run
 killed mid-write leaves at most one truncated last line; :meth:`RecordStore.open` drops it with a
 warning and truncates the file back to the last complete record, so the episode is simply re-run.
+A write that fails (a full disk) is undone at once: the file is cut back to its last complete
+record and :class:`~procompnav.errors.OutputError` says what happened; re-running resumes exactly.
 
 Both readers (:func:`read_records`, :class:`RecordStore`) return records in the current layout
 (``procompnav.agents.record.RECORD_VERSION``): a record of an older layout is upgraded as it is
@@ -13,6 +15,7 @@ one layout; the file itself is never rewritten for that.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
@@ -22,6 +25,7 @@ from typing import Any
 
 from procompnav.agents.record import jsonable, upgrade_record
 from procompnav.errors import EvaluationError
+from procompnav.eval.rundir import output_error
 
 __all__ = ["RECORDS_FILE", "RecordStore", "dumps_record", "read_records", "record_key"]
 
@@ -159,30 +163,46 @@ class RecordStore:
         self.close()
 
     def open(self) -> None:
-        """Take the lock, load existing records, repair a truncated tail, open for appending."""
-        self.run_dir.mkdir(parents=True, exist_ok=True)
+        """Take the lock, load existing records, repair a truncated tail, open for appending.
+
+        Raises:
+            EvaluationError: another writer holds the lock; a line other than the last is broken.
+            OutputError: the run dir or its records cannot be written.
+        """
+        try:
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise output_error(self.run_dir, exc) from None
         self._acquire_lock()
-        if self.path.exists():
-            records, good_end, tail = _scan(self.path)
-            size = self.path.stat().st_size
-            if tail == "truncated":
-                logger.warning(
-                    "%s: dropping a truncated last line (%d bytes) left by an interrupted run; "
-                    "that episode will be run again",
-                    self.path,
-                    size - good_end,
-                )
-                with open(self.path, "r+b") as fh:
-                    fh.truncate(good_end)
-                    fh.flush()
-                    os.fsync(fh.fileno())
-            elif tail == "no_newline":
-                # Complete last object without a newline: add it so the next append starts cleanly.
-                with open(self.path, "ab") as fh:
-                    fh.write(b"\n")
-            self._records = _unique(records, self.path)
-            self._keys = {record_key(r) for r in self._records}
-        self._fh = open(self.path, "a", encoding="utf-8")
+        try:
+            self._load()
+            self._fh = open(self.path, "ab", buffering=0)
+        except OSError as exc:
+            self.close()
+            raise output_error(self.path, exc) from None
+
+    def _load(self) -> None:
+        if not self.path.exists():
+            return
+        records, good_end, tail = _scan(self.path)
+        size = self.path.stat().st_size
+        if tail == "truncated":
+            logger.warning(
+                "%s: dropping a truncated last line (%d bytes) left by an interrupted run; "
+                "that episode will be run again",
+                self.path,
+                size - good_end,
+            )
+            with open(self.path, "r+b") as fh:
+                fh.truncate(good_end)
+                fh.flush()
+                os.fsync(fh.fileno())
+        elif tail == "no_newline":
+            # Complete last object without a newline: add it so the next append starts cleanly.
+            with open(self.path, "ab") as fh:
+                fh.write(b"\n")
+        self._records = _unique(records, self.path)
+        self._keys = {record_key(r) for r in self._records}
 
     def close(self) -> None:
         """Close the file and release the lock."""
@@ -194,7 +214,10 @@ class RecordStore:
             self._lock_fh = None
 
     def _acquire_lock(self) -> None:
-        self._lock_fh = open(self.run_dir / LOCK_FILE, "a")
+        try:
+            self._lock_fh = open(self.run_dir / LOCK_FILE, "a")
+        except OSError as exc:
+            raise output_error(self.run_dir / LOCK_FILE, exc) from None
         try:
             import fcntl
         except ImportError:  # pragma: no cover - Windows: rely on the single-writer design alone
@@ -236,6 +259,10 @@ class RecordStore:
 
         Returns:
             ``True`` if written, ``False`` if the key was already recorded.
+
+        Raises:
+            OutputError: the line could not be written (a full disk): the file is cut back to the
+                records before it, so a re-run resumes exactly.
         """
         if self._fh is None:
             raise EvaluationError("RecordStore.append called on a closed store")
@@ -243,10 +270,19 @@ class RecordStore:
         if key in self._keys:
             return False
         line = dumps_record(record) + "\n"
-        self._fh.write(line)
-        self._fh.flush()
-        if self.fsync:
-            os.fsync(self._fh.fileno())
+        data = line.encode("utf-8")
+        fd = self._fh.fileno()
+        start = os.lseek(fd, 0, os.SEEK_END)
+        try:
+            view = memoryview(data)
+            while view:  # a raw write may write less than asked
+                view = view[os.write(fd, view) :]
+            if self.fsync:
+                os.fsync(fd)
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                os.ftruncate(fd, start)  # no half line: the records before it stay whole
+            raise output_error(self.path, exc) from None
         self._keys.add(key)
         self._records.append(json.loads(line))
         return True
@@ -258,24 +294,33 @@ class RecordStore:
         if self.path.exists():
             os.replace(self.path, Path(folder) / RECORDS_FILE)
         self._records, self._keys = [], set()
-        self._fh = open(self.path, "a", encoding="utf-8")
+        self._fh = open(self.path, "ab", buffering=0)
 
     def remove(self, keys: Iterable[RecordKey]) -> int:
-        """Rewrite the file without the given keys (atomically); returns how many were removed."""
+        """Rewrite the file without the given keys (atomically); returns how many were removed.
+
+        Raises:
+            OutputError: the new file cannot be written; the old one is left as it was.
+        """
         drop = set(keys) & self._keys
         if not drop:
             return 0
         kept = [r for r in self._records if record_key(r) not in drop]
         tmp = self.path.with_suffix(".jsonl.tmp")
-        with open(tmp, "w", encoding="utf-8") as fh:
-            for rec in kept:
-                fh.write(dumps_record(rec) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+        try:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                for rec in kept:
+                    fh.write(dumps_record(rec) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise output_error(self.path, exc) from None
         if self._fh is not None:
             self._fh.close()
         os.replace(tmp, self.path)
-        self._fh = open(self.path, "a", encoding="utf-8")
+        self._fh = open(self.path, "ab", buffering=0)
         self._records = kept
         self._keys = {record_key(r) for r in kept}
         return len(drop)

@@ -46,7 +46,13 @@ from procompnav.eval.pool_tables import (
     table_target_stage,
 )
 from procompnav.eval.records import RECORDS_FILE, read_records, record_key
-from procompnav.eval.rundir import CONFIG_FILE, identity_diff, read_run_meta
+from procompnav.eval.rundir import (
+    CONFIG_FILE,
+    check_run_records,
+    identity_diff,
+    prepare_out_dir,
+    read_run_meta,
+)
 from procompnav.eval.tables import (
     Intervals,
     Run,
@@ -77,7 +83,8 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
     :func:`~procompnav.eval.records.read_records`.
 
     Raises:
-        EvaluationError: a directory has no ``episodes.jsonl``; ``labels`` has the wrong length;
+        EvaluationError: a directory has no ``episodes.jsonl``, or holds records of several runs
+            (:func:`~procompnav.eval.rundir.check_run_records`); ``labels`` has the wrong length;
             two different runs share a label (the message names the differing fields).
     """
     if labels is not None and len(labels) != len(run_dirs):
@@ -91,6 +98,7 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         meta = read_run_meta(path)
         identity = meta.get("identity", {})
         records = read_records(path)
+        check_run_records(path, records, meta)  # one run per dir: records of another are refused
         agent = str(identity.get("agent") or (records[0].get("agent") if records else "") or "")
         label = labels[i] if labels is not None else str(meta.get("label") or path.name)
         if label in runs:
@@ -244,6 +252,7 @@ def write_report(
     Raises:
         ConfigError: ``maps < 0`` or ``step_bin < 1``.
         EvaluationError: see :func:`load_runs`; ``baseline`` is not a run label.
+        OutputError: ``out_dir`` is empty, a file or cannot be written.
     """
     if maps is not None and maps < 0:
         raise ConfigError(f"maps={maps} must be >= 0 (0: no per-episode maps)")
@@ -260,8 +269,7 @@ def write_report(
                 sorted(bins),
                 step_bin,
             )
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_out_dir(out_dir)  # a file, '' or a read-only place: one error, nothing written
     files: dict[str, Path] = {}
     ci = intervals or Intervals()
     tables = render_tables(runs, ci)

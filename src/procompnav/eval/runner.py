@@ -10,8 +10,10 @@ Run directory layout (``out_dir``)::
     recordings/      Rerun recordings ``<episode>.rrd`` of the first episodes, with ``eval.write_rrd``
 
 Re-running the same call resumes: episodes whose (episode_id, agent, seed) is recorded are
-skipped. A run dir whose ``run.json`` differs refuses to resume; ``force=True`` moves that run's
-records, summary, config and maps into ``replaced-<UTC time>/`` inside it and starts afresh.
+skipped. Every record carries the run id of the run that wrote it (``run_id``, the digest of
+``run.json``'s identity). A run dir whose ``run.json`` differs, or that holds records of another
+run id (also without ``run.json``), refuses to resume; ``force=True`` moves that run's records,
+summary, config and maps into ``replaced-<UTC time>/`` inside it and starts afresh (docs/runs.md).
 """
 
 from __future__ import annotations
@@ -29,12 +31,23 @@ from typing import Any
 from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError, WorkerCrashed
-from procompnav.eval.metrics import Metrics, RunningMetrics, aggregate
+from procompnav.eval.metrics import Metrics, RunningMetrics, aggregate, user_answers
 from procompnav.eval.records import RecordStore, record_key
-from procompnav.eval.rundir import SUMMARY_FILE, check_run_dir, run_identity, versions, write_atomic
+from procompnav.eval.rundir import (
+    RUN_ID_FIELD,
+    SUMMARY_FILE,
+    check_run_dir,
+    output_error,
+    prepare_out_dir,
+    run_id,
+    run_identity,
+    versions,
+    write_atomic,
+)
 from procompnav.eval.worker import (
     WORKER_ENV,
     WorkerSpec,
+    check_plugins,
     close_worker,
     dataset_episodes,
     episode_seed,
@@ -67,6 +80,11 @@ class Summary:
     def ok(self) -> bool:
         """Whether every episode ran without an error."""
         return self.errors == 0
+
+    @property
+    def no_answers(self) -> bool:
+        """Whether the user was asked questions and answered none: the results measure a broken user."""
+        return int(self.data.get("user_questions", 0)) > 0 and int(self.data.get("user_answered", 0)) == 0
 
     def to_dict(self) -> dict[str, Any]:
         """The full ``summary.json`` content."""
@@ -189,6 +207,7 @@ def evaluate(
     retry_errors: bool = False,
     label: str | None = None,
     progress: bool | None = None,
+    progress_label: str | None = None,
     episode_fn: Callable[..., Any] | None = None,
     models_fn: Callable[..., Any] | None = None,
     on_start: Callable[[dict[str, Any]], None] | None = None,
@@ -218,6 +237,7 @@ def evaluate(
         retry_errors: drop errored records of the selection and run those episodes again.
         label: the run's name in reports (default: the agent name).
         progress: show a progress bar (default ``cfg.eval.progress``).
+        progress_label: the text in front of the bar (``benchmark``: which cell runs); ``None``: none.
         episode_fn: replaces ``run_episode`` (must be importable by worker processes).
         models_fn: replaces ``build_models``.
         on_start: called once before the first episode runs with ``agent``, ``dataset``,
@@ -231,8 +251,10 @@ def evaluate(
         The :class:`Summary` of the selected episodes (also in ``out_dir/summary.json``).
 
     Raises:
-        ConfigError: bad arguments. EvaluationError: config mismatch on resume, a locked run dir,
-        a worker process that died. WorkerSetupFailed: a worker could not build its models or
+        ConfigError: bad arguments; a plug-in (``module:Name`` agent, user or model) that does not
+        import (nothing is written). OutputError: ``out_dir`` is empty, a file or unwritable, or
+        the disk filled up (records of finished episodes are kept). EvaluationError: config
+        mismatch or records of another run on resume, a locked run dir, a worker process that died. WorkerSetupFailed: a worker could not build its models or
         simulator (nothing is recorded for the episodes not run). DatasetError: the dataset
         cannot be loaded.
     """
@@ -246,6 +268,8 @@ def evaluate(
     cfg = override(cfg, {path: value for path, value in given.items() if value is not None})
     workers, backend, agent = int(cfg.eval.workers), str(cfg.eval.backend), str(cfg.agent.name)
     shard_t = parse_shard(shard)
+    check_plugins(cfg)  # a plug-in that does not import stops the run before anything is written
+    out = prepare_out_dir(out_dir)
     dataset = load_dataset_from_spec(
         dataset_spec,
         None if episodes_dir is None else str(episodes_dir),
@@ -256,7 +280,6 @@ def evaluate(
     all_episodes = dataset_episodes(dataset)
     selected = select_episodes(all_episodes, episodes, shard_t)
     _warn_about_sizes(episodes, len(all_episodes), ds_name, workers, backend)
-    out = Path(out_dir)
     identity = run_identity(cfg, ds_name, agent, seed, user, episodes_dir)
 
     seeds = {str(e.episode_id): episode_seed(seed, str(e.episode_id)) for e in selected}
@@ -277,7 +300,7 @@ def evaluate(
     show = cfg.eval.progress if progress is None else progress
     # the store's lock first: a concurrent run must not rewrite run.json before it fails
     with RecordStore(out, fsync=cfg.eval.fsync) as store:
-        replaced = check_run_dir(out, identity, cfg, label or agent, force)
+        replaced = check_run_dir(out, identity, cfg, label or agent, force, store.records())
         if replaced is not None:  # --force on another run: its records go with its summary
             store.move_aside(replaced)
         if retry_errors:
@@ -315,7 +338,17 @@ def evaluate(
         else:
             records_iter = _run_local(spec, tasks, workers)
         on_record = _map_writer(out, cfg) if cfg.eval.write_maps else None
-        _consume(records_iter, store, wanted, len(selected), len(done), show, on_record)
+        _consume(
+            records_iter,
+            store,
+            wanted,
+            len(selected),
+            len(done),
+            show,
+            on_record,
+            run_id(identity),
+            progress_label,
+        )
         records = [r for r in store if record_key(r) in wanted]
     return _write_summary(
         out, records, cfg, ds_name, agent, seed, shard_t, label, time.perf_counter() - started
@@ -329,7 +362,9 @@ def _warn_about_sizes(
     if isinstance(episodes, int) and not isinstance(episodes, bool) and episodes > available:
         hint = ""
         if dataset.startswith("prochouse:"):
-            hint = f"; a bigger ProcHouse split: --dataset '{dataset.partition('?')[0]}?n={episodes}'"
+            name, _, query = dataset.partition("?")
+            kept = [p for p in query.split("&") if p and not p.startswith("n=")]  # &seed= stays
+            hint = f"; a bigger ProcHouse split: --dataset '{name}?{'&'.join([f'n={episodes}', *kept])}'"
         logger.warning(
             "--episodes %d: %s has only %d episodes; running %d%s",
             episodes,
@@ -357,8 +392,10 @@ def _consume(
     initial: int,
     show: bool,
     on_record: Callable[[dict[str, Any]], None] | None = None,
+    run: str | None = None,
+    label: str | None = None,
 ) -> Metrics:
-    """Write records as they arrive and keep the progress bar's running SR/NQ/RL current.
+    """Write records as they arrive, each marked with the ``run`` id, and keep the progress bar current.
 
     Returns:
         The running metrics of this run's records in the store (equal to :func:`aggregate` of them).
@@ -369,10 +406,12 @@ def _consume(
     running = RunningMetrics(r for r in store if record_key(r) in wanted)
     from tqdm.contrib.logging import logging_redirect_tqdm
 
-    bar_cm = tqdm(total=total, initial=initial, disable=not show, unit="ep", dynamic_ncols=True)
+    bar_cm = tqdm(total=total, initial=initial, disable=not show, unit="ep", dynamic_ncols=True, desc=label)
     # warnings (an episode's error, a map that failed) print above the bar, not through it
     with bar_cm as bar, logging_redirect_tqdm() if show else contextlib.nullcontext():
         for rec in records:
+            if run is not None:
+                rec[RUN_ID_FIELD] = run
             if store.append(rec):
                 stored = store.last  # what the summary reads later (NaN already None, ...)
                 assert stored is not None
@@ -416,15 +455,21 @@ def _map_writer(out: Path, cfg: Any) -> Callable[[dict[str, Any]], None]:
     from procompnav.eval.viz import draw_episode_map, episode_background
 
     folder = out / "maps"
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(folder, exc) from None
     house = getattr(cfg.sim, "house", None)
 
     def write(rec: dict[str, Any]) -> None:
+        name = "".join(c if c.isalnum() or c in "._-" else "_" for c in str(rec["episode_id"]))
+        path = folder / f"{name}.png"
         try:
-            name = "".join(c if c.isalnum() or c in "._-" else "_" for c in str(rec["episode_id"]))
-            draw_episode_map(rec, folder / f"{name}.png", episode_background(rec, house))
+            draw_episode_map(rec, path, episode_background(rec, house))
         except Exception as exc:  # a picture must never stop an evaluation
             logger.warning("map for %s failed: %s", rec.get("episode_id"), exc)
+            with contextlib.suppress(OSError):
+                path.unlink(missing_ok=True)  # no half-written picture
 
     return write
 
@@ -448,8 +493,12 @@ def _write_summary(
     for r in records:
         for k, v in (r.get("timings") or {}).items():
             comp[k] = comp.get(k, 0.0) + float(v or 0.0)
+    asked, answered = user_answers(records)
     data = {
         **m,
+        # questions put to the user and how many it answered: none answered, nothing is measured
+        "user_questions": asked,
+        "user_answered": answered,
         # per-episode seconds by component, the paper's App. I cost breakdown
         "timings_mean": {k: v / len(records) for k, v in sorted(comp.items())} if records else {},
         "episode_seconds_total": sum(float((r.get("runtime") or {}).get("wall_s") or 0.0) for r in records),

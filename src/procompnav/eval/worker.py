@@ -28,6 +28,7 @@ from procompnav.errors import DatasetError, ProCompNavError, WorkerSetupFailed
 __all__ = [
     "WORKER_ENV",
     "WorkerSpec",
+    "check_plugins",
     "close_worker",
     "episode_seed",
     "error_record",
@@ -198,6 +199,28 @@ def make_simulator(dataset: Any, cfg: Any) -> Any:
     if fn is None:
         raise EvaluationError(f"dataset {getattr(dataset, 'name', dataset)!r} has no make_simulator(config)")
     return fn(cfg.sim)
+
+
+def check_plugins(cfg: Any) -> None:
+    """Import every plug-in the config names as ``package.module:Name`` here, before anything runs.
+
+    The agent (``agent.name``), the user (``user.kind``) and each model seam (``models.<seam>``):
+    one that does not import stops the command with its one-line error (exit 2) before a run
+    directory, a record or a picture is written. Built-in names are not imported here (a missing
+    extra behind one is reported where the part is built).
+
+    Raises:
+        PluginImportError: a module that does not import, or has no such attribute.
+        DependencyNotInstalled: see :func:`procompnav.plugins.load`.
+    """
+    from procompnav import plugins
+    from procompnav.backends.config import SEAMS
+
+    named = [("agent", cfg.agent.name), ("user", cfg.user.kind)]
+    named += [(f"models.{seam}", getattr(cfg.models, seam)) for seam in SEAMS]
+    for table, value in named:
+        if plugins.is_path(value):
+            plugins.load(table, value)
 
 
 def _setup(spec: WorkerSpec) -> None:

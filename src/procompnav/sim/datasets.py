@@ -35,7 +35,9 @@ from procompnav.errors import ConfigError, DatasetError
 from procompnav.sim.types import Episode, Simulator
 
 __all__ = [
+    "MAX_GENERATED_EPISODES",
     "Dataset",
+    "check_generated_size",
     "dataset_stats",
     "default_cache_dir",
     "generate_dataset",
@@ -119,6 +121,24 @@ def _config(config: Any):
     return config
 
 
+#: the most episodes one generated ProcHouse split holds (a few seconds per 100: minutes at most)
+MAX_GENERATED_EPISODES = 10_000
+
+
+def check_generated_size(n_episodes: int) -> None:
+    """Refuse a generated split larger than :data:`MAX_GENERATED_EPISODES`, before generating.
+
+    Raises:
+        ConfigError: the message says the limit and how to evaluate more episodes.
+    """
+    if n_episodes > MAX_GENERATED_EPISODES:
+        raise ConfigError(
+            f"{n_episodes} episodes: a generated ProcHouse split holds at most {MAX_GENERATED_EPISODES} "
+            "(generating takes a few seconds per 100); for more, evaluate several splits with "
+            "different seeds ('prochouse:val_seen?n=10000&seed=1', ...&seed=2)"
+        )
+
+
 def generate_dataset(
     benchmark: str, split: str | None, n_episodes: int, seed: int, out_dir: str | Path, config: Any = None
 ) -> Dataset:
@@ -145,6 +165,7 @@ def generate_dataset(
         raise DatasetError(f"unknown benchmark {benchmark!r}; choose one of {sorted(SPLITS)}")
     if isinstance(n_episodes, bool) or not isinstance(n_episodes, int) or n_episodes < 1:
         raise ConfigError(f"--episodes {n_episodes!r}: a split needs at least 1 episode")
+    check_generated_size(n_episodes)
     split = split or SPLITS[benchmark][0]
     out = Path(out_dir)
     episodes, houses = generate_episodes(benchmark, split, n_episodes, seed, cfg)
@@ -326,6 +347,7 @@ def load_prochouse(
         raise DatasetError(f"{spec!r}: n and seed must be integers ({exc})") from exc
     if params:
         raise DatasetError(f"{spec!r}: unknown parameter(s) {sorted(params)}; allowed: n, seed")
+    check_generated_size(n)  # before the cache is looked at or a house generated
     benchmark, split = _SPLIT_OF[name]
     cfg = _config(config)
     full = to_dict(cfg)
