@@ -5,9 +5,9 @@ change, each into its own run directory, then::
 
     python scripts/compare_records.py RUN_BEFORE RUN_AFTER
 
-Exit 0 when every episode's record is equal (ignoring ``timings``, ``runtime`` and any other field
-named with ``--ignore``), 1 with the first differing fields of each episode otherwise, 2 on a usage
-error. Records are matched by (episode_id, agent, seed), so worker count and order do not matter.
+Exit 0 when every episode's record is equal (ignoring ``timings``, ``runtime``, ``run_id`` and any
+other field named with ``--ignore``), 1 with the first differing fields of each episode otherwise, 2
+on a usage error. Records are matched by (episode_id, agent, seed), so worker count and order do not matter.
 ``--subset`` accepts an AFTER run of only some of BEFORE's episodes (e.g. the first 20 of 100).
 
 Records are read with ``procompnav.eval.records.read_records``, the reader every report uses, so
@@ -24,8 +24,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-# Fields that measure the machine, not the agent's behaviour.
-VOLATILE = ("timings", "runtime")
+# Fields that measure the machine, not the agent's behaviour, and the id of the run that wrote
+# the record (a digest of its config: two configs that behave alike still differ in it).
+VOLATILE = ("timings", "runtime", "run_id")
 
 
 def read_records(run_dir: Path) -> dict[tuple[str, str, Any], dict[str, Any]]:

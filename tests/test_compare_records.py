@@ -77,3 +77,12 @@ def test_not_a_run_directory(tmp_path: Path) -> None:
     cr = _load()
     with pytest.raises(SystemExit, match="is .* a run directory"):
         cr.main([str(tmp_path), str(tmp_path)])
+
+
+def test_the_run_id_is_not_behaviour(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # records written before they carried their run's id compare equal to the same behaviour after
+    cr = _load()
+    before = _run(tmp_path, "a", [_record("e1", True, 1.0)])
+    after = _run(tmp_path, "b", [{**_record("e1", True, 1.0), "run_id": "0123456789abcdef"}])
+    assert cr.main([str(before), str(after)]) == 0
+    assert "1 identical" in capsys.readouterr().out
