@@ -20,6 +20,12 @@ DEMO = ["demo", "--no-gif", "--dataset", "prochouse:val_seen?n=1"]
 BENCH = ["benchmark", "--agents", "procompnav", "--splits", "val_seen", "--episodes", "1", "--no-progress"]
 
 
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    # a split generated for eval and demo goes to a temporary cache
+    monkeypatch.setenv("PROCOMPNAV_CACHE", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
 @pytest.fixture
 def a_run(tmp_path, run_fake):
     run_fake(tmp_path / "run", n=2)

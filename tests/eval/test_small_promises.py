@@ -39,7 +39,7 @@ def test_a_split_too_large_to_generate_is_refused_before_anything_runs(tmp_path,
     assert proc.returncode == 2, proc.stderr
     err = [line for line in proc.stderr.splitlines() if line.startswith("error:")]
     assert len(err) == 1 and "at most 10000" in err[0] and "seed" in err[0]
-    assert not (tmp_path / "out" / "runs").exists() and not (tmp_path / "cache").exists()
+    assert not (tmp_path / "out").exists() and not (tmp_path / "cache").exists()
 
 
 def _garbage_episode(cfg, episode, simulator, models, *, user=None, seed=0, progress=None):

@@ -12,7 +12,7 @@ from typing import Any
 from procompnav.agents.record import jsonable
 from procompnav.cfg import override
 from procompnav.errors import ConfigError
-from procompnav.eval.rundir import output_error, prepare_out_dir, write_atomic
+from procompnav.eval.rundir import check_out_dir, output_error, prepare_out_dir, write_atomic
 from procompnav.eval.worker import (
     check_plugins,
     dataset_episodes,
@@ -115,7 +115,7 @@ def run_demo(
     else:
         user_obj = user
     check_plugins(cfg)  # a plug-in that does not import: its error, nothing written
-    out = prepare_out_dir(out_dir)
+    out = check_out_dir(out_dir)  # created once the episode can start
     collage_dir = out / "collages"
     cfg = _maybe(cfg, {"agent.write_collages": True, "agent.collage_dir": str(collage_dir)})
     user_kind = str(cfg.user.kind) if user_obj is None else type(user_obj).__name__
@@ -133,6 +133,11 @@ def run_demo(
     models = build_models(cfg)
     # the simulator starts its renderer here: one that cannot start fails before anything is written
     sim = make_simulator(ds, cfg)
+    try:
+        prepare_out_dir(out)
+    except Exception:
+        _close(sim)
+        raise
     recorder = _recorder(out / "episode.rrd") if rerun else None
     keeper = FrameRecorder()
     ep_seed = episode_seed(seed, str(episode.episode_id))
@@ -169,9 +174,7 @@ def run_demo(
         if background is None:
             background = episode_background(record, getattr(cfg.sim, "house", None))
     finally:
-        close = getattr(sim, "close", None)
-        if callable(close):
-            close()
+        _close(sim)
     files["record"] = out / "record.json"
     write_atomic(files["record"], json.dumps(jsonable(record), indent=2, sort_keys=True))
     pictures: list[tuple[str, Path, Callable[[], Path]]] = [
@@ -195,6 +198,12 @@ def run_demo(
             raise output_error(path, exc) from None
     collages = sorted(collage_dir.glob("**/*.png")) if collage_dir.exists() else []
     return DemoResult(record=record, files=files, collages=collages)
+
+
+def _close(sim: Any) -> None:
+    close = getattr(sim, "close", None)
+    if callable(close):
+        close()
 
 
 def _write_target_image(sim: Any, episode: Any, cfg: Any, path: Path) -> Path | None:

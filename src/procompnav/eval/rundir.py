@@ -35,6 +35,7 @@ __all__ = [
     "RUN_FILE",
     "RUN_ID_FIELD",
     "SUMMARY_FILE",
+    "check_out_dir",
     "check_run_dir",
     "check_run_records",
     "identity_diff",
@@ -299,14 +300,12 @@ def output_error(path: Path | str, exc: OSError) -> OutputError:
     )
 
 
-def prepare_out_dir(out: str | os.PathLike[str], flag: str = "--out") -> Path:
-    """``out`` as a directory this process can write into, created if missing, before anything runs.
-
-    A directory that had to be created and then turns out unwritable is removed again.
+def check_out_dir(out: str | os.PathLike[str], flag: str = "--out") -> Path:
+    """Refuse an ``out`` that cannot become an output directory, creating nothing (call it first).
 
     Raises:
-        OutputError: ``out`` is empty, names an existing file (or lies under one), or cannot be
-            created or written (read-only, no permission, disk full).
+        OutputError: ``out`` is empty, names an existing file or lies under one, or its nearest
+            existing folder cannot be written by this process (read-only, no permission).
     """
     text = os.fspath(out)
     if not text.strip():
@@ -314,6 +313,27 @@ def prepare_out_dir(out: str | os.PathLike[str], flag: str = "--out") -> Path:
     path = Path(text)
     if path.exists() and not path.is_dir():
         raise OutputError(f"{flag} {path} is a file, not a directory; give a directory (created if missing)")
+    nearest = next((p for p in [path, *path.parents] if p.exists()), Path.cwd())
+    if not nearest.is_dir():
+        raise OutputError(f"{flag} {path} lies under a file; give a writable directory")
+    if not os.access(nearest, os.W_OK | os.X_OK):
+        raise OutputError(
+            f"{flag} {path} cannot be written ({nearest} is read-only for this user); give a writable directory"
+        )
+    return path
+
+
+def prepare_out_dir(out: str | os.PathLike[str], flag: str = "--out") -> Path:
+    """``out`` as a directory this process can write into, created if missing (:func:`check_out_dir` first).
+
+    A test file is written and removed; a directory that had to be created and then turns out
+    unwritable is removed again.
+
+    Raises:
+        OutputError: see :func:`check_out_dir`; or ``out`` cannot be created or written (a
+            read-only mount, a full disk).
+    """
+    path = check_out_dir(out, flag)
     missing = [p for p in [path, *path.parents] if not p.exists()]
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -327,7 +347,7 @@ def prepare_out_dir(out: str | os.PathLike[str], flag: str = "--out") -> Path:
         what = (
             "lies under a file"
             if isinstance(exc, (NotADirectoryError, FileExistsError))
-            else (f"cannot be written ({exc.strerror or exc})")
+            else f"cannot be written ({exc.strerror or exc})"
         )
         raise OutputError(f"{flag} {path} {what}; give a writable directory") from None
     return path

@@ -36,6 +36,7 @@ from procompnav.eval.records import RecordStore, record_key
 from procompnav.eval.rundir import (
     RUN_ID_FIELD,
     SUMMARY_FILE,
+    check_out_dir,
     check_run_dir,
     output_error,
     prepare_out_dir,
@@ -269,7 +270,7 @@ def evaluate(
     workers, backend, agent = int(cfg.eval.workers), str(cfg.eval.backend), str(cfg.agent.name)
     shard_t = parse_shard(shard)
     check_plugins(cfg)  # a plug-in that does not import stops the run before anything is written
-    out = prepare_out_dir(out_dir)
+    check_out_dir(out_dir)  # before the dataset loads (a split may take minutes to generate)
     dataset = load_dataset_from_spec(
         dataset_spec,
         None if episodes_dir is None else str(episodes_dir),
@@ -280,6 +281,7 @@ def evaluate(
     all_episodes = dataset_episodes(dataset)
     selected = select_episodes(all_episodes, episodes, shard_t)
     _warn_about_sizes(episodes, len(all_episodes), ds_name, workers, backend)
+    out = prepare_out_dir(out_dir)
     identity = run_identity(cfg, ds_name, agent, seed, user, episodes_dir)
 
     seeds = {str(e.episode_id): episode_seed(seed, str(e.episode_id)) for e in selected}
