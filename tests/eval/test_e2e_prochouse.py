@@ -121,7 +121,8 @@ def test_human_demo_shows_the_target_first_and_says_when_input_ends(tmp_path, ca
     printed = capsys.readouterr().out
     assert rc in (0, 1), printed
     lines = printed.splitlines()
-    target_line = next(i for i, ln in enumerate(lines) if "what the VLM user sees" in ln)
+    # a person answers from the picture: the line says so (not "what the VLM user sees")
+    target_line = next(i for i, ln in enumerate(lines) if "look at it to answer the questions" in ln)
     first_question = next(i for i, ln in enumerate(lines) if ln.startswith("Robot:"))
     assert lines[0].startswith("Episode ") and target_line == 1 < first_question
     assert str(out / "target.png") in lines[target_line] and "Exploring the house" in lines[target_line + 1]
