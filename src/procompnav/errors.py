@@ -17,6 +17,7 @@ fix it. ``assert`` is kept for internal invariants only.
     │   └── MalformedResponse       ... by answering something that cannot be parsed
     ├── SimulatorError              a simulator or renderer cannot start or was misused
     ├── UntrustedCache              a cache directory (or its key) others can write or own: not read
+    ├── OutputError                 an output path cannot be written (a file, read-only, disk full)
     └── EvaluationError             an evaluation run cannot proceed (e.g. a config mismatch on resume)
         └── WorkerCrashed           a worker process died mid-run (finished episodes are kept)
 """
@@ -31,6 +32,7 @@ __all__ = [
     "DependencyNotInstalled",
     "EvaluationError",
     "MalformedResponse",
+    "OutputError",
     "PluginImportError",
     "ProCompNavError",
     "SimulatorError",
@@ -126,6 +128,13 @@ class UntrustedCache(ProCompNavError):
     def __init__(self, path: object, message: str) -> None:
         self.path = path
         super().__init__(message)
+
+class OutputError(ProCompNavError):
+    """An output path cannot be written: ``--out`` is a file, empty, read-only, or the disk is full.
+
+    Nothing half-written is left behind; what was complete before (records of finished episodes)
+    stays, so re-running the same command after the fix resumes.
+    """
 
 
 class EvaluationError(ProCompNavError):
