@@ -129,6 +129,7 @@ class UntrustedCache(ProCompNavError):
         self.path = path
         super().__init__(message)
 
+
 class OutputError(ProCompNavError):
     """An output path cannot be written: ``--out`` is a file, empty, read-only, or the disk is full.
 
