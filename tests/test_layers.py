@@ -55,6 +55,7 @@ LAYER = {
     "eval": 6,
     "doctor": 6,
     "serve_llm": 6,
+    "study": 6,
     "cli": 7,
     "__main__": 7,
 }

@@ -22,6 +22,7 @@ Usage examples::
     procompnav config show --preset paper --set rcj.tau=0.7
     procompnav config presets
     procompnav serve-llm                             # a real LLM on this CPU (the local-llm extra)
+    procompnav study --dataset prochouse:val_seen --out study/   # people answer in the browser
 
 Exit codes: 0 success; 1 some episodes errored (``eval``) or the demo episode errored;
 2 a usage, configuration, dataset or dependency error (the message says what to fix).
@@ -266,8 +267,10 @@ def build_parser() -> argparse.ArgumentParser:
     csub.add_parser("presets", help="list the shipped presets")
 
     from procompnav import serve_llm
+    from procompnav.study import command as study_command
 
     serve_llm.add_parser(sub)
+    study_command.add_parser(sub)
     _add_verbose(parser)
     return parser
 
@@ -663,6 +666,12 @@ def _cmd_serve_llm(args: argparse.Namespace) -> int:
     return run(args)
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    from procompnav.study.command import run
+
+    return run(args)
+
+
 COMMANDS = {
     "demo": _cmd_demo,
     "eval": _cmd_eval,
@@ -673,6 +682,7 @@ COMMANDS = {
     "config": _cmd_config,
     "view": _cmd_view,
     "serve-llm": _cmd_serve_llm,
+    "study": _cmd_study,
 }
 
 
