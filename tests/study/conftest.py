@@ -84,8 +84,8 @@ def make_study(tmp_path):
     """make_study(n=3, protocol=...) -> (server, client): a served fake study; closed after the test."""
     made = []
 
-    def make(n=3, protocol=None, out=None, episode_fn=branching_episode):
-        cfg = load_config(None, ["user.kind=human", "agent.write_collages=false"])
+    def make(n=3, protocol=None, out=None, episode_fn=branching_episode, overrides=()):
+        cfg = load_config(None, ["user.kind=human", "agent.write_collages=false", *overrides])
         ds = FakeDataset(n=n)
         thread = AgentThread(cfg, ds, models_fn=fake_build_models)
         thread.start()

@@ -91,6 +91,7 @@ def _press(driver, *keys):
     chain.perform()
 
 
+@pytest.mark.slow
 def test_a_scripted_participant_completes_three_episodes(browser, tmp_path):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys

@@ -98,7 +98,9 @@ def test_study_compare_prints_one_row_per_participant_and_all_pooled(tmp_path, c
     p2 = run_dir("P02", [_record("e1", [("red", False)], False)])
     sim = run_dir("oracle", [_record("e1", [("red", True)], True)])
     assert main(["study", "compare", p1, p2, "--with", sim]) == 0
-    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| P0") or "all 2" in line]
+    rows = [
+        line for line in capsys.readouterr().out.splitlines() if line.startswith("| P0") or "all 2" in line
+    ]
     assert rows == [
         "| P01 | oracle | 1 | 1 | 100.0 | 0 | 100.0 | 100.0 | 1.00 | 1.00 |",
         "| P02 | oracle | 1 | 1 | 0.0 | 0 | 0.0 | 100.0 | 1.00 | 1.00 |",

@@ -197,6 +197,18 @@ def test_bad_participant_ids_and_changed_protocols_are_refused(make_study, tmp_p
     assert client.state()["phase"] == "start"
 
 
+def test_a_changed_configuration_is_refused_for_a_returning_participant(make_study, tmp_path):
+    out = tmp_path / "study"
+    server, client = make_study(n=1, out=out)
+    client.post("enter", {"participant": "P01"})
+    client.post("leave")
+    server.shutdown()
+    server.study.close()
+    server, client = make_study(n=1, out=out, overrides=["rcj.tau=0.7"])
+    status, body = client.post("enter", {"participant": "P01"})
+    assert status == 409 and "another configuration (config.rcj.tau: recorded 0.9, now 0.7)" in body["error"]
+
+
 def test_consent_is_required_and_recorded(make_study, tmp_path):
     (tmp_path / "consent.txt").write_text("I agree to take part.")
     protocol = StudyProtocol(consent_file="consent.txt", base_dir=str(tmp_path))

@@ -32,7 +32,15 @@ from procompnav.core.types import Candidate, Question
 from procompnav.errors import ConfigError, DatasetError, EvaluationError
 from procompnav.eval.metrics import aggregate
 from procompnav.eval.records import RecordStore
-from procompnav.eval.rundir import SUMMARY_FILE, check_run_dir, run_identity, versions, write_atomic
+from procompnav.eval.rundir import (
+    SUMMARY_FILE,
+    check_run_dir,
+    identity_diff,
+    read_run_meta,
+    run_identity,
+    versions,
+    write_atomic,
+)
 from procompnav.eval.worker import episode_info, episode_seed
 from procompnav.study.engine import AgentThread
 from procompnav.study.journal import AnswerJournal
@@ -268,6 +276,12 @@ class Study:
         try:
             meta_path = run_dir / STUDY_FILE
             resumed = meta_path.exists()
+            diffs = identity_diff(read_run_meta(run_dir).get("identity", {}), identity) if resumed else []
+            if diffs:
+                raise EvaluationError(
+                    f"participant {pid} started this study with another configuration ({'; '.join(diffs[:3])}); "
+                    "use the same --agent, --seed, --preset and --set, another --out, or another participant id"
+                )
             check_run_dir(run_dir, identity, cfg, f"human {pid}", force=False)
             if resumed:
                 meta = json.loads(meta_path.read_text(encoding="utf-8"))
