@@ -66,7 +66,7 @@ def _wait(driver, condition, timeout=180.0):
         value = condition(driver)
         if value:
             return value
-        time.sleep(0.05)
+        time.sleep(0.2)
     raise AssertionError(
         f"timed out; the page is in phase {driver.execute_script('return document.body.dataset.phase')}"
     )
@@ -165,7 +165,8 @@ def test_a_scripted_participant_completes_three_episodes(browser, tmp_path):
         assert e["participant"] == "P01" and e["response_s"] >= 0 and e["robot_s"] >= 0
         if e["dont_know"]:
             assert e["value"] is None and e["unanswerable"]
-    assert [e["served"] for e in dialogue][:2] == [1, 2]  # the reload served the second question again
+    served = [e["served"] for e in dialogue]
+    assert served[:2] == [1, 2] and set(served[2:]) == {1}  # the reload served the second question again
     assert {p.split(" of ")[1] for p in progress} == {"3"} and progress[0] == "Episode 1 of 3"
     assert progress[-1] == "Episode 3 of 3"
     meta = json.loads((out / "P01" / "study.json").read_text())

@@ -3,6 +3,7 @@
 import http.client
 import json
 import socket
+import threading
 import time
 
 import pytest
@@ -108,6 +109,26 @@ def test_pause_hides_the_question_and_serves_it_anew(make_study, tmp_path):
     s = client.wait_for("question")
     client.post("answer", {"qid": s["question"]["qid"], "answer": "yes"})
     client.wait_for("result")
+    (record,) = read_records(tmp_path / "study" / "P01")
+    assert [e["served"] for e in record["dialogue"]] == [2, 1]
+
+
+def test_the_request_a_reloaded_page_left_waiting_does_not_serve_the_next_question(make_study, tmp_path):
+    server, old_page = make_study(n=1)
+    old_page.post("enter", {"participant": "P01"})
+    old_page.post("begin")
+    s = old_page.wait_for("question")
+    left = {}
+    waiting = threading.Thread(target=lambda: left.update(old_page.state(s["v"])))
+    waiting.start()  # the long-poll of a page that is then reloaded
+    time.sleep(0.2)
+    new_page = type(old_page)(server.url, page="reloaded")
+    s = new_page.state()
+    new_page.post("answer", {"qid": s["question"]["qid"], "answer": "yes"})
+    s = new_page.wait_for("question")
+    waiting.join(30)
+    new_page.post("answer", {"qid": s["question"]["qid"], "answer": "yes"})
+    new_page.wait_for("result")
     (record,) = read_records(tmp_path / "study" / "P01")
     assert [e["served"] for e in record["dialogue"]] == [2, 1]
 

@@ -175,6 +175,7 @@ class Study:
         self.participant: _Participant | None = None
         self.play: _Play | None = None
         self.closed = False
+        self._latest_page = ""
         self._cv = threading.Condition()
 
     # -- the page's side ------------------------------------------------------------------------
@@ -187,13 +188,17 @@ class Study:
 
         Handing out the open question counts as serving it to ``page``: the first time a page (a
         load of the page, told apart by its random ``page`` id) gets it, and again after a pause,
-        its response clock starts anew.
+        its response clock starts anew. Only the page that asked last is served to: the request a
+        reloaded page left waiting gets the view but does not serve the question.
         """
         with self._cv:
+            self._latest_page = page
             if since is not None and wait_s > 0:
                 self._cv.wait_for(lambda: self.version != since or self.closed, timeout=wait_s)
             q = self.play.question if self.play is not None else None
-            if self.phase == "question" and q is not None and not self.paused and q.page != page:
+            # a page that reloaded leaves its last request waiting: only the newest page is served to
+            newest = page == self._latest_page
+            if self.phase == "question" and q is not None and not self.paused and q.page != page and newest:
                 now = _now()
                 q.page, q.served_at, q.served = page, now, q.served + 1
                 if q.first_served is None:
