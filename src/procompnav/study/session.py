@@ -4,9 +4,7 @@
 and what the agent's :class:`~procompnav.study.user.BrowserUser` calls to ask. One condition
 variable guards everything; every change bumps :attr:`Study.version`, which the page long-polls.
 
-A participant's run directory ``OUT/<id>/`` is a run directory of ``procompnav eval`` (records,
-``run.json``, ``config.yaml``, ``summary.json``) plus ``study.json`` (protocol, episode order,
-consent), ``answers.jsonl`` (the journal), ``targets/`` and ``collages/``. The phases of the page:
+Each participant's run directory is :mod:`procompnav.study.participant`'s. The phases of the page:
 
 ``start`` (participant id) -> ``intro`` (instructions, consent) -> ``robot`` (the agent explores)
 <-> ``question`` -> ``result`` -> ``robot`` ... -> ``done``; ``error`` when the study cannot go on.
@@ -14,7 +12,6 @@ consent), ``answers.jsonl`` (the journal), ``targets/`` and ``collages/``. The p
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import platform
@@ -26,53 +23,32 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from procompnav.agents.record import jsonable
-from procompnav.cfg import override
 from procompnav.core.types import Candidate, Question
 from procompnav.errors import ConfigError, DatasetError, EvaluationError
-from procompnav.eval.metrics import aggregate
-from procompnav.eval.records import RecordStore
-from procompnav.eval.rundir import (
-    SUMMARY_FILE,
-    check_run_dir,
-    identity_diff,
-    read_run_meta,
-    run_identity,
-    versions,
-    write_atomic,
-)
 from procompnav.eval.worker import episode_info, episode_seed
 from procompnav.study.engine import AgentThread
-from procompnav.study.journal import AnswerJournal
-from procompnav.study.protocol import StudyProtocol, check_participant_id, episode_order
+from procompnav.study.participant import (
+    TERMINATIONS,
+    Participant,
+    annotate,
+    open_participant,
+    result_view,
+    utc_now,
+    write_summary,
+)
+from procompnav.study.protocol import StudyProtocol, check_participant_id
 from procompnav.study.user import ANSWERS, DONT_KNOW, BrowserUser, StudyInterrupted
 
-__all__ = ["STUDY_FILE", "STUDY_USER", "Study"]
+__all__ = ["Study"]
 
 logger = logging.getLogger(__name__)
 
-STUDY_FILE = "study.json"
-#: ``run.json``'s ``user`` of a study's run directory (eval writes the user kind there).
-STUDY_USER = "study"
 #: How often the live step count may wake the page (seconds).
 _STEP_REFRESH_S = 0.5
-
-_TERMINATIONS = {
-    "target_found": "the answers singled one out",
-    "forced_choice": "it had to choose without being sure",
-    "max_steps": "it ran out of steps",
-    "stopped_no_candidates": "it found no candidate",
-    "user_error": "an answer was missing",
-    "error": "the robot failed (recorded as an error)",
-}
 
 
 def _now() -> float:
     return time.monotonic()
-
-
-def _utc() -> str:
-    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
 
 
 def _safe(name: str) -> str:
@@ -117,21 +93,6 @@ class _Play:
     abandoned: bool = False
 
 
-@dataclass
-class _Participant:
-    pid: str
-    run_dir: Path
-    order: list[str]
-    meta: dict[str, Any]
-    store: RecordStore
-    journal: AnswerJournal
-    resumed: bool
-    cfg: Any  # the study's config with this participant's collage folder
-
-    def done(self) -> set[str]:
-        return {str(r["episode_id"]) for r in self.store}
-
-
 class Study:
     """The state of a running study (thread-safe); see the module docstring.
 
@@ -172,7 +133,7 @@ class Study:
         self.phase = "start"
         self.error: str | None = None
         self.paused = False
-        self.participant: _Participant | None = None
+        self.participant: Participant | None = None
         self.play: _Play | None = None
         self.closed = False
         self._latest_page = ""
@@ -265,63 +226,17 @@ class Study:
                     f"participant {self.participant.pid if self.participant else '?'} is active"
                 )
             self.error = None
-            self.participant = self._open(pid)
+            self.participant = open_participant(
+                pid,
+                self.out / pid,
+                self.cfg,
+                self.dataset_name,
+                self.seed,
+                self.protocol,
+                self.episode_ids,
+            )
             self.phase = "intro"
             self._bump()
-
-    def _open(self, pid: str) -> _Participant:
-        run_dir = self.out / pid
-        agent = str(self.cfg.agent.name)
-        cfg = override(self.cfg, {"agent.collage_dir": str((run_dir / "collages").resolve())})
-        # the collage folder lies inside the participant's directory: not part of the identity
-        same = override(self.cfg, {"agent.collage_dir": "RUN_DIR/collages"})
-        identity = run_identity(same, self.dataset_name, agent, self.seed, STUDY_USER, None)
-        store = RecordStore(run_dir, fsync=self.cfg.eval.fsync)
-        store.open()  # its lock first: a second server on this directory fails here
-        try:
-            meta_path = run_dir / STUDY_FILE
-            resumed = meta_path.exists()
-            diffs = identity_diff(read_run_meta(run_dir).get("identity", {}), identity) if resumed else []
-            if diffs:
-                raise EvaluationError(
-                    f"participant {pid} started this study with another configuration ({'; '.join(diffs[:3])}); "
-                    "use the same --agent, --seed, --preset and --set, another --out, or another participant id"
-                )
-            check_run_dir(run_dir, identity, cfg, f"human {pid}", force=False)
-            if resumed:
-                meta = json.loads(meta_path.read_text(encoding="utf-8"))
-                self._check_same_study(meta, pid, meta_path)
-            else:
-                meta = {
-                    "participant": pid,
-                    "protocol": self.protocol.as_dict(),
-                    "dataset": self.dataset_name,
-                    "episodes": self.episode_ids,
-                    "order": episode_order(self.episode_ids, self.protocol, pid),
-                    "created": _utc(),
-                    "consent": None,
-                }
-                write_atomic(meta_path, json.dumps(meta, indent=2, sort_keys=True))
-        except BaseException:
-            store.close()
-            raise
-        journal = AnswerJournal(run_dir)
-        return _Participant(pid, run_dir, list(meta["order"]), meta, store, journal, resumed, cfg)
-
-    def _check_same_study(self, meta: dict[str, Any], pid: str, path: Path) -> None:
-        now = self.protocol.as_dict()
-        for key in sorted(set(now) | set(meta.get("protocol", {}))):
-            if meta.get("protocol", {}).get(key) != now.get(key):
-                raise EvaluationError(
-                    f"participant {pid} started this study with another protocol ({key}: "
-                    f"{meta.get('protocol', {}).get(key)!r}, now {now.get(key)!r}; see {path}); "
-                    "use the same --protocol, another --out, or another participant id"
-                )
-        if list(meta.get("episodes", [])) != self.episode_ids:
-            raise EvaluationError(
-                f"participant {pid} started this study on other episodes (see {path}); use the same "
-                "--dataset and protocol episodes, another --out, or another participant id"
-            )
 
     def begin(self, consent: bool) -> None:
         """Leave the instructions: record the consent (when asked for) and play the next episode.
@@ -334,8 +249,8 @@ class Study:
             if self.protocol.consent_file and not p.meta.get("consent"):
                 if not consent:
                     raise EvaluationError("please read the consent text and tick 'I agree' to take part")
-                p.meta["consent"] = {"given": _utc(), "text_sha1": self.protocol.as_dict()["consent_sha1"]}
-                write_atomic(p.run_dir / STUDY_FILE, json.dumps(p.meta, indent=2, sort_keys=True))
+                p.meta["consent"] = {"given": utc_now(), "text_sha1": self.protocol.as_dict()["consent_sha1"]}
+                p.save_meta()
             self._next()
 
     def next(self) -> None:
@@ -407,7 +322,7 @@ class Study:
                 "open_s": round(now - q.first_served, 3),
                 "served": q.served,
                 "robot_s": round(q.robot_s, 3),
-                "answered_at": _utc(),
+                "answered_at": utc_now(),
             }
             self.participant.journal.append(entry)  # on disk before the agent hears it
             q.entry = entry
@@ -470,7 +385,7 @@ class Study:
                 return play.collages.get(int(name))
             return None
 
-    def _require(self, phase: str | None) -> _Participant:
+    def _require(self, phase: str | None) -> Participant:
         if self.participant is None or (phase is not None and self.phase != phase):
             raise EvaluationError("the page is out of date; it reloads")
         return self.participant
@@ -518,7 +433,7 @@ class Study:
                 play.decision = {
                     "candidate": payload.get("candidate"),
                     "termination": payload.get("termination"),
-                    "why": _TERMINATIONS.get(str(payload.get("termination")), ""),
+                    "why": TERMINATIONS.get(str(payload.get("termination")), ""),
                 }
                 play.note = "driving to its choice"
             else:
@@ -533,7 +448,7 @@ class Study:
                 play.step_shown = now
                 self._bump()
 
-    def _run(self, p: _Participant, play: _Play, models: Any, sim: Any) -> None:
+    def _run(self, p: Participant, play: _Play, models: Any, sim: Any) -> None:
         """Play ``play`` in the agent's thread and record it (unless it was abandoned)."""
         if play.abandoned:
             return
@@ -550,12 +465,12 @@ class Study:
             if play.abandoned or self.closed:  # the participant left: replayed next time
                 return
             p.store.append(record)
-            self._write_summary(p)
-            play.result = _result(record)
+            write_summary(p, self.dataset_name, self.seed)
+            play.result = result_view(record)
             self.phase = "result"
             self._bump()
 
-    def _play(self, p: _Participant, play: _Play, models: Any, sim: Any) -> dict[str, Any]:
+    def _play(self, p: Participant, play: _Play, models: Any, sim: Any) -> dict[str, Any]:
         from procompnav.eval.worker import max_rss_mb
 
         episode = play.episode
@@ -594,10 +509,10 @@ class Study:
             "wall_s": time.perf_counter() - t0,
             "max_rss_mb": max_rss_mb(),
         }
-        _annotate(record, user, p.pid, play.position)
+        annotate(record, user.entries, p.pid, play.position, user.replayed, user.replay_stopped_at)
         return record
 
-    def _target_image(self, p: _Participant, play: _Play, sim: Any) -> Path | None:
+    def _target_image(self, p: Participant, play: _Play, sim: Any) -> Path | None:
         """Render and save the episode's target image (when the protocol shows it)."""
         if self.protocol.target == "description":
             return None
@@ -612,23 +527,6 @@ class Study:
         path = folder / f"{_safe(play.episode.episode_id)}.png"
         Image.fromarray(render(play.episode, size, size)).save(path)
         return path
-
-    def _write_summary(self, p: _Participant) -> None:
-        records = [r for r in p.store if str(r["episode_id"]) in set(p.order)]
-        data = {
-            **aggregate(records),
-            "participant": p.pid,
-            "dataset": self.dataset_name,
-            "agent": str(self.cfg.agent.name),
-            "label": f"human {p.pid}",
-            "seed": self.seed,
-            "user": STUDY_USER,
-            "episodes_in_order": len(p.order),
-            "answers": sum(len(r.get("dialogue") or ()) for r in records),
-            "config": p.cfg.to_dict(),
-            "versions": versions(),
-        }
-        write_atomic(p.run_dir / SUMMARY_FILE, json.dumps(jsonable(data), indent=2, sort_keys=True))
 
 
 @dataclass
@@ -668,47 +566,3 @@ def _ground_truth_description(sim: Any, episode: Any, seed: int) -> str:
     except (AttributeError, KeyError, DatasetError, ConfigError) as exc:
         logger.warning("no description of the target of %s: %s", episode.episode_id, exc)
         return ""
-
-
-def _annotate(record: dict[str, Any], user: BrowserUser, pid: str, position: int) -> None:
-    """Put the participant, response times and replay facts into the record.
-
-    The i-th dialogue entry is the i-th question the user was asked (the agent's dialogue records
-    every call), so each gets the times of the journal entry that answered it.
-    """
-    dialogue = record.get("dialogue") or []
-    if len(dialogue) != len(user.entries):
-        raise EvaluationError(
-            f"episode {record['episode_id']}: {len(dialogue)} dialogue entries but {len(user.entries)} "
-            "answers; the record would mix up answers, so it is not written"
-        )
-    for entry, answer in zip(dialogue, user.entries, strict=True):
-        entry["participant"] = pid
-        entry["question_shown"] = answer.get("question")  # the sentence the participant read
-        for key in ("response_s", "open_s", "served", "robot_s", "answered_at"):
-            entry[key] = answer.get(key)
-        entry["dont_know"] = answer.get("answer") == DONT_KNOW
-    record.setdefault("extra", {})["study"] = {
-        "participant": pid,
-        "position": position,
-        "replayed_answers": user.replayed,
-        "replay_stopped_at": user.replay_stopped_at,
-    }
-
-
-def _result(record: dict[str, Any]) -> dict[str, Any]:
-    """What the result screen says about a recorded episode."""
-    dialogue = record.get("dialogue") or []
-    termination = str(record.get("termination") or "")
-    distance = record.get("distance_to_goal")
-    return {
-        "success": bool(record.get("success")),
-        "distractor": bool(record.get("distractor_success")),
-        "candidate": record.get("selected_candidate"),
-        "termination": termination,
-        "why": _TERMINATIONS.get(termination, termination),
-        "distance_m": None if distance is None else round(float(distance), 2),
-        "questions": len(dialogue),
-        "dont_know": sum(1 for e in dialogue if e.get("dont_know")),
-        "error": bool(record.get("error")),
-    }
