@@ -75,6 +75,8 @@ class Client:
         for _ in range(200):
             if s["phase"] in phases and (s["phase"] != "question" or "question" in s):
                 return s
+            if s["phase"] == "error":
+                raise AssertionError(f"the study stopped: {s['error']}")
             s = self.state(s["v"])
         raise AssertionError(f"never reached {phases}: {s}")
 
@@ -109,3 +111,57 @@ def make_study(tmp_path):
     for server in made:
         server.shutdown()
         server.study.close()
+
+
+class CliStudy:
+    """``procompnav study ...`` in its own process (the real agent and its GL context live there)."""
+
+    def __init__(self, args, cwd):
+        import os
+        import re
+        import subprocess
+        import sys
+
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "procompnav", "study", *map(str, args)],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=cwd,
+        )  # fmt: skip
+        self.url = None
+        for line in self.proc.stdout:
+            found = re.search(r"open (http://\S+) in a browser", line)
+            if found:
+                self.url = found.group(1)
+                break
+        if self.url is None:
+            self.proc.wait(30)
+            raise AssertionError(f"the study did not start: {self.proc.stderr.read()}")
+
+    def stop(self):
+        """SIGTERM (as Ctrl-C); returns (exit code, stdout, stderr)."""
+        import signal
+
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+        out, err = self.proc.communicate(timeout=90)
+        return self.proc.returncode, out, err
+
+    def kill(self):
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+
+@pytest.fixture
+def cli_study(tmp_path):
+    """cli_study(*args) -> a started CliStudy; killed after the test if still running."""
+    started = []
+
+    def start(*args):
+        study = CliStudy(args, tmp_path)
+        started.append(study)
+        return study
+
+    yield start
+    for study in started:
+        study.kill()

@@ -1,7 +1,7 @@
 """A scripted participant plays a 3-episode study in headless Chromium (Selenium with Debian's chromium-driver).
 
-The real agent plays ``prochouse:val_seen?n=3`` with the offline models in the server process; the
-page is driven with real key presses and clicks. Skipped when Chromium, chromedriver or Selenium is
+The real agent plays ``prochouse:val_seen?n=3`` with the offline models in the server, a
+``procompnav study`` process of its own; the page is driven with real key presses and clicks. Skipped when Chromium, chromedriver or Selenium is
 missing (``bash scripts/setup test`` installs them).
 """
 
@@ -13,7 +13,6 @@ import pytest
 
 from procompnav.eval.records import read_records
 from procompnav.eval.report import load_runs
-from procompnav.study.command import start_study
 from procompnav.study.journal import AnswerJournal
 
 CHROMIUM_FLAGS = (
@@ -92,7 +91,7 @@ def _press(driver, *keys):
 
 
 @pytest.mark.slow
-def test_a_scripted_participant_completes_three_episodes(browser, tmp_path):
+def test_a_scripted_participant_completes_three_episodes(browser, cli_study, tmp_path):
     from selenium.webdriver.common.by import By
     from selenium.webdriver.common.keys import Keys
 
@@ -100,16 +99,13 @@ def test_a_scripted_participant_completes_three_episodes(browser, tmp_path):
     (tmp_path / "protocol.yaml").write_text("target: both\nconsent_file: consent.md\n")
     out = tmp_path / "study"
     started = time.perf_counter()
-    server = start_study(
-        "prochouse:val_seen?n=3",
-        str(out),
-        protocol_path=str(tmp_path / "protocol.yaml"),
-        scenes_dir=str(tmp_path / "datasets"),
-    )
-    server.start()
+    study = cli_study(
+        "--dataset", "prochouse:val_seen?n=3", "--protocol", tmp_path / "protocol.yaml",
+        "--scenes-dir", tmp_path / "datasets", "--out", out,
+    )  # fmt: skip
     try:
-        assert server.address[0] == "127.0.0.1"
-        browser.get(server.url)
+        assert study.url.startswith("http://127.0.0.1:")
+        browser.get(study.url)
         _wait(browser, lambda d: _phase(d)[0] == "start")
         field = browser.find_element(By.ID, "participant")
         field.send_keys("P01", Keys.ENTER)
@@ -151,9 +147,8 @@ def test_a_scripted_participant_completes_three_episodes(browser, tmp_path):
             assert len(entries) == n + 1 and entries[-1]["answer"] == expected
         elapsed = time.perf_counter() - started
     finally:
-        server.shutdown()
-        server.study.close()
-
+        code, _, err = study.stop()
+    assert code == 0, err
     records = read_records(out / "P01")
     assert len(records) == 3 and len(results) == 3
     dialogue = [e for r in records for e in r["dialogue"]]

@@ -109,3 +109,28 @@ def test_study_compare_prints_one_row_per_participant_and_all_pooled(tmp_path, c
     other = run_dir("other", [_record("e9", [("red", True)], True)])
     assert main(["study", "compare", p1, "--with", other]) == 2
     assert "share no episode" in capsys.readouterr().err
+
+
+def test_a_simulator_that_cannot_render_in_the_agent_thread_fails_before_serving(tmp_path):
+    # ProcHouse's GL context belongs to the first thread that renders: here the main thread
+    code = f"""
+import sys
+from procompnav.config import load_config
+from procompnav.errors import WorkerSetupFailed
+from procompnav.eval.worker import dataset_episodes, load_dataset_from_spec, make_simulator
+from procompnav.study.command import start_study
+spec, cache = "prochouse:val_seen?n=3", {str(tmp_path / "datasets")!r}
+ds = load_dataset_from_spec(spec, None, cache, load_config())
+make_simulator(ds, load_config()).reset(dataset_episodes(ds)[0], seed=0)
+try:
+    start_study(spec, {str(tmp_path / "s")!r}, scenes_dir=cache)
+except WorkerSetupFailed as exc:
+    print(exc)
+    sys.exit(0)
+sys.exit("started")
+"""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "cannot render in the study's agent thread" in done.stdout
+    assert "start the study in a process that has not rendered yet" in done.stdout

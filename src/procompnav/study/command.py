@@ -112,7 +112,7 @@ def start_study(
     episodes = select_episodes(dataset_episodes(ds), limit, None)
     if not episodes:
         raise ConfigError(f"dataset {dataset!r} has no episodes for the study")
-    thread = AgentThread(cfg, ds, models_fn=models_fn)
+    thread = AgentThread(cfg, ds, models_fn=models_fn, probe=episodes[0])
     thread.start()
     study = Study(cfg, ds, episodes, dataset, protocol, out, seed, thread)
     try:

@@ -30,12 +30,22 @@ class AgentThread:
         cfg: the run config (``build_models(cfg)``, ``dataset.make_simulator(cfg.sim)``).
         dataset: the loaded dataset object.
         models_fn: replaces ``agents.models.build_models`` (tests).
+        probe: an episode the simulator resets to once at start-up, so that one that cannot
+            render in this thread fails there, before the page is served, not at a participant's
+            first episode.
     """
 
-    def __init__(self, cfg: Any, dataset: Any, models_fn: Callable[[Any], Any] | None = None) -> None:
+    def __init__(
+        self,
+        cfg: Any,
+        dataset: Any,
+        models_fn: Callable[[Any], Any] | None = None,
+        probe: Any = None,
+    ) -> None:
         self.cfg = cfg
         self.dataset = dataset
         self.models_fn = models_fn
+        self.probe = probe
         self._jobs: queue.Queue[Job | None] = queue.Queue()
         self._ready = threading.Event()
         self._error: str | None = None
@@ -82,6 +92,15 @@ class AgentThread:
             sim = make_simulator(self.dataset, self.cfg)
         except Exception as exc:  # reported by start() in the caller's thread
             self._error = f"{type(exc).__name__}: {exc}"
+        if self._error is None and self.probe is not None:
+            try:
+                sim.reset(self.probe, seed=0)
+            except Exception as exc:
+                self._error = (
+                    f"the simulator cannot render in the study's agent thread ({type(exc).__name__}: {exc}); "
+                    "ProcHouse keeps one GL context per process, usable only in the thread that made it: "
+                    "start the study in a process that has not rendered yet (`procompnav study`)"
+                )
         self._ready.set()
         if self._error is not None:
             return
