@@ -308,6 +308,14 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--episodes", type=int, default=0, help="first N episodes per split (0: all; >100 generates N)"
     )
     p.add_argument("--seed", type=int, default=0, help="run seed of every cell")
+    p.add_argument(
+        "--worlds",
+        default=None,
+        metavar="WORLDS",
+        help="run every cell once per ProcHouse world (prochouse:SPLIT?n=N&seed=S): 'test' (this "
+        "release's test worlds, derived from its version), 'test:K', 'dev' (the development worlds) "
+        "or seeds S1,S2,...; the report pools them and gives each world (docs/evaluation-protocol.md)",
+    )
     _add_run_flags(p, "parallel workers per cell")
     p.add_argument("--ray-address", default=None, help="Ray cluster address")
     p.add_argument("--episodes-dir", default=None, help="episode files of coin:/textnav: datasets")
@@ -339,6 +347,17 @@ def _add_benchmark_parser(sub: Any) -> None:
     p.add_argument("--out", required=True, help="matrix directory")
 
 
+def _worlds(text: str | None) -> tuple[int, ...] | None:
+    """``--worlds`` as world seeds (None without the flag); prints the seeds a word stands for."""
+    if text is None:
+        return None
+    from procompnav.eval.worlds import parse_worlds
+
+    seeds = parse_worlds(text)
+    print(f"worlds {text}: seeds {','.join(map(str, seeds))}", flush=True)
+    return seeds
+
+
 def _cmd_benchmark(args: argparse.Namespace) -> int:
     from procompnav.eval.benchmark import run_matrix
 
@@ -361,10 +380,12 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
         baseline=args.baseline,
         maps=args.maps,
         share_prefix=not args.no_share_prefix,
+        worlds=_worlds(args.worlds),
     )
     for cell, summary in result.summaries:
+        split = cell.split if cell.world is None else f"{cell.split} @{cell.world}"
         print(
-            f"{cell.label:<28} {cell.split:<18} {summary.episodes:>4} episodes  SR {100 * summary.sr:5.1f}  "
+            f"{cell.label:<28} {split:<18} {summary.episodes:>4} episodes  SR {100 * summary.sr:5.1f}  "
             f"SPL {100 * summary.spl:5.1f}  errors {summary.errors}  {summary.run_dir}"
         )
     if result.report_dir is not None:

@@ -3,6 +3,8 @@
 Layout of ``out``::
 
     runs/<preset>/<split>/<agent>/   one ``procompnav eval`` run directory per cell
+    runs/<preset>/world-<S>/<split>/<agent>/
+                                     the same with ``worlds``: one cell per world seed S
     report/                          :func:`procompnav.eval.report.write_report` of every cell
 
 Each cell is :func:`procompnav.eval.runner.evaluate` with the same episodes, workers and seed, so
@@ -12,6 +14,10 @@ another size, ``?n=N`` above 100, is another dataset, which a cell refuses to re
 before anything runs, so a misspelt or not yet shipped preset fails at once. In the report,
 one row is one (agent, preset) with its splits as columns (label ``agent (preset)``), and the
 paired table compares every row with the first cell's label or ``baseline``.
+
+With ``worlds`` (world seeds, :mod:`procompnav.eval.worlds`) every cell is run once per world on
+``prochouse:SPLIT?n=N&seed=S``; a row pools its worlds, and the report's worlds table gives each
+world, the pooled estimate and the spread between worlds.
 """
 
 from __future__ import annotations
@@ -63,11 +69,12 @@ def _slug(text: str) -> str:
 
 @dataclass(frozen=True)
 class MatrixCell:
-    """One cell of the matrix: an agent on one split under one preset."""
+    """One cell of the matrix: an agent on one split under one preset (in one world, if given)."""
 
     agent: str
     split: str
     preset: str
+    world: int | None = None  # the ProcHouse generator seed of the split; None: the split as given
 
     @property
     def label(self) -> str:
@@ -76,6 +83,15 @@ class MatrixCell:
 
     def run_dir(self, out: str | Path) -> Path:
         """The cell's run directory under the matrix's ``out``."""
+        if self.world is not None:
+            return (
+                Path(out)
+                / "runs"
+                / _slug(self.preset)
+                / f"world-{self.world}"
+                / _slug(self.split)
+                / _slug(self.agent)
+            )
         return Path(out) / "runs" / _slug(self.preset) / _slug(self.split) / _slug(self.agent)
 
 
@@ -108,17 +124,30 @@ def _unique(kind: str, items: Sequence[str]) -> list[str]:
     return list(items)
 
 
-def matrix_cells(agents: Sequence[str], splits: Sequence[str], presets: Sequence[str]) -> list[MatrixCell]:
-    """Every (agent, split, preset), presets outermost, then splits, then agents.
+def matrix_cells(
+    agents: Sequence[str],
+    splits: Sequence[str],
+    presets: Sequence[str],
+    worlds: Sequence[int] | None = None,
+) -> list[MatrixCell]:
+    """Every (agent, split, preset[, world]): presets outermost, then worlds, splits, agents.
 
     Raises:
-        ConfigError: an empty list or a repeated entry.
+        ConfigError: an empty list or a repeated entry; ``worlds`` with a split that is a dataset
+            spec rather than a ProcHouse split name.
         UnknownPlugin: an agent that is neither a name of ``plugins.AGENTS`` nor ``module:Class``.
     """
     agents, splits, presets = _unique("agent", agents), _unique("split", splits), _unique("preset", presets)
     for agent in agents:
         plugins.check("agent", agent)
-    return [MatrixCell(a, s, p) for p in presets for s in splits for a in agents]
+    if worlds is None:
+        return [MatrixCell(a, s, p) for p in presets for s in splits for a in agents]
+    from procompnav.eval.worlds import world_spec
+
+    seeds = _unique("world", [str(w) for w in worlds])
+    for s in splits:
+        world_spec(s, None, 0)  # a bare split name, or a ConfigError now
+    return [MatrixCell(a, s, p, int(w)) for p in presets for w in seeds for s in splits for a in agents]
 
 
 def check_matrix(
@@ -176,7 +205,9 @@ def _sharing_agents(agents: Sequence[str]) -> set[str]:
 
 
 def _prefix_dir(out: Path, cell: MatrixCell) -> Path:
-    """Where the cells of one preset and split keep their shared prefixes."""
+    """Where the cells of one preset and split (and world) keep their shared prefixes."""
+    if cell.world is not None:
+        return out / "prefix-cache" / _slug(cell.preset) / f"world-{cell.world}" / _slug(cell.split)
     return out / "prefix-cache" / _slug(cell.preset) / _slug(cell.split)
 
 
@@ -185,20 +216,31 @@ def _merge_rows(cells: Sequence[MatrixCell], out: Path) -> list[Run]:
     from procompnav.eval.report import load_runs
 
     rows: dict[str, Run] = {}
-    held: dict[tuple[str, str], MatrixCell] = {}
+    held: dict[tuple[str, str, int | None], MatrixCell] = {}
     for cell in cells:
         (run,) = load_runs([cell.run_dir(out)], labels=[cell.label])
         row = rows.setdefault(cell.label, Run(cell.label, cell.agent, [], []))
         for split in run.splits():
-            if (cell.label, split) in held:
+            if (cell.label, split, cell.world) in held:
                 raise EvaluationError(
-                    f"benchmark: cells {held[(cell.label, split)].split!r} and {cell.split!r} of "
+                    f"benchmark: cells {held[(cell.label, split, cell.world)].split!r} and {cell.split!r} of "
                     f"{cell.label!r} both hold {split} episodes; give each split once"
                 )
-            held[(cell.label, split)] = cell
+            held[(cell.label, split, cell.world)] = cell
         row.records += run.records
         row.dirs += run.dirs
     return list(rows.values())
+
+
+def _cell_dataset(dataset_fn: Callable[..., Any], cell: MatrixCell, episodes: int | None) -> Any:
+    """The cell's dataset: ``dataset_fn(split, episodes)``, or the split in the cell's world."""
+    if cell.world is None:
+        return dataset_fn(cell.split, episodes)
+    if dataset_fn is dataset_spec:
+        from procompnav.eval.worlds import world_spec
+
+        return world_spec(cell.split, episodes, cell.world)
+    return dataset_fn(cell.split, episodes, cell.world)
 
 
 def run_matrix(
@@ -225,6 +267,7 @@ def run_matrix(
     intervals: Intervals | None = None,
     dataset_fn: Callable[[str, int | None], Any] = dataset_spec,
     share_prefix: bool = True,
+    worlds: Sequence[int] | None = None,
     **evaluate_kw: Any,
 ) -> MatrixResult:
     """Evaluate every cell of agents x splits x presets into ``out/runs/...`` and report them.
@@ -252,6 +295,10 @@ def run_matrix(
         maps: per-episode maps per row in the report.
         intervals: bootstrap settings of the report.
         dataset_fn: ``(split, episodes) -> dataset spec or object`` (tests pass fakes).
+        worlds: world seeds (:func:`procompnav.eval.worlds.parse_worlds`): each cell runs on
+            ``prochouse:SPLIT?n=N&seed=S`` for every seed (``splits`` must be split names);
+            ``dataset_fn`` is then called as ``dataset_fn(split, episodes, world)``. ``None``:
+            the splits as given.
         share_prefix: when two agents of the matrix share the pool stage (procompnav and pooled),
             the second plays each episode on from the state the first saved where that stage
             ended (``agents.prefix_cache``, under ``out/prefix-cache/PRESET/SPLIT``, removed once
@@ -270,7 +317,7 @@ def run_matrix(
     from procompnav.eval.report import write_report
     from procompnav.eval.runner import evaluate
 
-    cells = matrix_cells(agents, splits, presets)
+    cells = matrix_cells(agents, splits, presets, worlds)
     configs = check_matrix(presets, overrides, agents)
     out = Path(out)
     result = MatrixResult()
@@ -281,7 +328,7 @@ def run_matrix(
         prefix_dir = _prefix_dir(out, cell) if cell.agent in sharing else None
         summary = evaluate(
             configs[cell.preset],
-            dataset_fn(cell.split, episodes),
+            _cell_dataset(dataset_fn, cell, episodes),
             cell.agent,
             run_dir,
             episodes=episodes,
@@ -302,7 +349,8 @@ def run_matrix(
         result.summaries.append((cell, summary))
         later = cells[i:]
         if prefix_dir is not None and not any(
-            c.agent in sharing and (c.preset, c.split) == (cell.preset, cell.split) for c in later
+            c.agent in sharing and (c.preset, c.split, c.world) == (cell.preset, cell.split, cell.world)
+            for c in later
         ):
             shutil.rmtree(prefix_dir, ignore_errors=True)  # every agent sharing it has played
     if report:
