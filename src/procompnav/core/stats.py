@@ -18,15 +18,27 @@ numbers on every run and platform (numpy's PCG64 stream).
   complete pairs: a pair with a missing value (``None`` or NaN) on either side is left out
   (complete-case analysis), never read as 0.
 
+* :func:`cluster_bootstrap_ratio` — the cluster (block) bootstrap: the episodes of one house share
+  its layout, objects and distractors, so they are not independent draws. It resamples *clusters*
+  (houses) with replacement, each drawn cluster bringing all its episodes, and takes the ratio
+  of the sums over the drawn clusters (Davison & Hinkley 1997, "Bootstrap Methods and their
+  Application", Sec. 3.8; Field & Welsh 2007, "Bootstrapping clustered data", JRSS B 69:369).
+  :func:`cluster_bootstrap_mean` (a mean: the ratio to a count), :func:`cluster_paired_diff`
+  (pairs kept together inside their cluster) and :func:`cluster_paired_ratio` (``mean(a) /
+  mean(b)``) are its special cases; :func:`cluster_sign_flip_test` flips the sign of each
+  cluster's summed difference. With one cluster there is nothing to resample: the interval is
+  not available (NaN ends), never a zero-width one.
+
 A percentile interval of a proportion collapses to a point when every episode succeeds (or none
-does), and it undercovers for small n: it says how much the episodes at hand vary, not more.
+does), and it undercovers for small n: it says how much the episodes (or houses) at hand vary,
+not more. With few clusters (fewer than about 20) a cluster interval undercovers as well.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -39,6 +51,12 @@ __all__ = [
     "Interval",
     "PairedSummary",
     "bootstrap_mean",
+    "cluster_bootstrap_mean",
+    "cluster_bootstrap_ratio",
+    "cluster_paired_diff",
+    "cluster_paired_ratio",
+    "cluster_sign_flip_test",
+    "cluster_sums",
     "complete_pairs",
     "discordant_pairs",
     "mcnemar_exact",
@@ -66,6 +84,8 @@ class Interval:
         hi: upper end of the interval (NaN when ``n == 0``).
         n: number of episodes (or pairs) it rests on.
         level: coverage the interval is built for, e.g. 0.95.
+        clusters: number of clusters (houses) the interval resampled; 0 when it resampled the
+            episodes themselves. With one cluster the ends are NaN: not available.
     """
 
     estimate: float
@@ -73,15 +93,23 @@ class Interval:
     hi: float
     n: int
     level: float = DEFAULT_LEVEL
+    clusters: int = 0
 
     @property
     def half_width(self) -> float:
         """Half the interval's width (``(hi - lo) / 2``)."""
         return (self.hi - self.lo) / 2.0
 
+    @property
+    def available(self) -> bool:
+        """Whether the interval has ends (not with no data, nor with a single cluster)."""
+        return not (math.isnan(self.lo) or math.isnan(self.hi))
+
     def scaled(self, factor: float) -> Interval:
         """The same interval with estimate and ends multiplied by ``factor`` (e.g. 100 for %)."""
-        return Interval(self.estimate * factor, self.lo * factor, self.hi * factor, self.n, self.level)
+        return Interval(
+            self.estimate * factor, self.lo * factor, self.hi * factor, self.n, self.level, self.clusters
+        )
 
 
 def _check(resamples: int, level: float) -> None:
@@ -276,6 +304,198 @@ def sign_flip_test(
     return (1 + hits) / (1 + resamples)
 
 
+def cluster_sums(
+    values: Sequence[float] | np.ndarray, clusters: Sequence[Hashable]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-cluster sums of ``values`` and per-cluster counts, clusters in sorted label order.
+
+    Sorting the labels makes every resampling independent of the order of the episodes.
+
+    Raises:
+        ValueError: ``values`` and ``clusters`` differ in length, or a non-finite value.
+
+    Example:
+        >>> cluster_sums([1.0, 0.0, 1.0, 1.0], ["b", "a", "b", "c"])
+        (array([0., 2., 1.]), array([1., 2., 1.]))
+    """
+    arr = _as_vector(values)
+    if arr.shape[0] != len(clusters):
+        raise ValueError(f"{arr.shape[0]} values but {len(clusters)} cluster labels")
+    labels = sorted(set(clusters), key=lambda c: (type(c).__name__, c))  # type: ignore[arg-type]
+    index = {c: i for i, c in enumerate(labels)}
+    idx = np.fromiter((index[c] for c in clusters), dtype=np.int64, count=len(clusters))
+    return np.bincount(idx, weights=arr, minlength=len(labels)), np.bincount(
+        idx, minlength=len(labels)
+    ).astype(np.float64)
+
+
+def _resampled_ratios(num: np.ndarray, den: np.ndarray, resamples: int, seed: int) -> np.ndarray:
+    """``sum(num[drawn]) / sum(den[drawn])`` for ``resamples`` draws of the G clusters with replacement."""
+    g = num.shape[0]
+    rng = np.random.default_rng(seed)
+    rows = max(1, _CHUNK_VALUES // g)
+    out = np.empty(resamples, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a drawn set with den 0: +-inf or NaN
+        for start in range(0, resamples, rows):
+            stop = min(resamples, start + rows)
+            idx = rng.integers(0, g, size=(stop - start, g))
+            out[start:stop] = num[idx].sum(axis=1) / den[idx].sum(axis=1)
+    return out
+
+
+def _ratio_percentile(ratios: np.ndarray, level: float) -> tuple[float, float]:
+    """Percentile ends of resampled ratios; a 0/0 resample is dropped, +-inf ones are kept as ends."""
+    finite_or_inf = ratios[~np.isnan(ratios)]
+    if finite_or_inf.shape[0] == 0:
+        return math.nan, math.nan
+    if np.all(np.isfinite(finite_or_inf)):
+        return _percentile(finite_or_inf, level)
+    alpha = 1.0 - level
+    lo, hi = np.quantile(finite_or_inf, [alpha / 2.0, 1.0 - alpha / 2.0], method="inverted_cdf")
+    return float(lo), float(hi)
+
+
+def cluster_bootstrap_ratio(
+    num: Sequence[float] | np.ndarray,
+    den: Sequence[float] | np.ndarray,
+    clusters: Sequence[Hashable],
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+) -> Interval:
+    """``sum(num) / sum(den)`` with a cluster bootstrap interval (clusters drawn, episodes kept together).
+
+    Each resample draws as many clusters as there are, with replacement, and takes the ratio of
+    the sums of ``num`` and ``den`` over every episode of the drawn clusters (a cluster drawn
+    twice counts twice). A mean is ``den = 1`` per episode; a pooled rate such as precision is
+    ``num`` = good candidates, ``den`` = candidates per episode.
+
+    Args:
+        num: per-episode numerators (finite).
+        den: per-episode denominators (finite), as many as ``num``.
+        clusters: per-episode cluster labels (e.g. the episode's house, ``scene_id``).
+        resamples: bootstrap samples drawn.
+        level: interval coverage in (0, 1).
+        seed: seeds the resampling.
+
+    Returns:
+        ``Interval(ratio, lo, hi, n=len(num), clusters=G)``. All NaN for no episodes; NaN ends
+        (not available) with a single cluster; a resample whose drawn denominators sum to 0 is
+        left out when its numerators do too, else it is an infinite ratio and may be an end.
+
+    Raises:
+        ValueError: lengths differ, a non-finite value, ``resamples < 1`` or ``level`` outside (0, 1).
+
+    Example:
+        >>> iv = cluster_bootstrap_ratio([1, 2, 3, 4], [2, 2, 2, 2], ["a", "a", "b", "c"], seed=0)
+        >>> iv.estimate, iv.n, iv.clusters
+        (1.25, 4, 3)
+        >>> cluster_bootstrap_ratio([1, 0], [1, 1], ["a", "a"]).available
+        False
+    """
+    _check(resamples, level)
+    xn, xd = _as_vector(num), _as_vector(den)
+    if xn.shape != xd.shape:
+        raise ValueError(f"numerators and denominators differ in length: {xn.shape[0]} and {xd.shape[0]}")
+    n = xn.shape[0]
+    if n == 0:
+        return Interval(math.nan, math.nan, math.nan, 0, level, 0)
+    sums, _ = cluster_sums(xn, clusters)
+    dens, _ = cluster_sums(xd, clusters)
+    g = sums.shape[0]
+    total = math.fsum(xd.tolist())
+    # fsum: the same float as the plain mean of eval.metrics.aggregate when den is 1 per episode
+    est = math.fsum(xn.tolist()) / total if total else math.nan
+    if g == 1:
+        return Interval(est, math.nan, math.nan, n, level, 1)
+    lo, hi = _ratio_percentile(_resampled_ratios(sums, dens, resamples, seed), level)
+    return Interval(est, lo, hi, n, level, g)
+
+
+def cluster_bootstrap_mean(
+    values: Sequence[float] | np.ndarray,
+    clusters: Sequence[Hashable],
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+) -> Interval:
+    """The mean of ``values`` with a cluster bootstrap interval (:func:`cluster_bootstrap_ratio`, den 1).
+
+    Repeating every cluster's episodes ``k`` times leaves the interval as it is (each cluster's
+    sum and count scale alike), where :func:`bootstrap_mean` would narrow it by about ``sqrt(k)``.
+
+    Example:
+        >>> iv = cluster_bootstrap_mean([1, 1, 0, 0, 1, 0], ["h1", "h1", "h2", "h2", "h3", "h3"], seed=0)
+        >>> iv.estimate, iv.n, iv.clusters, 0.0 <= iv.lo <= iv.hi <= 1.0
+        (0.5, 6, 3, True)
+    """
+    arr = _as_vector(values)
+    return cluster_bootstrap_ratio(arr, np.ones_like(arr), clusters, resamples, level, seed)
+
+
+def cluster_paired_diff(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    clusters: Sequence[Hashable],
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+) -> Interval:
+    """``mean(a) - mean(b)`` over paired episodes, resampling clusters of pairs.
+
+    Example:
+        >>> iv = cluster_paired_diff([1, 1, 1, 0], [0, 1, 0, 0], ["x", "x", "y", "z"], seed=0)
+        >>> iv.estimate, iv.n, iv.clusters
+        (0.5, 4, 3)
+    """
+    xa, xb = _as_vector(a), _as_vector(b)
+    if xa.shape != xb.shape:
+        raise ValueError(f"paired samples differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    return cluster_bootstrap_mean(xa - xb, clusters, resamples, level, seed)
+
+
+def cluster_paired_ratio(
+    a: Sequence[float] | np.ndarray,
+    b: Sequence[float] | np.ndarray,
+    clusters: Sequence[Hashable],
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+) -> Interval:
+    """``mean(a) / mean(b)`` over paired episodes (e.g. SPL 1.4x), resampling clusters of pairs.
+
+    Example:
+        >>> cluster_paired_ratio([0.5, 0.25, 0.75], [0.25, 0.25, 0.25], ["x", "y", "z"], seed=0).estimate
+        2.0
+    """
+    xa, xb = _as_vector(a), _as_vector(b)
+    if xa.shape != xb.shape:
+        raise ValueError(f"paired samples differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    return cluster_bootstrap_ratio(xa, xb, clusters, resamples, level, seed)
+
+
+def cluster_sign_flip_test(
+    diffs: Sequence[float] | np.ndarray,
+    clusters: Sequence[Hashable],
+    resamples: int = 10_000,
+    seed: int = 0,
+    exact_max_n: int = EXACT_SIGN_FLIP_MAX_N,
+) -> float:
+    """Two-sided sign-flip p-value of ``mean(diffs) == 0`` flipping whole clusters.
+
+    Under H0 the two methods are exchangeable within each cluster, so each cluster's *summed*
+    difference is as likely positive as negative; :func:`sign_flip_test` on those sums (exact up
+    to ``exact_max_n`` clusters). Unlike the episode-level tests it does not take the episodes of
+    one house as independent evidence. One cluster gives at best ``p = 1``.
+
+    Example:
+        >>> cluster_sign_flip_test([1.0, 1.0, 1.0, 1.0], ["a", "a", "b", "b"])  # 2 of 4 flips reach |2|
+        0.5
+    """
+    sums, _ = cluster_sums(diffs, clusters)
+    return sign_flip_test(sums, resamples=resamples, seed=seed, exact_max_n=exact_max_n)
+
+
 @dataclass(frozen=True)
 class PairedSummary:
     """Two methods' means over the same episodes, and their paired difference.
@@ -284,13 +504,24 @@ class PairedSummary:
         a: mean of the first method's values with its bootstrap interval (``n``: complete pairs).
         b: the same for the second method.
         diff: ``mean(a - b)`` with its paired bootstrap interval.
-        p: two-sided sign-flip p-value of ``diff`` (1.0 with no pairs).
+        p: two-sided sign-flip p-value of ``diff`` (1.0 with no pairs); flipping whole clusters
+            when the summary was made with ``clusters``.
     """
 
     a: Interval
     b: Interval
     diff: Interval
     p: float
+
+
+def _complete(a: Sequence[float | None], b: Sequence[float | None]) -> list[int]:
+    if len(a) != len(b):
+        raise ValueError(f"paired samples differ in length: {len(a)} and {len(b)}")
+    return [
+        i
+        for i, (x, y) in enumerate(zip(a, b, strict=True))
+        if x is not None and y is not None and not math.isnan(x) and not math.isnan(y)
+    ]
 
 
 def complete_pairs(a: Sequence[float | None], b: Sequence[float | None]) -> tuple[np.ndarray, np.ndarray]:
@@ -303,15 +534,9 @@ def complete_pairs(a: Sequence[float | None], b: Sequence[float | None]) -> tupl
         >>> complete_pairs([1.0, None, 3.0, 4.0], [0.0, 2.0, float("nan"), 1.0])
         (array([1., 4.]), array([0., 1.]))
     """
-    if len(a) != len(b):
-        raise ValueError(f"paired samples differ in length: {len(a)} and {len(b)}")
-    keep = [
-        (float(x), float(y))
-        for x, y in zip(a, b, strict=True)
-        if x is not None and y is not None and not math.isnan(x) and not math.isnan(y)
-    ]
-    xa = np.array([x for x, _ in keep], dtype=np.float64)
-    xb = np.array([y for _, y in keep], dtype=np.float64)
+    keep = _complete(a, b)
+    xa = np.array([float(a[i]) for i in keep], dtype=np.float64)  # type: ignore[arg-type]
+    xb = np.array([float(b[i]) for i in keep], dtype=np.float64)  # type: ignore[arg-type]
     return xa, xb
 
 
@@ -322,13 +547,16 @@ def paired_summary(
     level: float = DEFAULT_LEVEL,
     seed: int = 0,
     sign_flip_resamples: int = 10_000,
+    clusters: Sequence[Hashable] | None = None,
 ) -> PairedSummary:
     """Means of ``a`` and ``b`` and of ``a - b`` over their complete pairs, with intervals.
 
     ``a[i]`` and ``b[i]`` are two methods' values on episode ``i``; ``None`` or NaN marks a value
     that was not recorded or is undefined (e.g. no comparison, so no pool), and leaves the pair
     out of all three means. Every interval uses ``seed``, so the difference's interval is the one
-    :func:`paired_bootstrap_diff` gives on the complete pairs.
+    :func:`paired_bootstrap_diff` gives on the complete pairs. With ``clusters`` (one label per
+    episode, e.g. its house) every interval resamples clusters and the p-value flips them
+    (:func:`cluster_bootstrap_mean`, :func:`cluster_paired_diff`, :func:`cluster_sign_flip_test`).
 
     Returns:
         :class:`PairedSummary`; NaN intervals with ``n == 0`` and ``p == 1.0`` when no pair is
@@ -338,11 +566,26 @@ def paired_summary(
         >>> s = paired_summary([2.0, 3.0, None, 5.0], [1.0, 1.0, 9.0, 2.0], seed=0)
         >>> s.a.estimate, s.b.estimate, s.diff.estimate, s.diff.n, s.p
         (3.3333333333333335, 1.3333333333333333, 2.0, 3, 0.25)
+        >>> s = paired_summary([2.0, 3.0, None, 5.0], [1.0, 1.0, 9.0, 2.0], clusters=["x", "x", "y", "z"])
+        >>> s.diff.clusters, s.p  # two houses left: flips of (3, 3) reach |6| in 2 of 4
+        (2, 0.5)
     """
-    xa, xb = complete_pairs(a, b)
+    keep = _complete(a, b)
+    xa = np.array([float(a[i]) for i in keep], dtype=np.float64)  # type: ignore[arg-type]
+    xb = np.array([float(b[i]) for i in keep], dtype=np.float64)  # type: ignore[arg-type]
+    if clusters is None:
+        return PairedSummary(
+            a=bootstrap_mean(xa, resamples=resamples, level=level, seed=seed),
+            b=bootstrap_mean(xb, resamples=resamples, level=level, seed=seed),
+            diff=paired_bootstrap_diff(xa, xb, resamples=resamples, level=level, seed=seed),
+            p=sign_flip_test(xa - xb, resamples=sign_flip_resamples, seed=seed),
+        )
+    if len(clusters) != len(a):
+        raise ValueError(f"{len(a)} pairs but {len(clusters)} cluster labels")
+    labels = [clusters[i] for i in keep]
     return PairedSummary(
-        a=bootstrap_mean(xa, resamples=resamples, level=level, seed=seed),
-        b=bootstrap_mean(xb, resamples=resamples, level=level, seed=seed),
-        diff=paired_bootstrap_diff(xa, xb, resamples=resamples, level=level, seed=seed),
-        p=sign_flip_test(xa - xb, resamples=sign_flip_resamples, seed=seed),
+        a=cluster_bootstrap_mean(xa, labels, resamples, level, seed),
+        b=cluster_bootstrap_mean(xb, labels, resamples, level, seed),
+        diff=cluster_paired_diff(xa, xb, labels, resamples, level, seed),
+        p=cluster_sign_flip_test(xa - xb, labels, resamples=sign_flip_resamples, seed=seed),
     )
