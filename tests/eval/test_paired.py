@@ -4,7 +4,13 @@ import random
 
 import pytest
 
-from procompnav.core.stats import bootstrap_mean, mcnemar_exact, paired_bootstrap_diff
+from procompnav.core.stats import (
+    bootstrap_mean,
+    cluster_bootstrap_mean,
+    cluster_paired_diff,
+    mcnemar_exact,
+    paired_bootstrap_diff,
+)
 from procompnav.errors import ConfigError, EvaluationError
 from procompnav.eval.metrics import aggregate, metric_intervals
 from procompnav.eval.paired import paired_comparisons, table_paired
@@ -54,8 +60,12 @@ def test_paired_comparison_counts_discordant_pairs_and_tests_them():
     wins_ref = [1.0 if (i < 10 or 20 <= i < 30) else 0.0 for i in range(40)]
     # the pairs enter in episode-id order, so the interval is the library's on those vectors
     order = sorted(range(40), key=lambda i: f"val_seen-{i}")
-    expected = paired_bootstrap_diff([wins[i] for i in order], [wins_ref[i] for i in order], seed=0)
-    assert cmp.sr_diff == expected
+    houses = [f"prochouse-s{i}" for i in order]  # one episode per house here
+    expected = cluster_paired_diff([wins[i] for i in order], [wins_ref[i] for i in order], houses, seed=0)
+    assert cmp.sr_diff == expected and cmp.sr_diff.clusters == 40
+    # each episode its own house: the same draws as the episode bootstrap
+    episodes = paired_bootstrap_diff([wins[i] for i in order], [wins_ref[i] for i in order], seed=0)
+    assert (cmp.sr_diff.lo, cmp.sr_diff.hi) == (episodes.lo, episodes.hi)
     assert cmp.spl_diff.estimate == pytest.approx((28 * 0.8 - 20 * 0.5) / 40)
     assert 0.0 < cmp.spl_p < 0.01  # SPL gains on 28 episodes, losses on 2
 
@@ -96,11 +106,15 @@ def test_table_cells_carry_intervals_that_match_the_library():
     table = table_main([ref, run], Intervals(resamples=500, seed=4))
     sr = table.rows[1][1][2]
     assert sr.estimate == aggregate(run.records)["sr"] and sr.n == 40
-    wins = [1.0 if r["success"] else 0.0 for r in sorted(run.records, key=lambda r: r["episode_id"])]
-    assert sr == bootstrap_mean(wins, resamples=500, seed=4)
+    ordered = sorted(run.records, key=lambda r: r["episode_id"])
+    wins = [1.0 if r["success"] else 0.0 for r in ordered]
+    assert sr == cluster_bootstrap_mean(wins, [r["scene_id"] for r in ordered], resamples=500, seed=4)
+    # Intervals(by_house=False) is the episode bootstrap the report used to give
+    episodes = table_main([ref, run], Intervals(resamples=500, seed=4, by_house=False)).rows[1][1][2]
+    assert episodes == bootstrap_mean(wins, resamples=500, seed=4)
     # NQ rests on the episodes with interaction only
     assert metric_intervals(run.records)["nq"].n == 28
-    assert "70.0 [" in table.to_markdown() and "(n=40)" in table.to_markdown()
+    assert "70.0 [" in table.to_markdown() and "(n=40, 40 houses)" in table.to_markdown()
     with pytest.raises(ConfigError, match="resamples"):
         Intervals(resamples=0)
     with pytest.raises(ConfigError, match="level"):

@@ -4,11 +4,11 @@ import math
 
 import pytest
 
-from procompnav.core.stats import bootstrap_mean, mcnemar_exact
-from procompnav.eval.paired import paired_comparisons
-from procompnav.eval.paired_metrics import (
+from procompnav.core.stats import cluster_bootstrap_mean, mcnemar_exact
+from procompnav.eval.paired import (
     CHOSEN_NAME,
     chosen_in_final_pool,
+    paired_comparisons,
     paired_metrics,
     table_paired_metrics,
 )
@@ -87,8 +87,9 @@ def test_paired_differences_have_the_hand_computed_answers():
     assert m["RL"].diff.estimate == pytest.approx(4.0 - 15.0)
     sr = m["SR"]
     assert (sr.run.estimate, sr.ref.estimate, sr.diff.estimate) == (1.0, 0.25, 0.75)
-    # the run's own interval is the bootstrap of its wins on the shared episodes, same seed
-    assert sr.ref == bootstrap_mean([1.0, 0.0, 0.0, 0.0], resamples=500, seed=3)
+    # the run's own interval is the house bootstrap of its wins on the shared episodes, same seed
+    houses = [f"prochouse-s{i}" for i in range(4)]
+    assert sr.ref == cluster_bootstrap_mean([1.0, 0.0, 0.0, 0.0], houses, resamples=500, seed=3)
     # the SR row's difference is the paired table's, to the last bit
     (cmp,), _ = paired_comparisons([ref, run], ci=Intervals(resamples=500, seed=3))
     assert sr.diff == cmp.sr_diff and m["SPL"].diff == cmp.spl_diff

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 from types import SimpleNamespace
 
@@ -13,13 +15,14 @@ from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.pool_tables import (
     has_pool_quality,
     has_target_stage,
+    pool_quality_intervals,
     pool_quality_summary,
     table_pool_quality,
     table_target_stage,
     target_stage_summary,
 )
 from procompnav.eval.report import render_tables
-from procompnav.eval.tables import Run
+from procompnav.eval.tables import Intervals, Run
 
 EPISODE = SimpleNamespace(goal=SimpleNamespace(object_id=7, distractor_ids=(8, 9)))
 
@@ -123,7 +126,10 @@ def test_report_adds_the_table_only_for_records_with_pool_quality():
     assert "table_pool_quality" in render_tables([with_q])
     assert "table_pool_quality" not in render_tables([without])
     md = table_pool_quality([with_q]).to_markdown()
-    assert r"Target chosen \| in pool" in md and "| procompnav | 1 | 100.0 | 100.0 |" in md
+    assert r"Target chosen \| in pool" in md
+    # one episode without a scene id: episodes resampled, and the title says so
+    assert "| procompnav | 1 | 100.0 [100.0, 100.0] (n=1) | 100.0 [100.0, 100.0] (n=1) |" in md
+    assert "(95 % CI, episodes resampled)" in md
 
 
 def test_a_check_prior_run_reports_what_its_first_comparison_held():
@@ -176,3 +182,25 @@ def test_the_target_stage_plot_draws_one_bar_per_run(tmp_path):
         assert i2.height > i1.height  # a bar more
     # half of run b's bar is the check's red; the same two bars without a rejection have only the legend's
     assert red_pixels(two) > red_pixels(same) + 1000
+
+
+def test_pool_numbers_carry_house_level_intervals_with_pooled_ratios():
+    # two houses: house a's two episodes (precision 2/2, 1/4), house b's one (3/3)
+    recs = [
+        {**_rec(True, target_in_pool=True, selected_is_target=True), "episode_id": "1", "scene_id": "a"},
+        {**_rec(False, target_in_pool=True, pool=4, real=1), "episode_id": "2", "scene_id": "a"},
+        {**_rec(True, target_in_pool=False, pool=3, real=3), "episode_id": "3", "scene_id": "b"},
+    ]
+    ivs = pool_quality_intervals(recs, Intervals(resamples=300, seed=1))
+    precision = ivs["precision"]
+    assert precision.estimate == pytest.approx(6 / 9) and (precision.n, precision.clusters) == (3, 2)
+    # the two houses' own precisions bound every resample: 3/6 (a) and 3/3 (b)
+    assert 0.5 - 1e-12 <= precision.lo <= precision.estimate <= precision.hi <= 1.0
+    assert ivs["target_in_pool"].estimate == pytest.approx(2 / 3) and ivs["target_in_pool"].clusters == 2
+    chosen = ivs["chosen_given_in_pool"]  # the target-in-pool episodes: both in house a
+    assert (chosen.estimate, chosen.n, chosen.clusters, chosen.available) == (0.5, 2, 1, False)
+    md = table_pool_quality([Run("pcn", "procompnav", recs)], Intervals(resamples=300, seed=1)).to_markdown()
+    assert "(95 % CI, houses resampled)" in md and "50.0 [no CI: 1 house] (n=2, 1 house)" in md
+    assert "66.7 [" in md and "(n=3, 2 houses)" in md
+    rows = list(csv.DictReader(io.StringIO(table_pool_quality([Run("pcn", "procompnav", recs)]).to_csv())))
+    assert (rows[0]["compared_n"], rows[0]["compared_houses"], rows[0]["in_pool_houses"]) == ("3", "2", "1")

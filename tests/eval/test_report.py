@@ -27,6 +27,7 @@ def R(i, agent, split, success, spl, nq, rl, steps):
     }
 
 
+# no scene_id in these records: the tables fall back to resampling episodes and say so
 RECORDS = {
     "aiuta": [
         R(0, "aiuta", "val_seen", True, 0.5, 1, 100, 50),
@@ -51,7 +52,7 @@ def runs(tmp_path):
 
 
 TABLE1_MD = """\
-**Table 1: user burden by decision strategy**
+**Table 1: user burden by decision strategy (95 % CI, episodes resampled)**
 
 | Decision Strategy | Stage Pool | Stage Compare | Val Seen SR ↑ | Val Seen RL ↓ | Val Seen NQ ↓ | Val Unseen SR ↑ | Val Unseen RL ↓ | Val Unseen NQ ↓ |
 |:---|:---:|:---:|:---:|:---:|:---:|:---:|:---:|:---:|
@@ -59,7 +60,7 @@ TABLE1_MD = """\
 | procompnav | yes | yes | 100.0 [100.0, 100.0] (n=2) | 5.0 [4.0, 6.0] (n=2) | 2.5 [2.0, 3.0] (n=2) | 0.0 [0.0, 0.0] (n=1) | 4.0 [4.0, 4.0] (n=1) | 2.0 [2.0, 2.0] (n=1) |
 """
 
-TABLE2_TEX = r"""% Table 2: main results
+TABLE2_TEX = r"""% Table 2: main results (95 % CI, episodes resampled)
 \begin{tabular}{lcccccc}
 \toprule
 Method & \multicolumn{2}{c}{Model Condition} & \multicolumn{2}{c}{Val Seen} & \multicolumn{2}{c}{Val Unseen} \\
@@ -73,7 +74,7 @@ procompnav & Comp & \cmark & 100.0 {\scriptsize [100.0, 100.0]} & 50.0 {\scripts
 """
 
 TABLE3_MD = """\
-**Ablations (Val Seen, Val Unseen)**
+**Ablations (Val Seen, Val Unseen) (95 % CI, episodes resampled)**
 
 | Method | SR ↑ | SPL ↑ | NQ ↓ | RL ↓ | Steps |
 |:---|:---:|:---:|:---:|:---:|:---:|
@@ -82,9 +83,9 @@ TABLE3_MD = """\
 """
 
 TABLE3_CSV = """\
-label,n,sr,sr_lo,sr_hi,spl,spl_lo,spl_hi,nq_n,nq,nq_lo,nq_hi,rl,rl_lo,rl_hi,steps
-aiuta,3,0.333333,0,1,0.166667,0,0.5,2,1.5,1,2,73.3333,0,120,210
-procompnav,3,0.666667,0,1,0.333333,0,0.75,3,2.33333,2,3,4.66667,4,6,350
+label,n,houses,sr,sr_lo,sr_hi,spl,spl_lo,spl_hi,nq_n,nq_houses,nq,nq_lo,nq_hi,rl,rl_lo,rl_hi,steps
+aiuta,3,,0.333333,0,1,0.166667,0,0.5,2,,1.5,1,2,73.3333,0,120,210
+procompnav,3,,0.666667,0,1,0.333333,0,0.75,3,,2.33333,2,3,4.66667,4,6,350
 """
 
 

@@ -19,13 +19,22 @@ from fractions import Fraction
 from typing import Any
 
 from procompnav.core import metrics as cm
-from procompnav.core.stats import DEFAULT_LEVEL, DEFAULT_RESAMPLES, Interval, bootstrap_mean
+from procompnav.core.stats import (
+    DEFAULT_LEVEL,
+    DEFAULT_RESAMPLES,
+    Interval,
+    bootstrap_mean,
+    cluster_bootstrap_mean,
+    cluster_bootstrap_ratio,
+)
 from procompnav.core.types import answer_problem
 
 __all__ = [
     "Metrics",
     "RunningMetrics",
     "aggregate",
+    "houses_of",
+    "interval",
     "metric_intervals",
     "termination_histogram",
     "user_failed",
@@ -204,43 +213,94 @@ def _episode_order(record: dict[str, Any]) -> tuple[str, str, str]:
     return (str(record.get("split", "")), str(record.get("episode_id", "")), str(record.get("seed", "")))
 
 
+def houses_of(records: Sequence[dict[str, Any]]) -> list[str] | None:
+    """Each record's house (``scene_id``), the cluster of the house-level intervals.
+
+    Returns:
+        One house per record, or None when a record has no ``scene_id`` (a record written
+        without one cannot be put in a house: the intervals then resample episodes, and say so).
+
+    Example:
+        >>> houses_of([{"scene_id": "prochouse-s3"}, {"scene_id": "prochouse-s4"}])
+        ['prochouse-s3', 'prochouse-s4']
+        >>> houses_of([{"scene_id": "prochouse-s3"}, {}]) is None
+        True
+    """
+    out = [str(r.get("scene_id") or "") for r in records]
+    return None if any(not h for h in out) else out
+
+
+def interval(
+    values: Sequence[float],
+    houses: Sequence[str] | None,
+    den: Sequence[float] | None = None,
+    resamples: int = DEFAULT_RESAMPLES,
+    level: float = DEFAULT_LEVEL,
+    seed: int = 0,
+) -> Interval:
+    """The mean of ``values`` (or ``sum(values) / sum(den)``) with its bootstrap interval.
+
+    With ``houses`` (one per value) the interval resamples houses, each bringing all its
+    episodes (:func:`procompnav.core.stats.cluster_bootstrap_ratio`; ``clusters`` = houses);
+    with ``None`` it resamples the episodes as if independent (``clusters == 0``).
+
+    Example:
+        >>> interval([1, 0, 1, 1], ["a", "a", "b", "c"]).clusters, interval([1, 0, 1, 1], None).clusters
+        (3, 0)
+    """
+    if houses is not None:
+        if den is None:
+            return cluster_bootstrap_mean(values, houses, resamples, level, seed)
+        return cluster_bootstrap_ratio(values, den, houses, resamples, level, seed)
+    if den is None:
+        return bootstrap_mean(values, resamples=resamples, level=level, seed=seed)
+    # each episode its own cluster is the episode bootstrap of a ratio
+    iv = cluster_bootstrap_ratio(values, den, list(range(len(values))), resamples, level, seed)
+    return Interval(iv.estimate, iv.lo, iv.hi, iv.n, iv.level, 0)
+
+
 def metric_intervals(
     records: Iterable[dict[str, Any]],
     resamples: int = DEFAULT_RESAMPLES,
     level: float = DEFAULT_LEVEL,
     seed: int = 0,
+    by_house: bool = True,
 ) -> dict[str, Interval]:
-    """SR, SPL, NQ and RL of ``records`` with percentile bootstrap intervals over episodes.
+    """SR, SPL, NQ and RL of ``records`` with percentile bootstrap intervals over houses.
 
-    Each estimate is the same float as :func:`aggregate`'s; the interval resamples the
-    episodes (:func:`procompnav.core.stats.bootstrap_mean`) with the same ``seed`` for every
-    metric. NQ rests on the episodes with interaction only (its ``n`` is their count), as the
-    paper's NQ averages over them; SR, SPL and RL on all episodes. Records are put in a canonical
-    order (split, episode id, seed) first, so the intervals do not depend on the order in which
-    workers finished.
+    Each estimate is the same float as :func:`aggregate`'s; the interval resamples the houses
+    (``scene_id``), a drawn house bringing all its episodes (:func:`interval`), with the same
+    ``seed`` for every metric; with ``by_house=False``, or when a record has no ``scene_id``,
+    it resamples the episodes instead (the Interval's ``clusters`` is then 0). NQ rests on the
+    episodes with interaction only (its ``n`` is their count), as the paper's NQ averages over
+    them; SR, SPL and RL on all episodes. Records are put in a canonical order (split, episode id,
+    seed) first, so the intervals do not depend on the order in which workers finished.
 
     Returns:
         ``{"sr", "spl", "nq", "rl"}`` -> :class:`~procompnav.core.stats.Interval` (fractions for
         SR and SPL).
 
     Example:
-        >>> iv = metric_intervals([{"success": True, "nq": 2}, {"success": False, "nq": 0}])
-        >>> iv["sr"].estimate, iv["sr"].n, iv["nq"].estimate, iv["nq"].n
-        (0.5, 2, 2.0, 1)
+        >>> iv = metric_intervals([{"success": True, "nq": 2, "scene_id": "a"},
+        ...                        {"success": False, "nq": 0, "scene_id": "b"}])
+        >>> iv["sr"].estimate, iv["sr"].n, iv["sr"].clusters, iv["nq"].estimate, iv["nq"].n
+        (0.5, 2, 2, 2.0, 1)
     """
     # a canonical order: the same records in any order (workers, shards) give the same intervals
     recs = sorted(records, key=_episode_order)
+    houses = houses_of(recs) if by_house else None
     nq = [int(_num(r.get("nq"))) for r in recs]
+    asked = [i for i, q in enumerate(nq) if q > 0]
     values = {
-        "sr": [1.0 if r.get("success") else 0.0 for r in recs],
-        "spl": [_num(r.get("spl")) for r in recs],
-        "nq": [float(q) for q in nq if q > 0],
-        "rl": [float(int(_num(r.get("rl")))) for r in recs],
+        "sr": ([1.0 if r.get("success") else 0.0 for r in recs], houses),
+        "spl": ([_num(r.get("spl")) for r in recs], houses),
+        "nq": ([float(nq[i]) for i in asked], None if houses is None else [houses[i] for i in asked]),
+        "rl": ([float(int(_num(r.get("rl")))) for r in recs], houses),
     }
     out = {}
-    for key, vals in values.items():
+    for key, (vals, where) in values.items():
         if all(math.isfinite(v) for v in vals):
-            out[key] = bootstrap_mean(vals, resamples=resamples, level=level, seed=seed)
+            out[key] = interval(vals, where, resamples=resamples, level=level, seed=seed)
         else:  # a NaN per-episode value makes the mean NaN, as in aggregate
             out[key] = Interval(math.nan, math.nan, math.nan, len(vals), level)
     return out

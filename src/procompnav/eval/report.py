@@ -8,12 +8,15 @@ Output directory layout::
     table3_ablation.{csv,tex}       paper Table 3 / App. G-H layout (SR, SPL, NQ, RL, steps)
     table4_textnav.{csv,tex}        paper Table 4 layout (SR, SPL per method), when TextNav records exist
     table_cost.{csv,tex}            paper App. I layout: per-episode seconds by component
-    paired.{md,csv,tex}             each run against the reference on the same episodes: ΔSR and
-                                    ΔSPL with paired bootstrap intervals, McNemar and sign-flip p
-                                    (paired.md also holds paired_metrics)
+    paired.{md,csv,tex}             each run against the reference on the same episodes: ΔSR,
+                                    ΔSPL and SPL run / ref with house-level paired intervals,
+                                    McNemar (episode-level) and house-level sign-flip p
+                                    (paired.md also holds paired_metrics; eval/paired.py)
     paired_metrics.{csv,tex}        the same pairs, one row per metric: SR, SPL, NQ, RL, steps,
                                     target in pool, false / pool, trigger step (both means and
                                     the paired difference with intervals), target chosen | in final pool
+    table_worlds.{csv,tex}          runs over several ProcHouse worlds (dataset seeds): each world,
+                                    the pooled estimate and the spread between worlds (eval/world_tables.py)
     table_pool_quality.{csv,tex}    the pool at the comparison trigger (eval/pool_tables.py)
     table_target_stage.{csv,tex}    where the target was at that trigger (records with target_stage)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
@@ -35,9 +38,8 @@ from typing import Any
 from procompnav.errors import ConfigError, EvaluationError, ProCompNavError
 from procompnav.eval.config import EvalConfig
 from procompnav.eval.html_report import INDEX_FILE, write_html_report
-from procompnav.eval.metrics import aggregate
-from procompnav.eval.paired import paired_comparisons, table_paired
-from procompnav.eval.paired_metrics import paired_metrics, table_paired_metrics
+from procompnav.eval.metrics import aggregate, houses_of
+from procompnav.eval.paired import paired_report
 from procompnav.eval.plots import plot_sr_vs_rl, plot_target_stages, plot_termination_histogram
 from procompnav.eval.pool_tables import (
     has_pool_quality,
@@ -198,10 +200,19 @@ def render_tables(runs: Sequence[Run], ci: Intervals | None = None) -> dict[str,
         tables["table4_textnav"] = table_textnav(runs, ci)
     tables["table_cost"] = table_cost(runs)
     if has_pool_quality(runs):
-        tables["table_pool_quality"] = table_pool_quality(runs)
+        tables["table_pool_quality"] = table_pool_quality(runs, ci)
     if has_target_stage(runs):
         tables["table_target_stage"] = table_target_stage(runs)
     return tables
+
+
+def _house_count(run: Run) -> str:
+    """``20 houses`` (distinct ``scene_id``), or a note that records without one resample episodes."""
+    houses = houses_of(run.records)
+    if houses is None:
+        return "houses unknown (records without scene_id: intervals resample episodes)"
+    count = len(set(houses))
+    return f"{count} house" if count == 1 else f"{count} houses"
 
 
 def _slug(text: str) -> str:
@@ -265,13 +276,12 @@ def write_report(
     files: dict[str, Path] = {}
     ci = intervals or Intervals()
     tables = render_tables(runs, ci)
-    comparisons, notes = paired_comparisons(runs, baseline, ci) if len(runs) > 1 else ([], [])
     md = ["# ProCompNav evaluation report", "", f"Cells: {ci.describe()}.", ""]
     for run in runs:
         m = aggregate(run.records)
         md.append(
-            f"- **{run.label}** ({run.agent}): {m['episodes']} episodes, {m['errors']} errored, "
-            f"distractor SR {100 * m['distractor_sr']:.1f}, from {', '.join(run.dirs)}"
+            f"- **{run.label}** ({run.agent}): {m['episodes']} episodes in {_house_count(run)}, "
+            f"{m['errors']} errored, distractor SR {100 * m['distractor_sr']:.1f}, from {', '.join(run.dirs)}"
         )
     md.append("")
     for stem, table in tables.items():
@@ -281,33 +291,7 @@ def write_report(
             path.write_text(text, encoding="utf-8")
             files[f"{stem}.{ext}"] = path
     if len(runs) > 1:
-        paired = table_paired(comparisons)
-        per_metric = table_paired_metrics(paired_metrics(runs, baseline, ci)[0])
-        legend = (
-            "Δ = run - reference on the episodes both ran (matched on split and episode id); "
-            "b: episodes the run succeeded in and the reference failed, c: the reverse; "
-            "McNemar p: exact two-sided McNemar test of SR; sign-flip p: paired permutation "
-            "test of SPL. A difference whose interval contains 0 is not established."
-        )
-        legend_metrics = (
-            "Each row over the shared episodes where both runs recorded the metric (n); '-': not "
-            "recorded (records without extra.pool_quality: older runs, agents without a pool) "
-            "or no episode qualifies. NQ counts every episode (0 without a question); target in "
-            "pool is at the first comparison trigger (never compared: not in pool); target chosen | in "
-            "final pool is each run's own share over its episodes whose final candidates hold the "
-            "target, not paired. sign-flip p: paired permutation test of Δ."
-        )
-        text = (
-            paired.to_markdown()
-            + "\n"
-            + legend
-            + "\n\n"
-            + per_metric.to_markdown()
-            + "\n"
-            + legend_metrics
-            + "\n"
-            + "".join(f"\n- not compared: {n}" for n in notes)
-        )
+        text, paired, per_metric = paired_report(runs, baseline, ci)
         md += [text]
         for ext, body in (("md", text), ("csv", paired.to_csv()), ("tex", paired.to_latex())):
             files[f"paired.{ext}"] = out / f"paired.{ext}"

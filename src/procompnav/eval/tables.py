@@ -5,11 +5,16 @@ like the paper; NQ and RL with one decimal; an undefined value (no episodes, or 
 that never asks) prints as ``-``.
 
 Every SR, SPL, NQ and RL cell carries its sample size and a 95 % percentile bootstrap interval
-over episodes (:func:`procompnav.eval.metrics.metric_intervals`; 2000 resamples, seed 0 unless
-:class:`Intervals` says otherwise): Markdown ``61.0 [51.2, 70.4] (n=100)``; CSV one column each
-for the value, ``_lo``, ``_hi`` and the sample size (``n``, ``val_seen_n``; NQ's own ``nq_n``,
-the episodes with interaction); LaTeX ``61.0 {\scriptsize [51.2, 70.4]}`` with each row's sample
-sizes in a trailing ``%`` comment, so the paper's layout is kept.
+over *houses* (:func:`procompnav.eval.metrics.metric_intervals`: a drawn house, ``scene_id``,
+brings all its episodes; 2000 resamples, seed 0 unless :class:`Intervals` says otherwise):
+Markdown ``61.0 [51.2, 70.4] (n=100, 20 houses)``, ``[no CI: 1 house]`` where one house leaves
+nothing to resample, ``(n=100)`` without a house count where records have no ``scene_id`` (the
+episodes are resampled then, and the table's title says so); CSV one
+column each for the value, ``_lo``, ``_hi``, the sample size (``n``, ``val_seen_n``; NQ's own
+``nq_n``, the episodes with interaction) and the houses (``houses``, ``val_seen_houses``); LaTeX
+``61.0 {\scriptsize [51.2, 70.4]}`` with each row's sample sizes in a trailing ``%`` comment, so the
+paper's layout is kept. A table with interval cells says so in its title ("95 % CI, houses
+resampled").
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from typing import Any
 
 from procompnav.core.stats import DEFAULT_LEVEL, DEFAULT_RESAMPLES, Interval
 from procompnav.errors import ConfigError
-from procompnav.eval.metrics import aggregate, metric_intervals
+from procompnav.eval.metrics import aggregate, interval, metric_intervals
 
 __all__ = [
     "AGENT_TRAITS",
@@ -80,18 +85,22 @@ class Run:
 
 @dataclass(frozen=True)
 class Intervals:
-    """How the tables' confidence intervals are computed (percentile bootstrap over episodes).
+    """How the tables' confidence intervals are computed (percentile bootstrap over houses).
 
     Attributes:
         resamples: bootstrap resamples per cell (Efron & Tibshirani 1993 advise >= 1000).
         level: coverage of each interval, in (0, 1).
         seed: seeds every cell's resampling (the same seed for each cell, so cells over the
             same episodes resample them alike).
+        by_house: resample houses (``scene_id``), each with all its episodes, the default; False
+            resamples episodes as if independent (narrower where a house's episodes resemble
+            each other: kept to show by how much).
     """
 
     resamples: int = DEFAULT_RESAMPLES
     level: float = DEFAULT_LEVEL
     seed: int = 0
+    by_house: bool = True
 
     def __post_init__(self) -> None:
         if self.resamples < 1:
@@ -101,12 +110,27 @@ class Intervals:
 
     def of(self, records: Sequence[dict[str, Any]]) -> dict[str, Interval]:
         """SR, SPL, NQ and RL of ``records`` with their intervals."""
-        return metric_intervals(records, resamples=self.resamples, level=self.level, seed=self.seed)
+        return metric_intervals(
+            records, resamples=self.resamples, level=self.level, seed=self.seed, by_house=self.by_house
+        )
+
+    def mean(
+        self, values: Sequence[float], houses: Sequence[str] | None, den: Sequence[float] | None = None
+    ) -> Interval:
+        """``mean(values)`` (or ``sum(values) / sum(den)``) over episodes in ``houses`` (None: no house ids)."""
+        where = houses if self.by_house else None
+        return interval(values, where, den, resamples=self.resamples, level=self.level, seed=self.seed)
 
     def describe(self) -> str:
         """One sentence saying how the intervals were made (for report headers)."""
+        unit = (
+            "houses resampled (cluster bootstrap: a drawn house, scene_id, brings all its episodes; "
+            "a cell without a house count comes from records without a scene_id and resamples episodes)"
+            if self.by_house
+            else "episodes resampled as if independent"
+        )
         return (
-            f"value [{100 * self.level:g} % CI] (n): percentile bootstrap over episodes, "
+            f"value [{100 * self.level:g} % CI] (n, houses): percentile bootstrap, {unit}, "
             f"{self.resamples} resamples, seed {self.seed}; NQ's n counts episodes with interaction"
         )
 
@@ -123,8 +147,8 @@ class Column:
     name: str
     key: str  # CSV column name
     # "pct" (fraction printed x100), "dpct" (a signed difference of fractions, x100), "num",
-    # "num2" (2 decimals), "dnum"/"dnum2" (a signed difference, 1/2 decimals), "int",
-    # "p" (a p-value), "mark" (bool), "text"; a Cell value overrides it for one cell
+    # "num2" (2 decimals), "dnum"/"dnum2" (a signed difference, 1/2 decimals), "ratio" (a
+    # factor, 1.54x), "int", "p" (a p-value), "mark" (bool), "text"; a Cell value overrides it
     kind: str = "num"
     better: str = ""  # "up", "down" or ""
     n_key: str = ""  # CSV column of the cells' sample size; set: cells are Intervals
@@ -178,12 +202,17 @@ class Table:
             iv = value.scaled(100.0) if col.kind in ("pct", "dpct") else value
             if math.isnan(iv.estimate):
                 return "--" if latex else "-"
-            digits = 2 if col.kind in _TWO_DECIMALS else 1
+            digits = 2 if col.kind in _TWO_DECIMALS + ("ratio",) else 1
             sign = "+" if col.kind in _SIGNED else ""  # a difference shows its sign
-            ends = f"[{iv.lo:{sign}.{digits}f}, {iv.hi:{sign}.{digits}f}]"
+            times = "x" if col.kind == "ratio" else ""
+            ends = (
+                f"[{iv.lo:{sign}.{digits}f}, {iv.hi:{sign}.{digits}f}]"
+                if iv.available
+                else ("[no CI: 1 house]" if iv.clusters == 1 else "[no CI]")  # nothing to resample
+            )
             if latex:
-                return rf"{iv.estimate:{sign}.{digits}f} {{\scriptsize {ends}}}"
-            return f"{iv.estimate:{sign}.{digits}f} {ends} (n={iv.n})"
+                return rf"{iv.estimate:{sign}.{digits}f}{times} {{\scriptsize {ends}}}"
+            return f"{iv.estimate:{sign}.{digits}f}{times} {ends} ({_size(iv)})"
         if value is None or (isinstance(value, float) and math.isnan(value)):
             return "--" if latex else "-"
         if col.kind == "int":
@@ -191,8 +220,33 @@ class Table:
         if col.kind == "p":  # a p-value: three significant digits, tiny ones as < 0.001
             return ("$<$0.001" if latex else "<0.001") if value < 1e-3 else f"{float(value):.3g}"
         v = 100.0 * float(value) if col.kind in ("pct", "dpct") else float(value)
+        if col.kind == "ratio":
+            return f"{v:.2f}x"
         sign = "+" if col.kind in _SIGNED else ""
         return f"{v:{sign}.{2 if col.kind in _TWO_DECIMALS else 1}f}"
+
+    def titled(self) -> str:
+        """The title, followed by how its interval cells were made when it has any.
+
+        "95 % CI, houses resampled"; "episodes resampled" where no cell had house ids (records
+        without ``scene_id``, or ``Intervals(by_house=False)``); both where the cells differ.
+        """
+        ivs = [
+            v.value if isinstance(v, Cell) else v
+            for _, values in self.rows
+            for v in values
+            if isinstance(v.value if isinstance(v, Cell) else v, Interval)
+        ]
+        ivs = [iv for iv in ivs if iv.n]
+        if not ivs:
+            return self.title
+        levels = "/".join(f"{100 * lv:g} %" for lv in sorted({iv.level for iv in ivs}))
+        by_house = {bool(iv.clusters) for iv in ivs}
+        how = {
+            frozenset({True}): "houses resampled",
+            frozenset({False}): "episodes resampled",
+        }.get(frozenset(by_house), "houses resampled; cells without a house count resampled episodes")
+        return f"{self.title} ({levels} CI, {how})"
 
     def _header(self, col: Column, latex: bool) -> str:
         arrow = {"up": (" ↑", r" $\uparrow$"), "down": (" ↓", r" $\downarrow$")}.get(col.better, ("", ""))
@@ -204,7 +258,7 @@ class Table:
         heads = [self.label_header] + [
             (f"{c.group} " if c.group else "") + self._header(c, latex=False) for c in self.columns
         ]
-        lines = [f"**{self.title}**", "", "| " + " | ".join(_md_escape(h) for h in heads) + " |"]
+        lines = [f"**{self.titled()}**", "", "| " + " | ".join(_md_escape(h) for h in heads) + " |"]
         lines.append("|" + "|".join([":---"] + [":---:"] * len(self.columns)) + "|")
         for label, values in self.rows:
             cells = [label] + [self._fmt(c, v) for c, v in zip(self.columns, values, strict=True)]
@@ -215,14 +269,15 @@ class Table:
         """CSV with raw values (fractions, not percentages), one header row of keys.
 
         An interval column ``sr`` gives ``sr``, ``sr_lo``, ``sr_hi``, preceded by its sample
-        size column (``n``) where that ``n_key`` first appears.
+        size column (``n``) and its houses (``houses``; empty where episodes were resampled)
+        where that ``n_key`` first appears.
         """
         header = ["label"]
         seen: set[str] = set()
         for c in self.columns:
             if c.n_key and c.n_key not in seen:
                 seen.add(c.n_key)
-                header.append(c.n_key)
+                header += [c.n_key, _houses_key(c.n_key)]
             header += [c.key, f"{c.key}_lo", f"{c.key}_hi"] if c.n_key else [c.key]
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
@@ -236,7 +291,7 @@ class Table:
                     iv = v if isinstance(v, Interval) else Interval(math.nan, math.nan, math.nan, 0)
                     if c.n_key not in seen:
                         seen.add(c.n_key)
-                        out.append(iv.n)
+                        out += [iv.n, iv.clusters or ""]  # houses; empty: episodes resampled
                     out += [_csv_value(iv.estimate), _csv_value(iv.lo), _csv_value(iv.hi)]
                 else:
                     out.append(_csv_value(v))
@@ -257,7 +312,7 @@ class Table:
             else:
                 groups.append((c.group, i, 1))
         esc = _latex_escape
-        lines = [f"% {self.title}", r"\begin{tabular}{l" + "c" * len(self.columns) + "}", r"\toprule"]
+        lines = [f"% {self.titled()}", r"\begin{tabular}{l" + "c" * len(self.columns) + "}", r"\toprule"]
         if any(g for g, _, _ in groups):
             cells = [esc(self.label_header)]
             for name, _, span in groups:
@@ -276,15 +331,31 @@ class Table:
         for label, values in self.rows:
             pairs = list(zip(self.columns, values, strict=True))
             cells = [esc(label)] + [self._fmt(c, v, latex=True) for c, v in pairs]
-            sizes: dict[str, int] = {}
+            sizes: dict[str, str] = {}
             for c, v in pairs:
                 v = v.value if isinstance(v, Cell) else v
                 if c.n_key and isinstance(v, Interval):
-                    sizes.setdefault(c.n_key, v.n)
+                    sizes.setdefault(c.n_key, f"{v.n} ({_houses(v.clusters)})" if v.clusters else str(v.n))
             note = (" % " + ", ".join(f"{k}={n}" for k, n in sizes.items())) if sizes else ""
             lines.append(" & ".join(cells) + r" \\" + note)
         lines += [r"\bottomrule", r"\end{tabular}"]
         return "\n".join(lines) + "\n"
+
+
+def _houses(count: int) -> str:
+    return f"{count} house" if count == 1 else f"{count} houses"
+
+
+def _size(iv: Interval) -> str:
+    """``n=100, 20 houses`` (a house-level interval) or ``n=100`` (episodes resampled: the title says so)."""
+    return f"n={iv.n}, {_houses(iv.clusters)}" if iv.clusters else f"n={iv.n}"
+
+
+def _houses_key(n_key: str) -> str:
+    """The CSV column of the houses next to a sample size column: ``n`` -> ``houses``, ``x_n`` -> ``x_houses``."""
+    if n_key == "n":
+        return "houses"
+    return n_key[:-2] + "_houses" if n_key.endswith("_n") else n_key + "_houses"
 
 
 def _md_escape(cell: str) -> str:
