@@ -1,4 +1,7 @@
+import csv
 import dataclasses
+import io
+import json
 
 import pytest
 
@@ -101,8 +104,22 @@ def test_world_matrix_runs_every_cell_per_world_and_resumes(tmp_path):
     again = run_matrix(["procompnav", "pooled"], ["val_seen"], ["paper"], tmp_path, report=False, **kw)
     assert read_records(cells[2].run_dir(tmp_path)) == first  # resumed: nothing re-run
     assert all(s.episodes == 2 for _, s in again.summaries)
-    # one report row per agent and preset pools both worlds
-    assert "(n=4" in result.report["tables.md"].read_text()
+    # one report row per agent and preset pools both worlds; the worlds tables give each
+    md = result.report["tables.md"].read_text()
+    assert "(n=4" in md
+    assert "Each world, pooled, and the spread between worlds" in md and "World 11 SR" in md
+    assert "Paired against the reference: each world, pooled, and the spread" in md
+    rows = list(csv.DictReader(io.StringIO(result.report["table_worlds.csv"].read_text())))
+    assert [(r["label"], r["w11_n"], r["w12_n"], r["n"]) for r in rows] == [
+        ("procompnav (paper)", "2", "2", "4"),
+        ("pooled (paper)", "2", "2", "4"),
+    ]
+    sr = [float(rows[0][k]) for k in ("w11_sr", "w12_sr")]
+    assert float(rows[0]["sr_spread"]) == pytest.approx(max(sr) - min(sr))
+    paired = list(csv.DictReader(io.StringIO(result.report["table_worlds_paired.csv"].read_text())))
+    assert [(r["label"], r["reference"], r["split"]) for r in paired] == [
+        ("pooled (paper)", "procompnav (paper)", "Val Seen")
+    ]
 
 
 def test_cli_worlds_flag_takes_words_and_names_bad_input(tmp_path, capsys):
@@ -113,3 +130,37 @@ def test_cli_worlds_flag_takes_words_and_names_bad_input(tmp_path, capsys):
     assert code == 2
     assert "comma-separated integer seeds" in capsys.readouterr().err
     assert not (tmp_path / "m").exists()
+
+
+def _as_world(run_dir, world, prefix):
+    """Give a fake run the dataset of a ProcHouse world and episode ids of its own."""
+    meta_path = run_dir / "run.json"
+    meta = json.loads(meta_path.read_text())
+    meta["identity"]["dataset"] = f"prochouse:val_seen?n=100&seed={world}"
+    meta_path.write_text(json.dumps(meta))
+    path = run_dir / "episodes.jsonl"
+    records = [json.loads(line) for line in path.read_text().splitlines()]
+    path.write_text(
+        "".join(
+            json.dumps({**r, "episode_id": f"{prefix}{r['episode_id']}", "split": "val_seen"}) + "\n"
+            for r in records
+        )
+    )
+
+
+def test_report_merges_one_method_over_worlds_into_one_row_that_knows_each_world(tmp_path, run_fake):
+    from procompnav.errors import EvaluationError
+    from procompnav.eval.report import load_runs, write_report
+
+    for world in (11, 12):
+        run_fake(tmp_path / f"w{world}", n=3)
+        _as_world(tmp_path / f"w{world}", world, prefix=f"w{world}-")
+    [row] = load_runs([tmp_path / "w11", tmp_path / "w12"])
+    assert len(row.records) == 6 and sorted(set(row.worlds.values())) == [11, 12]
+    files = write_report([tmp_path / "w11", tmp_path / "w12"], tmp_path / "rep", maps=0)
+    assert "table_worlds.csv" in files
+    # the same episode ids in two worlds are not two halves of one run
+    run_fake(tmp_path / "again", n=3)
+    _as_world(tmp_path / "again", 13, prefix="w11-")
+    with pytest.raises(EvaluationError, match="different runs"):
+        load_runs([tmp_path / "w11", tmp_path / "again"])

@@ -229,6 +229,9 @@ def _merge_rows(cells: Sequence[MatrixCell], out: Path) -> list[Run]:
             held[(cell.label, split, cell.world)] = cell
         row.records += run.records
         row.dirs += run.dirs
+        row.worlds.update(run.worlds)
+        if cell.world is not None:  # the cell's world, whatever its dataset is called
+            row.worlds.update({str(r["episode_id"]): cell.world for r in run.records})
     return list(rows.values())
 
 

@@ -59,6 +59,7 @@ __all__ = [
     "PairedComparison",
     "PairedMetric",
     "chosen_in_final_pool",
+    "compare_pairs",
     "matched_splits",
     "paired_comparisons",
     "paired_metrics",
@@ -398,7 +399,9 @@ class PairedComparison:
     spl_p: float
 
 
-def _compare(match: MatchedSplit, ci: Intervals) -> PairedComparison:
+def compare_pairs(match: MatchedSplit, ci: Intervals | None = None) -> PairedComparison:
+    """The SR / SPL comparison of one matched set of pairs (its ``split`` names it in the table)."""
+    ci = ci or Intervals()
     sr, spl = _pair(match, METRICS[0], ci), _pair(match, METRICS[1], ci)
     assert sr.diff is not None and spl.diff is not None  # SR and SPL are paired metrics
     won = [bool(mine.get("success")) for mine, _ in match.pairs]
@@ -445,7 +448,7 @@ def paired_comparisons(
     """
     ci = ci or Intervals()
     matches, notes = matched_splits(runs, baseline)
-    return [_compare(m, ci) for m in matches], notes
+    return [compare_pairs(m, ci) for m in matches], notes
 
 
 def _flip_unit(diffs: Sequence[Interval | None]) -> str:

@@ -17,6 +17,7 @@ Output directory layout::
                                     the paired difference with intervals), target chosen | in final pool
     table_worlds.{csv,tex}          runs over several ProcHouse worlds (dataset seeds): each world,
                                     the pooled estimate and the spread between worlds (eval/world_tables.py)
+    table_worlds_paired.{csv,tex}   the same for the paired differences (also in paired.md)
     table_pool_quality.{csv,tex}    the pool at the comparison trigger (eval/pool_tables.py)
     table_target_stage.{csv,tex}    where the target was at that trigger (records with target_stage)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
@@ -61,6 +62,8 @@ from procompnav.eval.tables import (
     table_textnav,
     table_user_burden,
 )
+from procompnav.eval.world_tables import has_worlds, table_worlds, table_worlds_paired
+from procompnav.eval.worlds import world_of_spec
 
 __all__ = ["load_runs", "render_tables", "run_eval_config", "write_report"]
 
@@ -75,8 +78,9 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
     one label are merged only when their ``run.json`` identities (agent, seed, dataset, config,
     user) are equal, i.e. when they are ``--shard`` parts (or copies) of one run, or when they
     differ only in the dataset and hold disjoint splits (one method's runs on Val Seen and Val
-    Unseen, one row of Table 2); an episode in two of them counts once, as in
-    :func:`~procompnav.eval.records.read_records`.
+    Unseen, one row of Table 2) or other ProcHouse worlds with no episode in common (one method
+    on ``prochouse:SPLIT?seed=S`` for several S: ``Run.worlds`` keeps each episode's world);
+    an episode in two of them counts once, as in :func:`~procompnav.eval.records.read_records`.
 
     Raises:
         EvaluationError: a directory has no ``episodes.jsonl``; ``labels`` has the wrong length;
@@ -98,8 +102,8 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         if label in runs:
             run = runs[label]
             diffs = identity_diff(identities[label], identity)
-            if diffs and _other_splits_only(identities[label], identity, run.records, records):
-                diffs = []  # one method on another split: one row across the split columns
+            if diffs and _other_episodes_only(identities[label], identity, run.records, records):
+                diffs = []  # one method on another split or world: one row
             if diffs:
                 shown = "; ".join(diffs[:3]) + ("; ..." if len(diffs) > 3 else "")
                 raise EvaluationError(
@@ -111,8 +115,11 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
             run.records += [r for r in records if (r.get("split"), record_key(r)) not in keys]
             run.dirs.append(str(path))
         else:
-            runs[label] = Run(label=label, agent=agent, records=list(records), dirs=[str(path)])
+            runs[label] = run = Run(label=label, agent=agent, records=list(records), dirs=[str(path)])
             identities[label] = identity
+        world = world_of_spec(identity.get("dataset"))
+        if world is not None:
+            run.worlds.update({str(r["episode_id"]): world for r in records if "episode_id" in r})
     return list(runs.values())
 
 
@@ -120,17 +127,30 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
 _DATASET_FIELDS = ("dataset", "episodes_dir")
 
 
-def _other_splits_only(
+def _other_episodes_only(
     first: dict[str, Any], other: dict[str, Any], first_records: Sequence[Any], records: Sequence[Any]
 ) -> bool:
-    """Whether two runs are the same method on disjoint splits (Table 2: Val Seen | Val Unseen)."""
+    """Whether two runs are one method on disjoint splits or on other worlds with no shared episode.
+
+    Disjoint splits: Table 2's Val Seen | Val Unseen; other worlds: a matrix over world seeds.
+    """
     same_method = not identity_diff(
         {k: v for k, v in first.items() if k not in _DATASET_FIELDS},
         {k: v for k, v in other.items() if k not in _DATASET_FIELDS},
     )
     splits_before = {r.get("split") for r in first_records}
     splits_now = {r.get("split") for r in records}
-    return same_method and bool(splits_now) and not (splits_before & splits_now)
+    if not (same_method and splits_now):
+        return False
+    if not splits_before & splits_now:
+        return True
+    worlds = world_of_spec(first.get("dataset")), world_of_spec(other.get("dataset"))
+    ids_before = {(r.get("split"), r.get("episode_id")) for r in first_records}
+    return (
+        None not in worlds
+        and worlds[0] != worlds[1]
+        and not any((r.get("split"), r.get("episode_id")) in ids_before for r in records)
+    )
 
 
 def _saved_config(run: Run) -> tuple[Path | None, dict[str, Any]]:
@@ -203,6 +223,8 @@ def render_tables(runs: Sequence[Run], ci: Intervals | None = None) -> dict[str,
         tables["table_pool_quality"] = table_pool_quality(runs, ci)
     if has_target_stage(runs):
         tables["table_target_stage"] = table_target_stage(runs)
+    if has_worlds(runs):
+        tables["table_worlds"] = table_worlds(runs, ci)
     return tables
 
 
@@ -292,6 +314,12 @@ def write_report(
             files[f"{stem}.{ext}"] = path
     if len(runs) > 1:
         text, paired, per_metric = paired_report(runs, baseline, ci)
+        if has_worlds(runs):
+            worlds = table_worlds_paired(runs, baseline, ci)
+            text += "\n" + worlds.to_markdown()
+            for ext, body in (("csv", worlds.to_csv()), ("tex", worlds.to_latex())):
+                files[f"table_worlds_paired.{ext}"] = out / f"table_worlds_paired.{ext}"
+                files[f"table_worlds_paired.{ext}"].write_text(body, encoding="utf-8")
         md += [text]
         for ext, body in (("md", text), ("csv", paired.to_csv()), ("tex", paired.to_latex())):
             files[f"paired.{ext}"] = out / f"paired.{ext}"

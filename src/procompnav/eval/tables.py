@@ -66,12 +66,17 @@ def split_title(split: str) -> str:
 
 @dataclass
 class Run:
-    """The records of one labelled run (several run dirs with one label are merged: shards)."""
+    """The records of one labelled run (several run dirs with one label are merged: shards).
+
+    ``worlds`` maps an episode id to the ProcHouse world (dataset seed) of the run dir it came
+    from, for runs over several worlds (:mod:`procompnav.eval.world_tables`); empty when unknown.
+    """
 
     label: str
     agent: str
     records: list[dict[str, Any]]
     dirs: list[str] = field(default_factory=list)
+    worlds: dict[str, int] = field(default_factory=dict)
 
     def splits(self) -> list[str]:
         """Splits present, in the paper's order first."""
