@@ -13,8 +13,10 @@ by default) twice with one worker, once offline and once with one text role on t
 (``--role``: ``proposer`` = ``models.proposer=llm``, ``verifier`` = ``models.verifier=llm``,
 ``reasoner`` = ``models.reasoner=llm``, ``user`` = the text user ``--user llm``; everything else
 the embedded default or ``--preset``), and prints: per chat call latency (mean, median, p90) and tokens; per episode wall
-time and LLM time; SR, NQ and RL with 95% intervals (Wilson for SR, normal for the means) and
-the paired differences; and the server's own prompt and generation speeds (tokens/s) read from
+time and LLM time; SR, NQ and RL with 95% intervals and the paired differences with their
+sign-flip p, both from the report's statistics (``eval.tables.Intervals``, ``eval.paired``:
+houses resampled; a value a record lacks leaves its pair out, never counts as 0); and the
+server's own prompt and generation speeds (tokens/s) read from
 llama.cpp's timing lines in the server log. A 270M model is not Qwen3-VL-8B: these numbers show
 that the real path works and what it costs, not the paper's accuracy.
 """
@@ -39,8 +41,11 @@ from procompnav.backends.remote.llama_server import (
     endpoint_overrides,
 )
 from procompnav.config import load_config
+from procompnav.core.stats import Interval
+from procompnav.eval.paired import paired_metrics
 from procompnav.eval.records import read_records
 from procompnav.eval.runner import evaluate
+from procompnav.eval.tables import Intervals, Run
 
 _PERF = re.compile(
     r"^\s*(?:llama_perf_context_print|llama_print_timings):\s+(prompt eval|eval) time\s*=\s*"
@@ -48,22 +53,16 @@ _PERF = re.compile(
 )
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (c - h, c + h)
+def fmt(iv: Interval, scale: float = 1.0, digits: int = 1, sign: str = "") -> str:
+    """``61.0 [51.2, 70.4] (n=20, 4 houses)``: an interval as the report's tables print it."""
+    iv = iv.scaled(scale)
+    ends = f"[{iv.lo:{sign}.{digits}f}, {iv.hi:{sign}.{digits}f}]" if iv.available else "[no CI]"
+    houses = f", {iv.clusters} houses" if iv.clusters else ""
+    return f"{iv.estimate:{sign}.{digits}f} {ends} (n={iv.n}{houses})"
 
 
-def mean_ci(xs: list[float], z: float = 1.96) -> tuple[float, float]:
-    if not xs:
-        return (math.nan, math.nan)
-    m = statistics.fmean(xs)
-    h = z * statistics.stdev(xs) / math.sqrt(len(xs)) if len(xs) > 1 else math.nan
-    return (m, h)
+def as_json(iv: Interval) -> dict[str, float]:
+    return {"value": iv.estimate, "lo": iv.lo, "hi": iv.hi, "n": iv.n, "houses": iv.clusters}
 
 
 def record_calls(path: str | None = None) -> list[ChatResult]:
@@ -127,39 +126,43 @@ def run_arm(
 def summarize(name: str, records: list[dict], wall: float) -> dict[str, Any]:
     n = len(records)
     ok = [r for r in records if not r.get("error")]
-    k = sum(bool(r.get("success")) for r in records)
-    lo, hi = wilson(k, n)
-    nq = mean_ci([float(r.get("nq") or 0) for r in records])
-    rl = mean_ci([float(r.get("rl") or 0) for r in records])
+    m = Intervals().of(records)  # SR, SPL, NQ (episodes with a question), RL; houses resampled
     llm = [float((r.get("timings") or {}).get("llm", 0.0)) for r in records]
     total = [float((r.get("timings") or {}).get("total", 0.0)) for r in records]
     print(
         f"{name:8s} {n} episodes ({n - len(ok)} errored) in {wall:.0f} s: "
-        f"SR {100 * k / max(n, 1):.1f}% [{100 * lo:.1f}, {100 * hi:.1f}]  "
-        f"NQ {nq[0]:.2f} ± {nq[1]:.2f}  RL {rl[0]:.1f} ± {rl[1]:.1f}  "
+        f"SR {fmt(m['sr'], 100.0)}  NQ {fmt(m['nq'], digits=2)}  RL {fmt(m['rl'])}  "
         f"episode {statistics.fmean(total):.1f} s (LLM {statistics.fmean(llm):.1f} s)"
     )
     return {
         "episodes": n,
         "errors": n - len(ok),
-        "sr": k / max(n, 1),
-        "sr_ci": [lo, hi],
-        "nq": nq,
-        "rl": rl,
+        **{key: as_json(m[key]) for key in ("sr", "nq", "rl")},
         "episode_s": statistics.fmean(total),
         "llm_s_per_episode": statistics.fmean(llm),
         "wall_s": wall,
     }
 
 
-def paired(a: list[dict], b: list[dict], key: str) -> tuple[float, float]:
-    by_id = {r["episode_id"]: r for r in a}
-    diffs = [
-        float(r.get(key) or 0) - float(by_id[r["episode_id"]].get(key) or 0)
-        for r in b
-        if r["episode_id"] in by_id
-    ]
-    return mean_ci(diffs)
+#: the paired rows printed, by the report's metric names (eval.paired.METRICS)
+PAIRED = {"SR": ("success", 100.0), "NQ (all episodes)": ("nq", 1.0), "RL": ("rl", 1.0)}
+
+
+def paired(offline: list[dict], llm: list[dict]) -> dict[str, Any]:
+    """llm - offline on their shared episodes (eval.paired: complete pairs only, houses resampled)."""
+    rows, notes = paired_metrics([Run("offline", "", offline), Run("llm", "", llm)], baseline="offline")
+    for note in notes:
+        print(f"not compared: {note}")
+    out: dict[str, Any] = {}
+    for row in rows:
+        if row.metric not in PAIRED or row.diff is None:
+            continue
+        key, scale = PAIRED[row.metric]
+        print(
+            f"llm - offline, paired {key} ({row.split}): {fmt(row.diff, scale, 2, '+')}, sign-flip p {row.p:.3g}"
+        )
+        out[f"paired_{key}"] = {**as_json(row.diff), "p": row.p, "split": row.split}
+    return out
 
 
 def server_speeds(log: Path | None) -> dict[str, float]:
@@ -271,11 +274,7 @@ def main() -> None:
         arms["offline"] = [r for r in read_records(earlier) if r["episode_id"] in ids]
         results["offline"] = summarize("offline", arms["offline"], math.nan)
     if "offline" in arms:
-        for key in ("success", "nq", "rl"):
-            m, h = paired(arms["offline"], arms["llm"], key)
-            scale = 100.0 if key == "success" else 1.0
-            print(f"llm - offline, paired {key}: {scale * m:+.2f} ± {scale * h:.2f} (95%)")
-            results[f"paired_{key}"] = [m, h]
+        results.update(paired(arms["offline"], arms["llm"]))
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2, default=float), encoding="utf-8")
     print(f"records in {out}")
