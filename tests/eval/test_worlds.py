@@ -132,17 +132,17 @@ def test_cli_worlds_flag_takes_words_and_names_bad_input(tmp_path, capsys):
     assert not (tmp_path / "m").exists()
 
 
-def _as_world(run_dir, world, prefix):
+def _as_world(run_dir, world, prefix, split="val_seen"):
     """Give a fake run the dataset of a ProcHouse world and episode ids of its own."""
     meta_path = run_dir / "run.json"
     meta = json.loads(meta_path.read_text())
-    meta["identity"]["dataset"] = f"prochouse:val_seen?n=100&seed={world}"
+    meta["identity"]["dataset"] = f"prochouse:{split}?n=100&seed={world}"
     meta_path.write_text(json.dumps(meta))
     path = run_dir / "episodes.jsonl"
     records = [json.loads(line) for line in path.read_text().splitlines()]
     path.write_text(
         "".join(
-            json.dumps({**r, "episode_id": f"{prefix}{r['episode_id']}", "split": "val_seen"}) + "\n"
+            json.dumps({**r, "episode_id": f"{prefix}{r['episode_id']}", "split": split}) + "\n"
             for r in records
         )
     )
@@ -159,6 +159,12 @@ def test_report_merges_one_method_over_worlds_into_one_row_that_knows_each_world
     assert len(row.records) == 6 and sorted(set(row.worlds.values())) == [11, 12]
     files = write_report([tmp_path / "w11", tmp_path / "w12"], tmp_path / "rep", maps=0)
     assert "table_worlds.csv" in files
+    # worlds x splits in any order: world 12's Val Unseen before world 11's
+    for world in (12, 11):
+        run_fake(tmp_path / f"u{world}", n=3)
+        _as_world(tmp_path / f"u{world}", world, prefix=f"u{world}-", split="val_unseen")
+    [row] = load_runs([tmp_path / "w11", tmp_path / "u12", tmp_path / "w12", tmp_path / "u11"])
+    assert len(row.records) == 12 and sorted(row.splits()) == ["val_seen", "val_unseen"]
     # the same episode ids in two worlds are not two halves of one run
     run_fake(tmp_path / "again", n=3)
     _as_world(tmp_path / "again", 13, prefix="w11-")

@@ -102,7 +102,7 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         if label in runs:
             run = runs[label]
             diffs = identity_diff(identities[label], identity)
-            if diffs and _other_episodes_only(identities[label], identity, run.records, records):
+            if diffs and _other_episodes_only(identities[label], identity, run, records):
                 diffs = []  # one method on another split or world: one row
             if diffs:
                 shown = "; ".join(diffs[:3]) + ("; ..." if len(diffs) > 3 else "")
@@ -128,27 +128,31 @@ _DATASET_FIELDS = ("dataset", "episodes_dir")
 
 
 def _other_episodes_only(
-    first: dict[str, Any], other: dict[str, Any], first_records: Sequence[Any], records: Sequence[Any]
+    first: dict[str, Any], other: dict[str, Any], run: Run, records: Sequence[Any]
 ) -> bool:
-    """Whether two runs are one method on disjoint splits or on other worlds with no shared episode.
+    """Whether a run dir is the same method as ``run`` on other splits or on other worlds.
 
-    Disjoint splits: Table 2's Val Seen | Val Unseen; other worlds: a matrix over world seeds.
+    Other splits: Table 2's Val Seen | Val Unseen. Other worlds: a matrix over world seeds; the
+    dir's ProcHouse world holds none of ``run``'s episodes of the splits they share.
     """
     same_method = not identity_diff(
         {k: v for k, v in first.items() if k not in _DATASET_FIELDS},
         {k: v for k, v in other.items() if k not in _DATASET_FIELDS},
     )
-    splits_before = {r.get("split") for r in first_records}
     splits_now = {r.get("split") for r in records}
+    shared = {r.get("split") for r in run.records} & splits_now
     if not (same_method and splits_now):
         return False
-    if not splits_before & splits_now:
+    if not shared:
         return True
-    worlds = world_of_spec(first.get("dataset")), world_of_spec(other.get("dataset"))
-    ids_before = {(r.get("split"), r.get("episode_id")) for r in first_records}
+    world = world_of_spec(other.get("dataset"))
+    before = [r for r in run.records if r.get("split") in shared]
+    worlds_before = {run.worlds.get(str(r.get("episode_id"))) for r in before}
+    ids_before = {(r.get("split"), r.get("episode_id")) for r in before}
     return (
-        None not in worlds
-        and worlds[0] != worlds[1]
+        world is not None
+        and None not in worlds_before
+        and world not in worlds_before
         and not any((r.get("split"), r.get("episode_id")) in ids_before for r in records)
     )
 
