@@ -8,12 +8,16 @@ Output directory layout::
     table3_ablation.{csv,tex}       paper Table 3 / App. G-H layout (SR, SPL, NQ, RL, steps)
     table4_textnav.{csv,tex}        paper Table 4 layout (SR, SPL per method), when TextNav records exist
     table_cost.{csv,tex}            paper App. I layout: per-episode seconds by component
-    paired.{md,csv,tex}             each run against the reference on the same episodes: ΔSR and
-                                    ΔSPL with paired bootstrap intervals, McNemar and sign-flip p
-                                    (paired.md also holds paired_metrics)
+    paired.{md,csv,tex}             each run against the reference on the same episodes: ΔSR,
+                                    ΔSPL and SPL run / ref with house-level paired intervals,
+                                    McNemar (episode-level) and house-level sign-flip p
+                                    (paired.md also holds paired_metrics; eval/paired.py)
     paired_metrics.{csv,tex}        the same pairs, one row per metric: SR, SPL, NQ, RL, steps,
                                     target in pool, false / pool, trigger step (both means and
                                     the paired difference with intervals), target chosen | in final pool
+    table_worlds.{csv,tex}          runs over several ProcHouse worlds (dataset seeds): each world,
+                                    the pooled estimate and the spread between worlds (eval/world_tables.py)
+    table_worlds_paired.{csv,tex}   the same for the paired differences (also in paired.md)
     table_pool_quality.{csv,tex}    the pool at the comparison trigger (eval/pool_tables.py)
     table_target_stage.{csv,tex}    where the target was at that trigger (records with target_stage)
     termination_steps.png           paper Fig. 4: termination-step histogram + cumulative successes
@@ -35,9 +39,8 @@ from typing import Any
 from procompnav.errors import ConfigError, EvaluationError, ProCompNavError
 from procompnav.eval.config import EvalConfig
 from procompnav.eval.html_report import INDEX_FILE, write_html_report
-from procompnav.eval.metrics import aggregate
-from procompnav.eval.paired import paired_comparisons, table_paired
-from procompnav.eval.paired_metrics import paired_metrics, table_paired_metrics
+from procompnav.eval.metrics import aggregate, houses_of
+from procompnav.eval.paired import paired_report
 from procompnav.eval.plots import plot_sr_vs_rl, plot_target_stages, plot_termination_histogram
 from procompnav.eval.pool_tables import (
     has_pool_quality,
@@ -67,6 +70,8 @@ from procompnav.eval.tables import (
     table_user_burden,
 )
 from procompnav.eval.untrusted import inside, markdown_text, warn_outside
+from procompnav.eval.world_tables import has_worlds, table_worlds, table_worlds_paired
+from procompnav.eval.worlds import world_of_spec
 
 __all__ = ["load_runs", "render_tables", "run_eval_config", "write_report"]
 
@@ -81,8 +86,9 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
     one label are merged only when their ``run.json`` identities (agent, seed, dataset, config,
     user) are equal, i.e. when they are ``--shard`` parts (or copies) of one run, or when they
     differ only in the dataset and hold disjoint splits (one method's runs on Val Seen and Val
-    Unseen, one row of Table 2); an episode in two of them counts once, as in
-    :func:`~procompnav.eval.records.read_records`.
+    Unseen, one row of Table 2) or other ProcHouse worlds with no episode in common (one method
+    on ``prochouse:SPLIT?seed=S`` for several S: ``Run.worlds`` keeps each episode's world);
+    an episode in two of them counts once, as in :func:`~procompnav.eval.records.read_records`.
 
     Raises:
         EvaluationError: a directory has no ``episodes.jsonl``, or holds records of several runs
@@ -111,8 +117,8 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
         if label in runs:
             run = runs[label]
             diffs = identity_diff(identities[label], identity)
-            if diffs and _other_splits_only(identities[label], identity, run.records, records):
-                diffs = []  # one method on another split: one row across the split columns
+            if diffs and _other_episodes_only(identities[label], identity, run, records):
+                diffs = []  # one method on another split or world: one row
             if diffs:
                 shown = "; ".join(diffs[:3]) + ("; ..." if len(diffs) > 3 else "")
                 raise EvaluationError(
@@ -124,8 +130,11 @@ def load_runs(run_dirs: Sequence[str | Path], labels: Sequence[str] | None = Non
             run.records += [r for r in records if (r.get("split"), record_key(r)) not in keys]
             run.dirs.append(str(path))
         else:
-            runs[label] = Run(label=label, agent=agent, records=list(records), dirs=[str(path)])
+            runs[label] = run = Run(label=label, agent=agent, records=list(records), dirs=[str(path)])
             identities[label] = identity
+        world = world_of_spec(identity.get("dataset"))
+        if world is not None:
+            run.worlds.update({str(r["episode_id"]): world for r in records if "episode_id" in r})
     return list(runs.values())
 
 
@@ -141,17 +150,34 @@ def _run_meta(run_dir: Path) -> dict[str, Any]:
 _DATASET_FIELDS = ("dataset", "episodes_dir")
 
 
-def _other_splits_only(
-    first: dict[str, Any], other: dict[str, Any], first_records: Sequence[Any], records: Sequence[Any]
+def _other_episodes_only(
+    first: dict[str, Any], other: dict[str, Any], run: Run, records: Sequence[Any]
 ) -> bool:
-    """Whether two runs are the same method on disjoint splits (Table 2: Val Seen | Val Unseen)."""
+    """Whether a run dir is the same method as ``run`` on other splits or on other worlds.
+
+    Other splits: Table 2's Val Seen | Val Unseen. Other worlds: a matrix over world seeds; the
+    dir's ProcHouse world holds none of ``run``'s episodes of the splits they share.
+    """
     same_method = not identity_diff(
         {k: v for k, v in first.items() if k not in _DATASET_FIELDS},
         {k: v for k, v in other.items() if k not in _DATASET_FIELDS},
     )
-    splits_before = {r.get("split") for r in first_records}
     splits_now = {r.get("split") for r in records}
-    return same_method and bool(splits_now) and not (splits_before & splits_now)
+    shared = {r.get("split") for r in run.records} & splits_now
+    if not (same_method and splits_now):
+        return False
+    if not shared:
+        return True
+    world = world_of_spec(other.get("dataset"))
+    before = [r for r in run.records if r.get("split") in shared]
+    worlds_before = {run.worlds.get(str(r.get("episode_id"))) for r in before}
+    ids_before = {(r.get("split"), r.get("episode_id")) for r in before}
+    return (
+        world is not None
+        and None not in worlds_before
+        and world not in worlds_before
+        and not any((r.get("split"), r.get("episode_id")) in ids_before for r in records)
+    )
 
 
 def _saved_config(run: Run) -> tuple[Path | None, dict[str, Any]]:
@@ -224,10 +250,21 @@ def render_tables(runs: Sequence[Run], ci: Intervals | None = None) -> dict[str,
         tables["table4_textnav"] = table_textnav(runs, ci)
     tables["table_cost"] = table_cost(runs)
     if has_pool_quality(runs):
-        tables["table_pool_quality"] = table_pool_quality(runs)
+        tables["table_pool_quality"] = table_pool_quality(runs, ci)
     if has_target_stage(runs):
         tables["table_target_stage"] = table_target_stage(runs)
+    if has_worlds(runs):
+        tables["table_worlds"] = table_worlds(runs, ci)
     return tables
+
+
+def _house_count(run: Run) -> str:
+    """``20 houses`` (distinct ``scene_id``), or a note that records without one resample episodes."""
+    houses = houses_of(run.records)
+    if houses is None:
+        return "houses unknown (records without scene_id: intervals resample episodes)"
+    count = len(set(houses))
+    return f"{count} house" if count == 1 else f"{count} houses"
 
 
 def _slug(text: str) -> str:
@@ -291,13 +328,12 @@ def write_report(
     files: dict[str, Path] = {}
     ci = intervals or Intervals()
     tables = render_tables(runs, ci)
-    comparisons, notes = paired_comparisons(runs, baseline, ci) if len(runs) > 1 else ([], [])
     md = ["# ProCompNav evaluation report", "", f"Cells: {ci.describe()}.", ""]
     for run in runs:
         m = aggregate(run.records)
         md.append(
-            f"- **{markdown_text(run.label)}** ({markdown_text(run.agent)}): {m['episodes']} episodes, "
-            f"{m['errors']} errored, distractor SR {100 * m['distractor_sr']:.1f}, from "
+            f"- **{markdown_text(run.label)}** ({markdown_text(run.agent)}): {m['episodes']} episodes in "
+            f"{_house_count(run)}, {m['errors']} errored, distractor SR {100 * m['distractor_sr']:.1f}, from "
             f"{markdown_text(', '.join(run.dirs))}"
         )
     md.append("")
@@ -308,33 +344,13 @@ def write_report(
             path.write_text(text, encoding="utf-8")
             files[f"{stem}.{ext}"] = path
     if len(runs) > 1:
-        paired = table_paired(comparisons)
-        per_metric = table_paired_metrics(paired_metrics(runs, baseline, ci)[0])
-        legend = (
-            "Δ = run - reference on the episodes both ran (matched on split and episode id); "
-            "b: episodes the run succeeded in and the reference failed, c: the reverse; "
-            "McNemar p: exact two-sided McNemar test of SR; sign-flip p: paired permutation "
-            "test of SPL. A difference whose interval contains 0 is not established."
-        )
-        legend_metrics = (
-            "Each row over the shared episodes where both runs recorded the metric (n); '-': not "
-            "recorded (records without extra.pool_quality: older runs, agents without a pool) "
-            "or no episode qualifies. NQ counts every episode (0 without a question); target in "
-            "pool is at the first comparison trigger (never compared: not in pool); target chosen | in "
-            "final pool is each run's own share over its episodes whose final candidates hold the "
-            "target, not paired. sign-flip p: paired permutation test of Δ."
-        )
-        text = (
-            paired.to_markdown()
-            + "\n"
-            + legend
-            + "\n\n"
-            + per_metric.to_markdown()
-            + "\n"
-            + legend_metrics
-            + "\n"
-            + "".join(f"\n- not compared: {markdown_text(n)}" for n in notes)
-        )
+        text, paired, per_metric = paired_report(runs, baseline, ci)
+        if has_worlds(runs):
+            worlds = table_worlds_paired(runs, baseline, ci)
+            text += "\n" + worlds.to_markdown()
+            for ext, body in (("csv", worlds.to_csv()), ("tex", worlds.to_latex())):
+                files[f"table_worlds_paired.{ext}"] = out / f"table_worlds_paired.{ext}"
+                files[f"table_worlds_paired.{ext}"].write_text(body, encoding="utf-8")
         md += [text]
         for ext, body in (("md", text), ("csv", paired.to_csv()), ("tex", paired.to_latex())):
             files[f"paired.{ext}"] = out / f"paired.{ext}"
