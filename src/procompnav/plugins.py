@@ -38,7 +38,7 @@ import importlib
 import os
 import re
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 from procompnav.errors import DependencyNotInstalled, PluginImportError, UnknownPlugin
@@ -290,24 +290,3 @@ def split_dataset_spec(spec: str) -> tuple[str, str]:
         return match.group(1), match.group(2)
     raise UnknownPlugin(table="dataset kind", name=kind if sep else spec, known=list(DATASET_KINDS))
 
-
-def moved_names(package: str, moved: Mapping[str, str]) -> Callable[[str], Any]:
-    """A module ``__getattr__`` for names that moved: ``moved`` maps a name to its new module.
-
-    The old ``package.Name`` still resolves, lazily, with a :class:`DeprecationWarning` naming
-    the new place; any other missing name raises :class:`AttributeError` as usual.
-    """
-
-    def __getattr__(name: str) -> Any:
-        if name not in moved:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        import warnings
-
-        warnings.warn(
-            f"{package}.{name} moved to {moved[name]}.{name}; import it from there",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(moved[name]), name)
-
-    return __getattr__

@@ -228,21 +228,3 @@ def test_make_user_llm_reads_the_episode_instruction_without_a_scene_graph():
     with pytest.raises(ConfigError, match="description"):
         make_user(UserConfig(kind="llm"), bare, object(), client=client)
 
-
-def test_old_import_paths_of_moved_users_warn_and_resolve():
-    import importlib
-
-    from procompnav.users import knowledge, vlm
-
-    with pytest.warns(DeprecationWarning, match="procompnav.users.vlm"):
-        from procompnav.backends.remote import VLMUser
-    assert VLMUser is vlm.VLMUser
-    with pytest.warns(DeprecationWarning, match="procompnav.users.knowledge"):
-        from procompnav.backends.offline import OracleKnowledge
-    assert OracleKnowledge is knowledge.OracleKnowledge
-    import sys
-
-    sys.modules.pop("procompnav.backends.offline.oracle", None)
-    with pytest.warns(DeprecationWarning, match="moved to procompnav.users.knowledge"):
-        old = importlib.import_module("procompnav.backends.offline.oracle")
-    assert old.PerceptionErrors is knowledge.PerceptionErrors

@@ -30,7 +30,6 @@ from procompnav.backends.offline.proposer import OfflineAttributeProposer
 from procompnav.backends.offline.reasoner import OfflineMatchingReasoner
 from procompnav.backends.offline.verifier import OfflineTextGoalVerifier
 from procompnav.backends.offline.vocabulary import Vocabulary, default_vocabulary
-from procompnav.plugins import moved_names
 
 __all__ = [
     "Claim",
@@ -54,9 +53,3 @@ __all__ = [
     "render_claim",
     "render_description",
 ]
-
-
-# moved to procompnav.users.knowledge: the old name still resolves, with a DeprecationWarning
-_MOVED = {"OracleKnowledge": "procompnav.users.knowledge"}
-
-__getattr__ = moved_names(__name__, _MOVED)

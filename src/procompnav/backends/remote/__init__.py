@@ -14,7 +14,6 @@ from procompnav.backends.remote.llm import (
     VLMCategoryVerifier,
 )
 from procompnav.backends.remote.parsing import YesNo, parse_attribute_lines, parse_yes_no
-from procompnav.plugins import moved_names
 
 __all__ = [
     "ChatClient",
@@ -33,9 +32,3 @@ __all__ = [
     "parse_attribute_lines",
     "parse_yes_no",
 ]
-
-
-# moved to procompnav.users.vlm: the old names still resolve, with a DeprecationWarning
-_MOVED = {"TextUser": "procompnav.users.vlm", "VLMUser": "procompnav.users.vlm"}
-
-__getattr__ = moved_names(__name__, _MOVED)
