@@ -184,24 +184,3 @@ def test_run_config_fields_fail_with_their_dotted_path(assignment, message):
 
     with pytest.raises(ConfigError, match=f"^{message}"):
         load_config(None, [assignment])
-
-
-@pytest.mark.parametrize(
-    ("old", "new"),
-    [
-        ("exploration.agent_radius", "sim.agent_radius"),
-        ("exploration.forward_step", "sim.forward_step"),
-        ("exploration.turn_angle", "sim.turn_angle"),
-        ("agent.adaptive.forward_step_m", "sim.forward_step"),
-    ],
-)
-def test_moved_keys_fail_naming_the_new_key(tmp_path, old, new):
-    from procompnav.config import load_config
-
-    with pytest.raises(ConfigError, match=f"^{old} has moved: set {new} "):
-        load_config(None, [f"{old}=0.2"])
-    section, _, name = old.rpartition(".")
-    text = "".join(f"{'  ' * i}{part}:\n" for i, part in enumerate(section.split(".")))
-    (tmp_path / "old.yaml").write_text(text + f"{'  ' * len(section.split('.'))}{name}: 0.2\n")
-    with pytest.raises(ConfigError, match=f"set {new} "):
-        load_config(tmp_path / "old.yaml")

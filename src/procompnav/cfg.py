@@ -5,8 +5,7 @@ declared with it, as field metadata written by :func:`ranged`, :func:`positive` 
 the section's ``__post_init__`` calls :func:`validate`, the one generic check, so a bad value fails on
 construction with a message naming the field path, the value and the allowed range or choices.
 Rules that relate several fields (``max_rooms >= min_rooms``) stay explicit code after it, using
-the ``check_*`` helpers. A field that moved to another section is listed in the class's ``MOVED``
-(old name -> new dotted path) and fails with a :class:`ConfigError` naming the new key.
+the ``check_*`` helpers.
 
 This module also turns nested dicts (from YAML) into such dataclasses, applies ``--set a.b.c=value``
 overrides by dotted path, and turns configs back into plain dicts for records.
@@ -169,15 +168,6 @@ def validate(cfg: Any, section: str) -> None:
             check_range(name, value, *meta[_RANGE])
 
 
-def _moved(cls: type, key: str, path: str) -> str | None:
-    """The message for a key that moved to another section (``cls.MOVED``), or None."""
-    moved = getattr(cls, "MOVED", None) or {}
-    if key not in moved:
-        return None
-    where = f"{path}.{key}" if path else key
-    return f"{where} has moved: set {moved[key]}"
-
-
 def _convert(tp: Any, value: Any, path: str) -> Any:
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
@@ -248,10 +238,6 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
-    for key in unknown:
-        message = _moved(cls, key, _path)
-        if message is not None:
-            raise ConfigError(message)
     if unknown:
         where = _path or cls.__name__
         raise ConfigError(f"{where}: unknown field(s) {unknown}; known fields: {sorted(fields)}")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
 
 from procompnav import plugins
 from procompnav.cfg import one_of, ranged, validate
@@ -87,12 +86,6 @@ class AdaptiveTriggerConfig:
     # trigger step fires as in the paper (Sec. 5.1)
     defer_trigger_step: bool = False
     defer_frontier_m: float = ranged(8.0, 0.0)
-
-    #: Fields that moved (old name -> where to set it now).
-    MOVED: ClassVar[dict[str, str]] = {
-        "forward_step_m": "sim.forward_step (ProcHouse) or sim.habitat.forward_step (habitat); the "
-        "trigger reads the simulator's embodiment"
-    }
 
     def __post_init__(self) -> None:
         validate(self, "agent.adaptive")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 from procompnav.cfg import check_range, one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
@@ -35,7 +34,7 @@ class ExplorationConfig:
     obstacle_max_height: float = ranged(1.50, 0.0, 5.0)
     # The agent's radius (obstacle dilation), forward step and turn angle are not set here: the
     # explorer reads them from the simulator's embodiment (``sim.agent_radius``, ...), so the two
-    # always agree (see MOVED below).
+    # always agree.
     # Extra clearance (m) beyond the agent radius kept from mapped obstacle cells, by the planner's
     # dilation and by the forward-step check. None = half a map cell (0.025 m at 0.05 m cells):
     # a mapped cell centre can be that far from the surface it stands for.
@@ -140,17 +139,6 @@ class ExplorationConfig:
     reference_stop_radius: float = positive(0.75)  # authors' code §3.10
     stall_steps: int = ranged(20, 1)  # authors' code §3.10
     stall_epsilon: float = ranged(0.02, 0.0)  # authors' code §3.10
-
-    #: Fields that moved to the simulator's embodiment (old name -> where to set it now).
-    MOVED: ClassVar[dict[str, str]] = {
-        name: f"sim.{name} (ProcHouse) or sim.habitat.{hab} (habitat); the explorer reads the "
-        "simulator's embodiment (exploration.obstacle_margin adds clearance beyond the agent radius)"
-        for name, hab in (
-            ("agent_radius", "agent_radius"),
-            ("forward_step", "forward_step"),
-            ("turn_angle", "turn_angle_deg"),
-        )
-    }
 
     @property
     def clearance_margin(self) -> float:
