@@ -54,35 +54,7 @@ class Config:
                 raise ConfigError(
                     f"agent.trigger=early is for agent.name=procompnav (it re-explores on the user's "
                     f"answers), got agent.name={self.agent.name!r}; --preset robust sets it: add "
-                    "--set agent.trigger=paper (robust's pool stage before the early trigger joined it) "
-                    "or --set agent.trigger=adaptive"
-                )
-        if self.agent.early.oracle != "off" and self.agent.trigger != "early":
-            raise ConfigError(
-                "agent.early.oracle puts the ground truth in place of the early trigger's estimate "
-                f"and does nothing with agent.trigger={self.agent.trigger!r}; add --set agent.trigger=early "
-                "(with rcj.policy=belief, as in --preset robust)"
-            )
-        if self.rcj.belief_check_prior:
-            missing = [
-                name
-                for name, ok in (
-                    ("rcj.policy=belief", self.rcj.policy == "belief"),
-                    ("pool.verification.enabled=true", self.pool.verification.enabled),
-                    ("pool.verification.category_check=true", self.pool.verification.category_check),
-                )
-                if not ok
-            ]
-            if missing:
-                raise ConfigError(
-                    "rcj.belief_check_prior=true weighs the belief's prior by the category check's "
-                    f"answers and needs {' and '.join(missing)}; set them, or drop the option"
-                )
-            if self.rcj.belief_check_false_reject <= 0.0:
-                raise ConfigError(
-                    "rcj.belief_check_prior=true with rcj.belief_check_false_reject=0 takes every "
-                    "'no' as certain, so a rejected candidate could never be chosen: that is the hard "
-                    "gate (rcj.belief_check_prior=false); give the check's real rate, e.g. 0.1"
+                    "--set agent.trigger=paper (robust's pool stage before the early trigger joined it)"
                 )
 
     def to_dict(self) -> dict[str, Any]:

@@ -289,4 +289,3 @@ def split_dataset_spec(spec: str) -> tuple[str, str]:
     if match:
         return match.group(1), match.group(2)
     raise UnknownPlugin(table="dataset kind", name=kind if sep else spec, known=list(DATASET_KINDS))
-

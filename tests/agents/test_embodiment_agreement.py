@@ -1,4 +1,4 @@
-"""The explorer and the adaptive trigger of an episode drive the very embodiment the simulator moves."""
+"""The explorer and the early trigger of an episode drive the very embodiment the simulator moves."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def test_episode_explorer_and_trigger_take_the_simulators_embodiment(tmp_path, m
     cfg = load_config(
         None,
         ["sim.width=32", "sim.height=32", "sim.renderer=raycast", "sim.turn_angle=45", "sim.forward_step=0.3"]
-        + ["agent.trigger=adaptive"],
+        + ["agent.trigger=early", "rcj.policy=belief"],
     )
     seen: dict[str, object] = {}
 
@@ -29,13 +29,13 @@ def test_episode_explorer_and_trigger_take_the_simulators_embodiment(tmp_path, m
             seen["explorer_body"] = body
             super().__init__(config, body, *args, **kwargs)
 
-    class SpyTrigger(trigger_mod.AdaptiveTrigger):
+    class SpyTrigger(trigger_mod.EarlyTrigger):
         def __init__(self, config, forward_step, *args, **kwargs):
             seen["trigger_step"] = forward_step
             super().__init__(config, forward_step, *args, **kwargs)
 
     monkeypatch.setattr(explorer_mod, "Explorer", SpyExplorer)
-    monkeypatch.setattr(trigger_mod, "AdaptiveTrigger", SpyTrigger)
+    monkeypatch.setattr(trigger_mod, "EarlyTrigger", SpyTrigger)
     ds = load_dataset("prochouse:val_seen?n=1", cache_dir=tmp_path)
     sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
     episode = dataclasses.replace(ds.episodes[0], max_steps=3)

@@ -205,18 +205,13 @@ def test_a_truthful_user_with_another_seed_gives_the_same_record(world):
     assert _strip(a) == _strip(b)
 
 
-def test_textnav_with_the_early_trigger_compares_as_with_the_adaptive_one(textnav):
+def test_textnav_with_the_early_trigger_has_no_in_pool_rule(textnav):
     # TextNav compares with its verifier, not a belief: "early" adds no in_pool rule there
     episodes, sim, models = textnav
     early = _cfg("procompnav", "agent.trigger_step_textnav=100", "agent.trigger=early", "rcj.policy=belief")
-    adaptive = _cfg(
-        "procompnav", "agent.trigger_step_textnav=100", "agent.trigger=adaptive", "rcj.policy=belief"
-    )
     for ep in episodes:
         a = run_episode(early, ep, sim, models, seed=0)
-        b = run_episode(adaptive, ep, sim, models, seed=0)
         assert a.error is None and a.nq == 0
         triggers = a.extra["notes"].get("triggers") or []
         assert all(t["reason"] != "in_pool" and "p_in_pool" not in t for t in triggers)
         assert "prior_out" not in a.extra["notes"]
-        assert (a.steps, a.success, a.trajectory) == (b.steps, b.success, b.trajectory)

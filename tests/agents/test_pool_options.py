@@ -1,4 +1,4 @@
-"""pool.verification and agent.trigger=adaptive end to end on small ProcHouse episodes."""
+"""pool.verification and agent.trigger=early end to end on small ProcHouse episodes."""
 
 from __future__ import annotations
 
@@ -64,20 +64,8 @@ def test_verified_pool_compares_only_accepted_candidates_and_records_the_rejecte
     assert rejected_junk > 0  # the planted false positives were caught
 
 
-def test_adaptive_trigger_runs_and_records_why_it_fired(episodes):
-    records = _run(episodes, "agent.trigger=adaptive", "agent.adaptive.stale_steps=20")
-    for rec in records:
-        assert rec.error is None, rec.error
-        q = rec.extra["pool_quality"]
-        triggers = rec.extra["notes"].get("triggers") or []
-        if triggers:
-            assert q["trigger_step"] == triggers[0]["step"]
-            assert q["trigger_reason"] in ("n_min", "trigger_step", "exhausted", "saturated", "budget")
-        assert "verification" not in (rec.candidates[0] if rec.candidates else {})
-
-
 def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(episodes):
-    records = _run(episodes, "agent.trigger=early", "rcj.policy=belief", "rcj.belief_out_likelihood=fixed")
+    records = _run(episodes, "agent.trigger=early", "rcj.policy=belief")
     compared = 0
     for rec in records:
         assert rec.error is None, rec.error
@@ -122,7 +110,6 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
         "pool.verification.enabled=true",
         "agent.trigger=early",
         "rcj.policy=belief",
-        "rcj.belief_out_likelihood=fixed",
         # these short episodes compare without a counted candidate's estimate, so the configured
         # prior applies: above the resume threshold, every first comparison explores on
         "rcj.belief_prior_out=0.6",
@@ -148,39 +135,6 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
     assert explored_on  # the episodes did explore on
 
 
-def test_check_prior_compares_the_rejected_candidates_with_their_answer_as_evidence(episodes):
-    # the check rejects half of the real instances too: those must reach the comparison
-    overrides = [
-        *NOISY[:2],
-        "models.offline.category_false_reject_rate=0.5",
-        "pool.verification.enabled=true",
-        "rcj.policy=belief",
-        "rcj.belief_check_prior=true",
-    ]
-    records = _run(episodes, *overrides)
-    compared_rejected = 0
-    for rec in records:
-        assert rec.error is None, rec.error
-        verdicts = {c["id"]: c["verification"] for c in rec.candidates}
-        runs = rec.extra["notes"]["rcj_runs"]
-        answers = rec.extra["notes"].get("check_answers", [])
-        assert len(answers) == len(runs)
-        for per_run in answers:
-            for cid, answer in per_run.items():
-                status = verdicts[int(cid)]["status"]
-                assert status != "pending"  # only judged candidates are compared
-                assert answer is None or answer == (status == "accepted")
-                compared_rejected += answer is False
-        if answers:  # the pool quality counts the first comparison's candidates, the rejected included
-            q = rec.extra["pool_quality"]
-            assert q["compared"] == len(answers[0])
-            assert q["compared_rejected"] == sum(a is False for a in answers[0].values())
-    assert compared_rejected > 0
-    # without the option the same episodes compare the accepted ones only and record no answers
-    for rec in _run(episodes, *overrides[:-1]):
-        assert "check_answers" not in rec.extra["notes"]
-
-
 def test_a_belief_round_reaches_the_progress_callback_right_after_its_answer(tmp_path):
     # what `procompnav demo` prints: each answer, then the belief it left, then the next question
     ds = load_dataset("prochouse:val_seen?n=3", cache_dir=tmp_path)
@@ -195,25 +149,3 @@ def test_a_belief_round_reaches_the_progress_callback_right_after_its_answer(tmp
     assert all(names[i + 1] == "round" and "belief" in events[i + 1][1] for i in answers)
     shown = [(p["chosen_attribute"], p["belief"]) for e, p in events if e == "round"]
     assert shown == [(r["chosen_attribute"], r["belief"]) for r in rec.rounds]  # the record's, in order
-
-
-@pytest.mark.parametrize("oracle", ["trigger", "trigger_and_prior"])
-def test_the_oracle_diagnostic_compares_when_the_target_is_counted(tmp_path, oracle):
-    # agent.early.oracle reads the ground truth: its in_pool rule fires only with the target counted
-    ds = load_dataset("prochouse:val_seen?n=5", cache_dir=tmp_path)
-    cfg = load_config("robust", [*FAST[:2], f"agent.early.oracle={oracle}"])
-    sim = ProcHouseSimulator(cfg.sim, scenes_dir=ds.scenes_dir)
-    models = build_models(cfg)
-    fired = 0
-    for ep in ds.episodes:
-        rec = run_episode(cfg, dataclasses.replace(ep, max_steps=300), sim, models, seed=0)
-        assert rec.error is None, rec.error
-        q, first = rec.extra["pool_quality"], rec.extra["notes"]["prior_out"][:1]
-        if q["trigger_reason"] == "in_pool":
-            fired += 1
-            assert q["target_in_pool"]
-            if oracle == "trigger_and_prior":  # ... and the belief is told it is there
-                assert first == [pytest.approx(0.01)]
-        elif oracle == "trigger_and_prior" and first and first[0] is not None and not q["target_in_pool"]:
-            assert first == [pytest.approx(0.99)]  # another rule compared without it: told so
-    assert fired > 0  # (the 0.99 branch, N_min or the trigger step without the target, is rare here)

@@ -1,4 +1,4 @@
-"""The adaptive comparison trigger (agent.trigger = "adaptive") on the agent's own map."""
+"""The early comparison trigger (agent.trigger = "early") on the agent's own map."""
 
 from __future__ import annotations
 
@@ -12,13 +12,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "navigation"))
 from nav_synth import BoxSim, room_boxes  # noqa: E402
 
-from procompnav.agents.config import (  # noqa: E402
-    ORACLE_IN_POOL,
-    AdaptiveTriggerConfig,
-    AgentConfig,
-    EarlyTriggerConfig,
-)
-from procompnav.agents.trigger import AdaptiveTrigger, in_pool_features, p_in_pool  # noqa: E402
+from procompnav.agents.config import AgentConfig, EarlyTriggerConfig  # noqa: E402
+from procompnav.agents.trigger import EarlyTrigger, in_pool_features, p_in_pool  # noqa: E402
 from procompnav.config import load_config  # noqa: E402
 from procompnav.core.embodiment import Embodiment
 from procompnav.errors import ConfigError  # noqa: E402
@@ -38,7 +33,7 @@ def _explore(boxes, start, steps, candidate_from=10):
     explorer = Explorer(ExplorationConfig(depth_stride=2), BODY)
     explorer.reset("chair")
     obs = sim.reset(*start)
-    trigger = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
+    trigger = EarlyTrigger(EarlyTriggerConfig(), BODY.forward_step, in_pool_rule=False)
     for step in range(steps):
         explorer.observe(obs)
         cover = explorer.coverage()
@@ -60,7 +55,7 @@ def test_fires_on_a_fully_explored_small_house_before_the_paper_trigger_step():
     assert reason == "saturated"
     assert step is not None and step < PAPER_TRIGGER_STEP
     assert cover.explored_m2 > 0.8 * 7.0 * 4.0
-    assert cover.frontier_m <= AdaptiveTriggerConfig().large_frontier_m
+    assert cover.frontier_m <= EarlyTriggerConfig().large_frontier_m
 
 
 def test_never_fires_while_a_large_frontier_is_left():
@@ -71,7 +66,7 @@ def test_never_fires_while_a_large_frontier_is_left():
     explorer = Explorer(ExplorationConfig(depth_stride=2), BODY)
     explorer.reset("chair")
     obs = sim.reset(10.0, 10.0, 0.0)
-    trigger = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
+    trigger = EarlyTrigger(EarlyTriggerConfig(), BODY.forward_step, in_pool_rule=False)
     # past stale_steps + gain_window, when a stalled map alone would fire
     for step in range(160):
         explorer.observe(obs)
@@ -89,36 +84,38 @@ def test_never_fires_while_a_large_frontier_is_left():
             is None
         )
         obs = sim.step(Action.TURN_LEFT)
-    assert cover.frontier_m > AdaptiveTriggerConfig().large_frontier_m
+    assert cover.frontier_m > EarlyTriggerConfig().large_frontier_m
 
 
 def test_saturation_needs_a_stale_pool_and_short_frontiers_or_a_stalled_map():
-    cfg = AdaptiveTriggerConfig(stale_steps=100, max_frontier_m=4.0, min_area_gain_m2=2.0, gain_window=50)
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    cfg = EarlyTriggerConfig(stale_steps=100, max_frontier_m=4.0, min_area_gain_m2=2.0, gain_window=50)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     far = [(0.0, 0.0), (1.0, 0.0)]
     # the pool grows to 2 at step 50; short frontiers from the start: fires only 100 steps later
     fired = [s for s in range(0, 300) if t.reason(s, 10_000, 2 if s >= 50 else 1, 10.0, 1.0, (0, 0), far)]
     assert fired[0] == 150
     # long frontiers and a growing map: never
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     assert not any(t.reason(s, 10_000, 2, 10.0 + s, 30.0, (0, 0), far) for s in range(400))
     # a stalled map with medium frontiers: fires once stale and the window is full
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     fired = [s for s in range(400) if t.reason(s, 10_000, 2, 50.0, 10.0, (0, 0), far)]
     assert fired[0] == 100
     # a lone candidate never saturates (RCJ would pick it unquestioned), unless asked for
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     assert not any(t.reason(s, 10_000, 1, 50.0, 0.0, (0, 0), far[:1]) for s in range(400))
-    t = AdaptiveTrigger(dataclasses.replace(cfg, min_candidates=1), BODY.forward_step)
+    t = EarlyTrigger(
+        dataclasses.replace(cfg, saturated_min_candidates=1), BODY.forward_step, in_pool_rule=False
+    )
     assert [s for s in range(400) if t.reason(s, 10_000, 1, 50.0, 0.0, (0, 0), far[:1])][0] == 100
     # no candidate at all: nothing to compare
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     assert not any(t.reason(s, 10_000, 0, 50.0, 0.0, (0, 0), []) for s in range(400))
 
 
 def test_budget_rule_leaves_steps_to_reach_the_farthest_candidate():
-    cfg = AdaptiveTriggerConfig(budget_margin_steps=30, detour_factor=1.5)
-    t = AdaptiveTrigger(cfg, BODY.forward_step)
+    cfg = EarlyTriggerConfig(budget_margin_steps=30, detour_factor=1.5)
+    t = EarlyTrigger(cfg, BODY.forward_step, in_pool_rule=False)
     # candidate 5 m away: 30 + 1.5 * 5 / 0.25 = 60 steps needed
     reasons = {s: t.reason(s, 500, 0, 10.0 + s, 30.0, (0.0, 0.0), [(3.0, 4.0)]) for s in range(500)}
     assert reasons[439] is None and reasons[440] == "budget"
@@ -131,24 +128,13 @@ def test_paper_trigger_is_the_default_and_options_are_validated():
     with pytest.raises(ConfigError, match="agent.trigger"):
         AgentConfig(trigger="sometimes")
     with pytest.raises(ConfigError, match="stale_steps"):
-        AdaptiveTriggerConfig(stale_steps=-1)
+        EarlyTriggerConfig(stale_steps=-1)
     with pytest.raises(ConfigError, match="detour_factor"):
-        AdaptiveTriggerConfig(detour_factor=0.5)
-
-
-def test_deferring_the_trigger_step_waits_while_long_frontiers_are_left():
-    off = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
-    assert not off.defers(30.0)  # the paper's trigger step fires as in the paper by default
-    on = AdaptiveTrigger(
-        AdaptiveTriggerConfig(defer_trigger_step=True, defer_frontier_m=8.0), BODY.forward_step
-    )
-    assert on.defers(8.5) and not on.defers(8.0)
-    with pytest.raises(ConfigError, match="defer_frontier_m"):
-        AdaptiveTriggerConfig(defer_frontier_m=-1.0)
+        EarlyTriggerConfig(detour_factor=0.5)
 
 
 def test_the_trigger_notes_what_its_rules_read():
-    t = AdaptiveTrigger(AdaptiveTriggerConfig(stale_steps=10), BODY.forward_step)
+    t = EarlyTrigger(EarlyTriggerConfig(stale_steps=10), BODY.forward_step, in_pool_rule=False)
     for s in range(5):
         t.reason(s, 500, 1, 10.0 + s, 6.0, (0.0, 0.0), [(1.0, 0.0)])
     assert t.last == {
@@ -174,7 +160,7 @@ def test_the_in_pool_estimate_grows_with_candidates_and_steps():
 
 def test_the_early_rule_fires_once_the_estimate_reaches_its_threshold():
     early = EarlyTriggerConfig(min_in_pool=0.6, min_candidates=2)
-    t = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, early)
+    t = EarlyTrigger(early, BODY.forward_step)
     fired = None
     for s in range(400):
         counted = 1 if s < 50 else 2
@@ -188,43 +174,10 @@ def test_the_early_rule_fires_once_the_estimate_reaches_its_threshold():
     assert step >= 50  # never on one candidate with min_candidates = 2
     assert t.last["p_in_pool"] >= 0.6
     assert p_in_pool(early.in_pool_weights, in_pool_features(2, step - 1, step - 1 - 50)) < 0.6
-    # without agent.early (agent.trigger = "adaptive") there is no such rule and no estimate
-    plain = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step)
+    # without the in_pool rule (TextNav episodes) there is no such rule and no estimate
+    plain = EarlyTrigger(EarlyTriggerConfig(), BODY.forward_step, in_pool_rule=False)
     assert plain.reason(300, 10_000, 2, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * 2) is None
     assert "p_in_pool" not in plain.last and plain.p_in_pool(300, 2) == 0.0
-
-
-@pytest.mark.parametrize("oracle", ["trigger", "trigger_and_prior"])
-def test_the_oracle_diagnostic_fires_the_step_the_target_is_counted_and_only_then(oracle):
-    early = EarlyTriggerConfig(oracle=oracle)
-    t = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, early)
-    fired = None
-    for s in range(300):
-        counted = 1 if s < 40 else 3
-        # three candidates from step 40 on, the target among them only from step 120
-        why = t.reason(s, 10_000, counted, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * counted, s >= 120)
-        if why is not None:
-            fired = (s, why)
-            break
-    assert fired == (120, "in_pool")  # however many candidates came before it
-    estimate = t.p_in_pool(120, 3)  # what the belief is told: the estimate, or the ground truth
-    assert t.p_in_pool_now == (ORACLE_IN_POOL[1] if oracle == "trigger_and_prior" else estimate)
-    with pytest.raises(ValueError, match="ground truth"):
-        t.reason(301, 10_000, 3, 30.0, 30.0, (0, 0), [(1.0, 0.0)] * 3)
-    # off (the default), the ground truth is ignored and the estimate decides
-    plain = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, EarlyTriggerConfig())
-    plain.reason(10, 10_000, 1, 30.0, 30.0, (0, 0), [(1.0, 0.0)], True)
-    assert plain.p_in_pool_now == pytest.approx(
-        p_in_pool(EarlyTriggerConfig().in_pool_weights, in_pool_features(1, 10, 0))
-    )
-    sequences = []
-    for truth in (True, False, None):
-        off = AdaptiveTrigger(AdaptiveTriggerConfig(), BODY.forward_step, EarlyTriggerConfig())
-        seq = [
-            off.reason(s, 10_000, 1 + s // 60, 30.0, 30.0, (0, 0), [(1.0, 0.0)], truth) for s in range(200)
-        ]
-        sequences.append((seq, off.p_in_pool_now))
-    assert sequences[0] == sequences[1] == sequences[2] and "in_pool" in sequences[0][0]
 
 
 def test_early_trigger_options_are_validated():
@@ -237,18 +190,12 @@ def test_early_trigger_options_are_validated():
     with pytest.raises(ConfigError, match="agent.name=procompnav"):
         load_config("robust", ["agent.trigger=early", "agent.name=pooled"])
     assert load_config("early_compare").agent.trigger == "early"
-    with pytest.raises(ConfigError, match="add --set agent.trigger=early"):
-        load_config("paper", ["agent.early.oracle=trigger"])
-    assert load_config("robust", ["agent.early.oracle=trigger"]).agent.early.oracle == "trigger"
-    with pytest.raises(ConfigError, match="agent.early.oracle"):
-        EarlyTriggerConfig(oracle="always")
 
 
 def test_the_saturation_flag_holds_whichever_rule_fires():
     # the early trigger fires first, but the flag still says what the map shows (the agent then
     # keeps rcj.belief_prior_out instead of the estimate's prior)
-    early = EarlyTriggerConfig(min_in_pool=0.0)
-    t = AdaptiveTrigger(AdaptiveTriggerConfig(stale_steps=10), BODY.forward_step, early)
+    t = EarlyTrigger(EarlyTriggerConfig(min_in_pool=0.0, stale_steps=10), BODY.forward_step)
     reasons = [t.reason(s, 10_000, 2, 50.0, 1.0, (0, 0), [(1.0, 0.0)] * 2) for s in range(20)]
     assert set(reasons) == {"in_pool"}
     assert t.saturated  # stale for 19 steps, 1 m of frontier
@@ -259,9 +206,7 @@ def test_the_saturation_flag_holds_whichever_rule_fires():
 def test_robust_carries_the_early_trigger_and_says_how_to_leave_it():
     robust = load_config("robust")
     assert robust.agent.trigger == "early" and robust.pool.verification.enabled
-    assert robust.rcj.belief_out_likelihood == "fixed" and not robust.rcj.belief_check_prior
-    # early_compare_verified is an alias; early_compare is robust without the check, clean weights
-    assert load_config("early_compare_verified").to_dict() == robust.to_dict()
+    # early_compare is robust without the check, with the clean weights
     early = load_config("early_compare")
     assert not early.pool.verification.enabled
     assert early.agent.early.in_pool_weights == EarlyTriggerConfig().in_pool_weights
@@ -269,20 +214,6 @@ def test_robust_carries_the_early_trigger_and_says_how_to_leave_it():
         load_config("robust", ["agent.name=pooled"])
     with pytest.raises(ConfigError, match="--set agent.trigger=paper"):
         load_config("robust", ["rcj.policy=paper"])
-    # the old preset (the paper trigger) is two --set lines away and loads for any pool agent
-    old = load_config(
-        "robust", ["agent.trigger=paper", "rcj.belief_out_likelihood=pool", "agent.name=pooled"]
-    )
+    # the paper's trigger is one --set line away and loads for any pool agent
+    old = load_config("robust", ["agent.trigger=paper", "agent.name=pooled"])
     assert old.agent.trigger == "paper"
-
-
-def test_the_check_prior_option_says_what_it_needs():
-    with pytest.raises(ConfigError, match="pool.verification.enabled=true"):
-        load_config("robust", ["pool.verification.enabled=false", "rcj.belief_check_prior=true"])
-    with pytest.raises(ConfigError, match="rcj.policy=belief"):
-        load_config("verified_pool", ["rcj.belief_check_prior=true"])
-    with pytest.raises(ConfigError, match="hard gate"):
-        load_config("robust", ["rcj.belief_check_prior=true", "rcj.belief_check_false_reject=0"])
-    with pytest.raises(ConfigError, match="below 1"):
-        load_config("robust", ["rcj.belief_check_false_reject=0.6", "rcj.belief_check_false_accept=0.5"])
-    assert load_config("robust", ["rcj.belief_check_prior=true"]).rcj.belief_check_prior

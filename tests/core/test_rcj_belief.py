@@ -18,10 +18,9 @@ from rcj_stubs import (
     truth_of,
 )
 
-from procompnav.core.belief import MAX_QUESTION_EPSILON, compound_epsilons
 from procompnav.core.config import RCJConfig
 from procompnav.core.rcj import RecursiveComparativeJudgment
-from procompnav.core.rcj_belief import BeliefStrategy, content_words, judgements, overlaps
+from procompnav.core.rcj_belief import BeliefStrategy, content_words, overlaps
 from procompnav.core.rcj_driver import RunState
 from procompnav.core.types import Candidate, Fact
 from procompnav.errors import ConfigError
@@ -149,13 +148,6 @@ def test_budget_user_failure_and_config_errors():
     assert res.status == "forced_choice" and res.questions_asked == 4 and not res.rounds
     failed = run_belief(BELIEF, cands, COLOURS, FailingUser())
     assert failed.status == "user_error" and len(failed.pool) == 1 and failed.rounds[0].answer_error
-    contrast = run_belief(
-        RCJConfig(policy="belief", belief_question_rule="contrast"),
-        cands,
-        COLOURS,
-        TruthfulUser(frozenset({"blue"})),
-    )
-    assert contrast.selected == 1 and contrast.rounds[0].belief.kind == "contrast"
     with pytest.raises(ConfigError, match="rcj.policy"):
         RCJConfig(policy="bayes")
     with pytest.raises(ConfigError, match="da_mode=nli"):
@@ -187,26 +179,6 @@ def test_twins_count_as_one_for_the_stop_rule():
     # alone, no question can split the twins: it asks on until nothing gains, then forces a choice
     assert alone.status == "forced_choice" and alone.selected == 0
     assert grouped.questions_asked < alone.questions_asked
-
-
-def test_not_in_the_pool_answers_like_an_average_candidate():
-    # a yes to an attribute only one of three has: with a coin flip for "not in the pool" the
-    # unseen target gains on the candidates without it; with the pool's mean it gains nothing
-    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"}), "a green cabinet": frozenset({"green"})}
-    proposer = ScriptedProposer({}, default=["red"])
-    cfg = dict(policy="belief", question_budget=1)
-    fixed = run_belief(
-        RCJConfig(**cfg), plain(list(stated)), stated, TruthfulUser(frozenset({"red"})), proposer=proposer
-    )
-    pool = run_belief(
-        RCJConfig(**cfg, belief_out_likelihood="pool"),
-        plain(list(stated)),
-        stated,
-        TruthfulUser(frozenset({"red"})),
-        proposer=proposer,
-    )
-    assert pool.belief["out"] < fixed.belief["out"] and pool.belief["0"] > fixed.belief["0"]
-    assert pool.selected == fixed.selected == 0
 
 
 def test_neutral_by_omission_depends_on_how_common_the_attribute_is():
@@ -253,59 +225,10 @@ def test_a_confirmation_is_asked_only_when_it_pays(if_best):
         assert asked.chosen_attribute == "blue" and asked.belief.kind == "confirmation"
 
 
-def test_no_question_is_asked_that_cannot_lower_the_error_of_choosing_now():
-    user = TruthfulUser(TWINS[TWIN])
-    cfg = RCJConfig(policy="belief", belief_group_identical=True, belief_min_error_reduction=0.5)
-    res = run_belief(cfg, twin_pool(), TWINS, user)
-    assert (
-        res.status == "forced_choice" and res.questions_asked == 0 and "lowers P(wrong choice)" in res.reason
-    )
-    assert res.rounds[-1].note == "no question pays"
-
-
 def test_overlapping_attributes_are_not_asked_twice():
     assert content_words("A pink chair next to it") == {"pink", "chair", "next", "to"}
     assert overlaps("a chair next to it", ["a pink chair next to it"])
     assert not overlaps("orange color", ["green color"])
-
-
-def test_judgements_count_the_claims_a_yes_no_answer_needs():
-    assert judgements("beige color", "desk") == 1 and judgements("made of metal", "desk") == 1
-    assert judgements("a tall gray wooden shelf", "shelf") == 3  # three properties of the object
-    # another object: its existence, its colour, the relation ("on top of" is one relation)
-    assert judgements("a gray tv next to it", "desk") == 3
-    assert judgements("a lamp on top of it", "cabinet") == 2
-    assert judgements("the", "cabinet") == 1  # never less than one
-    # a filler word inside a relation does not start a second one
-    assert judgements("a lamp to the left of it", "cabinet") == 2
-    assert judgements("on the right side", "cabinet") == 1
-    # the category is removed as a phrase, in its plural forms too
-    assert judgements("a tv on top of it", "tv stand") == 2
-    assert judgements("tall shelves nearby", "shelf") == 2
-    assert compound_epsilons(np.array([0.0, 0.1]), 1).tolist() == [0.0, 0.1]
-    e = [compound_epsilons(np.array([0.1, 0.3]), k) for k in range(1, 6)]
-    assert all((a <= b).all() for a, b in zip(e, e[1:])) and e[-1].max() <= MAX_QUESTION_EPSILON
-
-
-def test_compound_answers_prefer_a_one_claim_question_that_splits_alike():
-    """Both attributes split the pool the same way; the relation one needs three judgements."""
-    stated = {
-        "a cabinet, red, with a plant next to it": frozenset({"red", "green plant next to it"}),
-        "a cabinet": frozenset(),
-    }
-    cands = plain(list(stated), ids=[1, 2])
-    proposer = ScriptedProposer({frozenset(stated): ["green plant next to it", "red"]})
-    target = stated["a cabinet, red, with a plant next to it"]
-    base = dataclasses.replace(BELIEF, belief_epsilon=0.1)
-    plain_eps = run_belief(base, cands, stated, TruthfulUser(target), proposer=proposer)
-    assert plain_eps.rounds[0].chosen_attribute == "green plant next to it"  # a tie: the first
-    compound = dataclasses.replace(base, belief_compound_answers=True)
-    res = run_belief(compound, cands, stated, TruthfulUser(target), proposer=proposer)
-    first = res.rounds[0]
-    assert first.chosen_attribute == "red" and first.belief is not None
-    runner = dict(first.belief.runners_up)
-    assert runner["green plant next to it"] < first.belief.gain  # the noisier question yields less
-    assert res.selected == 1
 
 
 # --- properties -----------------------------------------------------------------------------------
@@ -323,13 +246,9 @@ def pools(draw):
         max_rounds=10,
         belief_epsilon=draw(st.sampled_from([0.0, 0.05, 0.2])),
         belief_estimate_epsilon=draw(st.booleans()),
-        belief_question_rule=draw(st.sampled_from(["info_gain", "contrast"])),
-        belief_out_likelihood=draw(st.sampled_from(["fixed", "pool"])),
         belief_neutral_mode=draw(st.sampled_from(["fixed", "omission"])),
         belief_group_identical=draw(st.booleans()),
         belief_confirm_if_best=draw(st.booleans()),
-        belief_min_error_reduction=draw(st.sampled_from([0.0, 0.05])),
-        belief_compound_answers=draw(st.booleans()),
     )
     return sets, target, cfg, draw(st.integers(0, 2**31 - 1))
 
@@ -369,7 +288,6 @@ def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(robus
     if robust:  # the options of presets/robust.yaml other than the estimated epsilon
         cfg = dataclasses.replace(
             cfg,
-            belief_out_likelihood="pool",
             belief_neutral_mode="omission",
             belief_group_identical=True,
             belief_confirm_if_best=True,
@@ -402,26 +320,6 @@ def test_the_callers_prior_on_not_in_the_pool_replaces_the_configured_one():
     # the paper policy has no such hypothesis and ignores it
     paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
     assert paper.run(plain(list(stated)), "cabinet", user, prior_out=0.4).selected == 0
-
-
-# --- the category check's answers weigh the prior (rcj.belief_check_prior) ----------------------
-def test_a_candidate_the_check_rejected_starts_lower_but_is_not_lost():
-    stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"}), "a green cabinet": frozenset({"green"})}
-    proposer = ScriptedProposer({}, default=["red", "blue", "green"])
-    nli = ThreeWayEntailment(stated)
-    user = TruthfulUser(frozenset({"blue"}))  # the target is the blue one, which the check rejected
-    rcj = RecursiveComparativeJudgment(BELIEF, proposer, nli)
-    checks = {0: True, 1: False, 2: True}
-    res = rcj.run(plain(list(stated)), "cabinet", user, check_answers=checks)
-    before = res.rounds[0].belief.before
-    assert before["1"] < before["0"] == pytest.approx(before["2"])
-    assert sum(before.values()) == pytest.approx(1.0)
-    assert res.status == "target_found" and res.selected == 1
-    # without answers the prior is uniform; the paper policy ignores them
-    uniform = rcj.run(plain(list(stated)), "cabinet", user).rounds[0].belief.before
-    assert uniform["0"] == pytest.approx(uniform["1"])
-    paper = RecursiveComparativeJudgment(RCJConfig(), proposer, nli)
-    assert paper.run(plain(list(stated)), "cabinet", user, check_answers=checks).selected == 1
 
 
 # --- rounds shown as they happen ------------------------------------------------------------------

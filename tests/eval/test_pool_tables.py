@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from procompnav.agents.episode import SeenInstances, compared_pool, pool_quality, target_stage
+from procompnav.agents.episode import SeenInstances, pool_quality, target_stage
 from procompnav.agents.record import TARGET_STAGES
 from procompnav.eval.pool_tables import (
     has_pool_quality,
@@ -124,20 +124,6 @@ def test_report_adds_the_table_only_for_records_with_pool_quality():
     assert "table_pool_quality" not in render_tables([without])
     md = table_pool_quality([with_q]).to_markdown()
     assert r"Target chosen \| in pool" in md and "| procompnav | 1 | 100.0 | 100.0 |" in md
-
-
-def test_a_check_prior_run_reports_what_its_first_comparison_held():
-    # rcj.belief_check_prior: candidates 3 (junk) and 4 (the target, wrongly rejected) are compared too
-    q = compared_pool(EPISODE, {1: (8, True), 3: (40, False), 4: (7, False)})
-    assert q == {"compared": 3, "compared_real": 2, "compared_rejected": 2, "target_compared": True}
-    soft = Run("soft", "procompnav", [_rec(True, target_in_pool=False, selected_is_target=True, **q)])
-    s = pool_quality_summary(soft.records)
-    assert s["target_in_pool"] == 0.0 and s["target_compared"] == 1.0 and s["false_per_compared"] == 1.0
-    md = table_pool_quality([soft]).to_markdown()
-    assert "Target compared" in md and "False / compared" in md
-    hard = Run("hard", "procompnav", [_rec(True, target_in_pool=True, selected_is_target=True)])
-    assert "Target compared" not in table_pool_quality([hard]).to_markdown()
-    assert math.isnan(pool_quality_summary(hard.records)["target_compared"])
 
 
 def test_target_stage_table_rows_sum_to_the_compared_episodes():

@@ -85,14 +85,11 @@ class EpisodeState:
     descriptions: dict[int, str] = field(default_factory=dict)
     # pool.verification's verdicts (perception.verification.CandidateVerification), None when off
     vetting: Any = None
-    # agent.trigger = "adaptive": the per-episode agents.trigger.AdaptiveTrigger, else None
-    adaptive: Any = None
+    # agent.trigger = "early": the per-episode agents.trigger.EarlyTrigger, else None
+    trigger: Any = None
     # the counted pool when the comparison stage first started (ids and their ground-truth
     # instance ids, for the record's pool quality only; never read by a strategy)
     pool_at_trigger: dict[str, Any] | None = None
-    # rcj.belief_check_prior: the first comparison's candidates, {id: (ground-truth instance id,
-    # check answer)}, taken then (a later merge may remove an id); record only, like pool_at_trigger
-    compared_at_first: dict[int, tuple[int, bool | None]] | None = None
     # called with every observation (the runner's ground-truth bookkeeping for the record)
     on_observation: Callable[[Observation], None] | None = None
     observer: StepObserver | None = None
@@ -226,20 +223,18 @@ class Agent:
         state.termination = "max_steps"
 
     def _setup_options(self, state: EpisodeState) -> None:
-        """Per-episode state of the optional pool verification and adaptive trigger."""
+        """Per-episode state of the optional pool verification and early trigger."""
         verification = getattr(self.cfg.pool, "verification", None)
         if state.vetting is None and verification is not None and verification.enabled:
             from procompnav.perception.verification import CandidateVerification
 
             state.vetting = CandidateVerification(verification, self.cfg.pool, state.category)
-        trigger = self.cfg.agent.trigger
-        if state.adaptive is None and trigger in ("adaptive", "early"):
-            from procompnav.agents.trigger import AdaptiveTrigger
+        if state.trigger is None and self.cfg.agent.trigger == "early":
+            from procompnav.agents.trigger import EarlyTrigger
 
-            # TextNav compares with its own verifier and has no belief: "early" acts as "adaptive"
-            early = self.cfg.agent.early if trigger == "early" and not state.is_textnav else None
-            state.adaptive = AdaptiveTrigger(
-                self.cfg.agent.adaptive, state.simulator.embodiment.forward_step, early
+            # TextNav compares with its own verifier and has no belief: no in_pool rule there
+            state.trigger = EarlyTrigger(
+                self.cfg.agent.early, state.simulator.embodiment.forward_step, not state.is_textnav
             )
 
     # --- helpers for strategies ---------------------------------------------------------------
@@ -315,11 +310,11 @@ class Agent:
         """Why the pool construction stage ends now, or None.
 
         "n_min", "trigger_step", "exhausted" (paper Sec. 5.1, authors' code §2.16) and, with
-        ``agent.trigger = "adaptive"``, "saturated" or "budget" (agents/trigger.py).
+        ``agent.trigger = "early"``, "in_pool", "saturated" or "budget" (agents/trigger.py).
         """
         counted = self.mature_count(state)
-        if state.adaptive is not None:
-            return self._adaptive_trigger(state, counted)
+        if state.trigger is not None:
+            return self._early_trigger(state, counted)
         if counted >= self.n_min(state):
             return "n_min"
         if state.step >= self.trigger_step(state):
@@ -328,35 +323,29 @@ class Agent:
             return "exhausted"
         return None
 
-    def _adaptive_trigger(self, state: EpisodeState, counted: int) -> str | None:
-        """``pool_trigger`` with ``agent.trigger = "adaptive"``: the paper's rules, then agents/trigger.py.
+    def _early_trigger(self, state: EpisodeState, counted: int) -> str | None:
+        """``pool_trigger`` with ``agent.trigger = "early"``: the paper's rules, then agents/trigger.py.
 
-        The adaptive rules read the map at every step (their windows need every step); with
-        ``agent.adaptive.defer_trigger_step`` the trigger step does not fire while long frontiers
-        are left, and the budget rule decides instead.
+        The early rules read the map at every step (their windows need every step).
         """
-        why, frontier_m = self.read_map(state, counted)
+        why = self.read_map(state, counted)
         if counted >= self.n_min(state):
             return "n_min"
-        if state.step >= self.trigger_step(state) and not state.adaptive.defers(frontier_m):
+        if state.step >= self.trigger_step(state):
             return "trigger_step"
         if self.cfg.agent.trigger_on_exhausted and self.exhausted(state):
             return "exhausted"
         return why  # type: ignore[no-any-return]
 
-    def read_map(self, state: EpisodeState, counted: int | None = None) -> tuple[str | None, float]:
-        """One step of the adaptive rules (agents/trigger.py): their reason to compare, and the frontier (m).
+    def read_map(self, state: EpisodeState, counted: int | None = None) -> str | None:
+        """One step of the early trigger's rules (agents/trigger.py): their reason to compare.
 
-        Called every pool-stage step, and every re-exploration step with ``agent.trigger = "early"``
-        (its estimate reads the steps since the pool last grew).
+        Called every pool-stage step, and every re-exploration step (the estimate reads the steps
+        since the pool last grew).
         """
         cover = state.explorer.coverage()
         pose = state.obs.pose
-        target_counted = None
-        if state.adaptive.early is not None and state.adaptive.early.oracle != "off":  # diagnostic bound
-            target = int(state.episode.goal.object_id)
-            target_counted = any(instance_of(state.pool, i) == target for i in self.counted_ids(state))
-        why = state.adaptive.reason(
+        why = state.trigger.reason(
             state.step,
             state.max_steps,
             self.mature_count(state) if counted is None else counted,
@@ -364,9 +353,8 @@ class Agent:
             cover.frontier_m,
             (float(pose.x), float(pose.y)),
             self._candidate_xy(state),
-            target_counted,
         )
-        return why, float(cover.frontier_m)
+        return why  # type: ignore[no-any-return]
 
     def prior_out(self, state: EpisodeState) -> float | None:
         """With ``agent.trigger = "early"``: 1 − the estimated P(target among the counted candidates).
@@ -377,22 +365,22 @@ class Agent:
         uses ``rcj.belief_prior_out`` as with the paper's trigger. Reads what the last
         :meth:`read_map` call saw.
         """
-        if state.adaptive is None or state.adaptive.early is None:
+        if state.trigger is None or not state.trigger.in_pool_rule:
             return None
-        if state.adaptive.saturated or self.exhausted(state) or self.budget_low(state):
+        if state.trigger.saturated or self.exhausted(state) or self.budget_low(state):
             return None  # complete, or no steps left to look elsewhere
-        p_in = state.adaptive.p_in_pool_now
+        p_in = state.trigger.p_in_pool_now
         if p_in <= 0.0:  # no counted candidate: no estimate
             return None
         return min(0.99, max(0.01, 1.0 - p_in))
 
     def budget_low(self, state: EpisodeState) -> bool:
-        """With the adaptive trigger: the steps left only suffice to reach the farthest candidate."""
-        if state.adaptive is None:
+        """With the early trigger: the steps left only suffice to reach the farthest candidate."""
+        if state.trigger is None:
             return False
         pose = state.obs.pose
         return bool(
-            state.adaptive.budget_low(
+            state.trigger.budget_low(
                 state.step, state.max_steps, (float(pose.x), float(pose.y)), self._candidate_xy(state)
             )
         )
@@ -419,8 +407,8 @@ class Agent:
                 state.vetting.settle(state.pool, state.models.category_verifier, state.step)
         if reason is not None and self.pool_size(state):
             note = {"step": state.step, "reason": reason, "pool": self.pool_size(state)}
-            if state.adaptive is not None:  # what the adaptive rules read (agent.trigger=adaptive)
-                note.update(state.adaptive.last)
+            if state.trigger is not None:  # what the early rules read (agent.trigger=early)
+                note.update(state.trigger.last)
             state.notes.setdefault("triggers", []).append(note)
             if state.pool_at_trigger is None:
                 self._snapshot_pool(state, reason)

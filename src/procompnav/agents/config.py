@@ -12,7 +12,6 @@ from procompnav.errors import ConfigError
 __all__ = [
     "AGENT_NAMES",
     "TRIGGERS",
-    "AdaptiveTriggerConfig",
     "EarlyTriggerConfig",
     "IN_POOL_FEATURES",
     "POOLED_TIE_BREAKS",
@@ -38,69 +37,18 @@ POOLED_TIE_BREAKS = ("entailment", "reasoner", "first")
 # alone (the original AIUTA, benchmarks doc §2 Self-Questioner)
 SINGLE_VIEW_MODES = ("single_view", "pool")
 # when the pool agents (procompnav, pooled) start comparing: "paper" = N_min or the trigger step
-# (paper Sec. 5.1; plus trigger_on_exhausted); "adaptive" = that, or once more exploring is unlikely
-# to add an instance, or when the step budget left is only enough to compare and drive there
-# (agents/trigger.py; not in the paper, which names the fixed N_min as a limitation, Sec. 6);
-# "early" = "adaptive", or as soon as the estimated P(target among the counted candidates) reaches
-# agent.early.min_in_pool, comparing with that estimate as the belief's prior and re-exploring when
-# the answers say the target is elsewhere (needs rcj.policy = "belief"; agents/trigger.py)
-TRIGGERS = ("paper", "adaptive", "early")
-
-
-@dataclass(frozen=True)
-class AdaptiveTriggerConfig:
-    """Thresholds of ``agent.trigger = "adaptive"`` (agents/trigger.py; not in the paper).
-
-    Set from exploration traces of six val_unseen ProcHouse episodes (explored area, frontier
-    length and pool size per step), not from the evaluation episodes.
-    """
-
-    # the saturation rule needs at least this many candidates. 2: RCJ selects a lone candidate
-    # without a question (paper Sec. 4.3, |C| = 1), so comparing early on one bets the episode on an
-    # unchecked pick, while an ambiguous query means several instances of the category exist (the
-    # task's premise, paper Sec. 1); on the development traces (scripts/trigger_traces.py, val_seen
-    # ?n=60&seed=7) firing on one candidate lost the target from the pool in 1 of 8 episodes
-    min_candidates: int = ranged(2, 1, 100)
-    # ... and the counted pool must not have grown for this many steps (25 m of forward moves at
-    # 0.25 m; in the traces a new instance rarely appeared after a longer lull)
-    stale_steps: int = ranged(100, 0)
-    # ... and either the frontiers left on the agent's own map are at most this long in total (m;
-    # a house's doorways alone are ~1 m each, so 4 m is about the last rooms' boundaries) ...
-    max_frontier_m: float = ranged(4.0, 0.0)
-    # ... or the explored area grew by at most this much (m²) over the last `gain_window` steps
-    # (mid-episode the traces grow 5-15 m² per 50 steps; late, explored houses 1-4 m²)
-    min_area_gain_m2: float = ranged(2.0, 0.0)
-    gain_window: int = ranged(50, 1)
-    # ... but never with more frontier than this left (m): a stalled area with long frontiers is a
-    # drive through explored rooms towards unexplored ones (mid-episode traces: 13-25 m)
-    large_frontier_m: float = ranged(15.0, 0.0)
-    # step-budget rule: compare once the steps left are no more than what comparing and reaching the
-    # farthest counted candidate needs: budget_margin_steps + detour_factor * straight-line distance /
-    # the embodiment's forward step (sim.forward_step; questions take no steps, paper Sec. 3)
-    budget_margin_steps: int = ranged(30, 0)
-    # path length over straight line in a house with walls (assumption)
-    detour_factor: float = ranged(1.5, 1.0, 10.0)
-    # past the paper's trigger step (400), keep exploring while the frontiers left on the map are
-    # longer than defer_frontier_m (m): rooms remain unseen, so an instance may still come; the
-    # budget rule then starts the comparison in time to reach the farthest candidate. Off: the
-    # trigger step fires as in the paper (Sec. 5.1)
-    defer_trigger_step: bool = False
-    defer_frontier_m: float = ranged(8.0, 0.0)
-
-    def __post_init__(self) -> None:
-        validate(self, "agent.adaptive")
-        _bool("agent.adaptive.defer_trigger_step", self.defer_trigger_step)
+# (paper Sec. 5.1; plus trigger_on_exhausted); "early" = that, or as soon as the estimated
+# P(target among the counted candidates) reaches agent.early.min_in_pool, or once more exploring is
+# unlikely to add an instance, or when the step budget left is only enough to compare and drive
+# there (agents/trigger.py; not in the paper, which names the fixed N_min as a limitation, Sec. 6),
+# comparing with that estimate as the belief's prior and re-exploring when the answers say the
+# target is elsewhere (needs rcj.policy = "belief")
+TRIGGERS = ("paper", "early")
 
 
 # what the early trigger's estimate of P(target in the counted pool) reads, in the order of
 # agent.early.in_pool_weights (agents/trigger.py:in_pool_features computes them)
 IN_POOL_FEATURES = ("bias", "log_counted", "step_per_100", "stale_per_100")
-
-# agent.early.oracle=trigger_and_prior's estimate: (target not among the counted candidates, among them);
-# kept off 0 and 1 like the estimate's prior for the belief (agents/base.py:prior_out clips to it)
-ORACLE_IN_POOL = (0.01, 0.99)
-# agent.early.oracle's values
-EARLY_ORACLES = ("off", "trigger", "trigger_and_prior")
 
 
 @dataclass(frozen=True)
@@ -131,16 +79,36 @@ class EarlyTriggerConfig:
     # when the belief policy stops without certainty (budget used, no question worth asking) while
     # P(target not in the pool) is at least this, explore on with the facts instead of a forced
     # choice; the forced choice comes when the steps left only suffice to reach the candidates
-    # (agent.adaptive's budget rule) or nothing is left to explore. 1.0 = always accept the forced choice
+    # (the budget rule below) or nothing is left to explore. 1.0 = always accept the forced choice
     resume_forced_out: float = ranged(0.3, 0.0, 1.0)
-    # diagnostic, not a method (never in a preset): ground truth in place of the estimate. "trigger":
-    # the in_pool rule fires the step a counted candidate is on the target (never before), and the
-    # belief still gets 1 - the estimate as P(not in the pool); "trigger_and_prior": the estimate
-    # itself becomes ORACLE_IN_POOL[1] when the target is counted and ORACLE_IN_POOL[0] otherwise,
-    # so the belief is also told whether it is there. Both read the simulator's instance ids (as
-    # the record's pool quality does) and bound what a better estimate could reach (README
-    # "Early comparison")
-    oracle: str = one_of("off", EARLY_ORACLES)
+
+    # --- the saturation rule (set from exploration traces of six val_unseen ProcHouse episodes:
+    # explored area, frontier length and pool size per step; not from evaluation episodes) ---
+    # it needs at least this many candidates. 2: RCJ selects a lone candidate without a question
+    # (paper Sec. 4.3, |C| = 1), so comparing early on one bets the episode on an unchecked pick,
+    # while an ambiguous query means several instances of the category exist (paper Sec. 1); on
+    # the development traces (scripts/trigger_traces.py, val_seen?n=60&seed=7) firing on one
+    # candidate lost the target from the pool in 1 of 8 episodes
+    saturated_min_candidates: int = ranged(2, 1, 100)
+    # ... and the counted pool must not have grown for this many steps (25 m of forward moves at
+    # 0.25 m; in the traces a new instance rarely appeared after a longer lull)
+    stale_steps: int = ranged(100, 0)
+    # ... and either the frontiers left on the agent's own map are at most this long in total (m;
+    # a house's doorways alone are ~1 m each, so 4 m is about the last rooms' boundaries) ...
+    max_frontier_m: float = ranged(4.0, 0.0)
+    # ... or the explored area grew by at most this much (m²) over the last `gain_window` steps
+    # (mid-episode the traces grow 5-15 m² per 50 steps; late, explored houses 1-4 m²)
+    min_area_gain_m2: float = ranged(2.0, 0.0)
+    gain_window: int = ranged(50, 1)
+    # ... but never with more frontier than this left (m): a stalled area with long frontiers is a
+    # drive through explored rooms towards unexplored ones (mid-episode traces: 13-25 m)
+    large_frontier_m: float = ranged(15.0, 0.0)
+    # --- the step-budget rule: compare once the steps left are no more than what comparing and
+    # reaching the farthest counted candidate needs: budget_margin_steps + detour_factor *
+    # straight-line distance / the embodiment's forward step (questions take no steps, paper Sec. 3)
+    budget_margin_steps: int = ranged(30, 0)
+    # path length over straight line in a house with walls (assumption)
+    detour_factor: float = ranged(1.5, 1.0, 10.0)
 
     def __post_init__(self) -> None:
         validate(self, "agent.early")
@@ -172,9 +140,8 @@ class AgentConfig:
     # trigger step would only burn steps, so it is on by default)
     trigger_on_exhausted: bool = True
     # (the reference's 20-step maturity delay, §2.7, is pool.maturity_steps)
-    # one of TRIGGERS; "paper" is the paper's rule, "adaptive" adds agent.adaptive's rules
+    # one of TRIGGERS; "paper" is the paper's rule, "early" adds agent.early's rules
     trigger: str = one_of("paper", TRIGGERS)
-    adaptive: AdaptiveTriggerConfig = field(default_factory=AdaptiveTriggerConfig)
     early: EarlyTriggerConfig = field(default_factory=EarlyTriggerConfig)
     zero_candidate_policy: str = one_of("keep_exploring", ZERO_CANDIDATE_POLICIES)
     # exploration counts as exhausted once Explorer.explore() returned None this many steps in a row

@@ -169,27 +169,6 @@ def pool_quality(
     return out
 
 
-def compared_pool(episode: Episode, compared: dict[int, tuple[int, bool | None]]) -> dict[str, Any]:
-    """What the first comparison held with ``rcj.belief_check_prior`` (the rejected included).
-
-    Args:
-        episode: the episode (target and distractor ids).
-        compared: ``EpisodeState.compared_at_first``: each candidate's ground-truth instance id and
-            check answer, taken at the first comparison (ids merged away later still count).
-
-    Returns:
-        compared (candidates), compared_real (on an instance of the category), compared_rejected
-        (those the check said no to) and target_compared (one of them is the target).
-    """
-    target, category = _target_and_category(episode)
-    return {
-        "compared": len(compared),
-        "compared_real": sum(1 for inst, _ in compared.values() if inst in category),
-        "compared_rejected": sum(1 for _, answer in compared.values() if answer is False),
-        "target_compared": any(inst == target for inst, _ in compared.values()),
-    }
-
-
 def run_episode(
     cfg: Any,
     episode: Episode,
@@ -436,9 +415,6 @@ def _fill(
                     1 for c in record.candidates if c["verification"]["status"] == "rejected"
                 )
                 record.extra["pool_quality"]["category_checks"] = int(vetting.checks)
-                first = getattr(state, "compared_at_first", None)
-                if first is not None:  # rcj.belief_check_prior: the first comparison's candidates
-                    record.extra["pool_quality"].update(compared_pool(episode, first))
             stats = dict(pool.stats())
             # wall-clock stats go to the timings so that the rest of the record is deterministic
             for key in [k for k in stats if k.endswith("_ms")]:

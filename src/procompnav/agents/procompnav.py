@@ -25,7 +25,7 @@ import logging
 from collections.abc import Sequence
 from typing import Any
 
-from procompnav.agents.base import Agent, EpisodeState, instance_of
+from procompnav.agents.base import Agent, EpisodeState
 from procompnav.agents.record import jsonable
 from procompnav.core.matching import consistency_scores, most_consistent
 from procompnav.core.rcj import RCJResult, RecursiveComparativeJudgment
@@ -63,7 +63,7 @@ class ProCompNavAgent(Agent):
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
                     why = "exploration exhausted"
-                elif self.budget_low(state):  # agent.trigger = "adaptive" or "early" only
+                elif self.budget_low(state):  # agent.trigger = "early" only
                     why = "step budget"
                 else:
                     return self.explore(state)
@@ -84,8 +84,7 @@ class ProCompNavAgent(Agent):
     # -- stage 2 ---------------------------------------------------------------------------------
     def _compare(self, state: EpisodeState, last: bool = False) -> Action:
         """One RCJ run on the pool; ``last``: no more exploring, whatever the run concludes."""
-        judged = state.vetting.decided(state.pool.ids) if self._check_prior(state) else None
-        cands = self.candidates(state, judged)  # None: the default (the accepted ones, if verifying)
+        cands = self.candidates(state)  # the accepted ones, if verifying
         state.dialogue.show_candidates(cands)
         state.emit("rcj_start", pool=[c.id for c in cands], run=self.runs)
         with state.timer("rcj"):
@@ -158,14 +157,6 @@ class ProCompNavAgent(Agent):
             return False
         return not (self.exhausted(state) or self.budget_low(state))
 
-    def _check_prior(self, state: EpisodeState) -> bool:
-        """``rcj.belief_check_prior``: every judged candidate is compared, the rejected included.
-
-        Pending candidates stay out either way: they have had no check. (The config makes the
-        option require the belief policy and ``pool.verification``; TextNav ignores it.)
-        """
-        return self.cfg.rcj.belief_check_prior and state.vetting is not None and not state.is_textnav
-
     def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
         m = state.models
 
@@ -183,12 +174,6 @@ class ProCompNavAgent(Agent):
         prior_out = self.prior_out(state)
         if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
             state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
-        checks = None
-        if self._check_prior(state):  # the check's answers weigh the belief's prior
-            checks = state.vetting.check_answers([c.id for c in cands])
-            state.notes.setdefault("check_answers", []).append({str(k): v for k, v in sorted(checks.items())})
-            if state.compared_at_first is None:  # for the record's pool quality (ground truth)
-                state.compared_at_first = {k: (instance_of(state.pool, k), v) for k, v in checks.items()}
         return driver.run(
             cands,
             state.category,
@@ -196,7 +181,6 @@ class ProCompNavAgent(Agent):
             self.facts,
             self.questions_asked,
             prior_out=prior_out,
-            check_answers=checks,
             on_round=show,
         )
 

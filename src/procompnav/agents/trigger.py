@@ -1,22 +1,21 @@
-"""The adaptive comparison trigger (``agent.trigger = "adaptive"``; not in the paper).
+"""The early comparison trigger (``agent.trigger = "early"``; not in the paper).
 
 The paper starts comparing once |C| >= N_min or at the trigger step (Sec. 5.1) and names the fixed
-N_min as inefficient when a house holds few instances (Sec. 6). The adaptive trigger keeps that
-rule and adds two, read from the agent's own map and pool only (never ground truth):
+N_min as inefficient when a house holds few instances (Sec. 6). The early trigger keeps that rule
+and adds three, read from the agent's own map and pool only (never ground truth):
 
-* **saturated**: more exploring is unlikely to add an instance. At least ``min_candidates``
-  candidates (not rejected by ``pool.verification``), the counted pool has not grown for
-  ``stale_steps`` steps, and either the frontiers left are short (``max_frontier_m`` in total) or
-  the explored area hardly grew over the last ``gain_window`` steps (``min_area_gain_m2``) while
-  the frontiers are not long (``large_frontier_m``).
+* **in_pool**: the estimated probability that the target is among the counted candidates
+  (:func:`p_in_pool`, a logistic model of :func:`in_pool_features` fit on development traces,
+  ``agent.early``) has reached ``min_in_pool``. The agent then passes 1 − the estimate to the
+  belief policy as P(target not in the pool). Off on TextNav episodes (no belief to pass it to).
+* **saturated**: more exploring is unlikely to add an instance. At least
+  ``saturated_min_candidates`` candidates (not rejected by ``pool.verification``), the counted
+  pool has not grown for ``stale_steps`` steps, and either the frontiers left are short
+  (``max_frontier_m`` in total) or the explored area hardly grew over the last ``gain_window``
+  steps (``min_area_gain_m2``) while the frontiers are not long (``large_frontier_m``).
 * **budget**: the steps left are only enough to compare and drive to the farthest candidate not
   rejected by ``pool.verification`` (``budget_margin_steps`` + ``detour_factor`` x straight-line
   distance / the embodiment's ``forward_step``), so the episode never runs out without having compared.
-
-* **in_pool** (``agent.trigger = "early"`` only): the estimated probability that the target is
-  among the counted candidates (:func:`p_in_pool`, a logistic model of :func:`in_pool_features`
-  fit on development traces, ``agent.early``) has reached ``min_in_pool``. The agent then passes
-  1 − the estimate to the belief policy as P(target not in the pool).
 
 "Counted" candidates are the ones that count towards N_min: mature (``pool.maturity_steps``) and,
 with ``pool.verification``, accepted. Rooms the agent has not entered would be a further signal,
@@ -31,9 +30,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from procompnav.agents.config import ORACLE_IN_POOL, AdaptiveTriggerConfig, EarlyTriggerConfig
+from procompnav.agents.config import EarlyTriggerConfig
 
-__all__ = ["AdaptiveTrigger", "in_pool_features", "p_in_pool"]
+__all__ = ["EarlyTrigger", "in_pool_features", "p_in_pool"]
 
 
 def in_pool_features(counted: int, step: int, stale_steps: int) -> list[float]:
@@ -62,21 +61,20 @@ def p_in_pool(weights: Sequence[float], features: Sequence[float]) -> float:
     return float(1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z)))))
 
 
-class AdaptiveTrigger:
-    """Per-episode state of the adaptive trigger; call :meth:`reason` once per pool-stage step.
+class EarlyTrigger:
+    """Per-episode state of the early trigger; call :meth:`reason` once per pool-stage step.
 
     Args:
-        config: ``agent.adaptive``.
+        config: ``agent.early``.
         forward_step: metres per ``move_forward`` (the simulator's embodiment).
-        early: ``agent.early`` with ``agent.trigger = "early"`` (adds the in_pool rule), else ``None``.
+        in_pool_rule: whether the in_pool rule and its estimate apply (off on TextNav episodes,
+            which compare with their own verifier and have no belief to pass the estimate to).
     """
 
-    def __init__(
-        self, config: AdaptiveTriggerConfig, forward_step: float, early: EarlyTriggerConfig | None = None
-    ) -> None:
+    def __init__(self, config: EarlyTriggerConfig, forward_step: float, in_pool_rule: bool = True) -> None:
         self.config = config
         self.forward_step = forward_step
-        self.early = early
+        self.in_pool_rule = in_pool_rule
         self._best = 0
         self._grew_at = 0
         self._areas: deque[tuple[int, float]] = deque()
@@ -84,7 +82,7 @@ class AdaptiveTrigger:
         self.last: dict[str, float | int] = {}
         # whether the saturation rule held at the last call (whatever rule fired first)
         self.saturated = False
-        # the early trigger's estimate at the last call (0.0 without agent.early)
+        # the estimate at the last call (0.0 without the in_pool rule)
         self.p_in_pool_now = 0.0
 
     def reason(
@@ -96,9 +94,8 @@ class AdaptiveTrigger:
         frontier_m: float,
         agent_xy: tuple[float, float],
         candidate_xy: Sequence[tuple[float, float]],
-        target_counted: bool | None = None,
     ) -> str | None:
-        """Why to start comparing at this step: "saturated", "budget", or ``None`` (keep exploring).
+        """Why to start comparing at this step: "budget", "in_pool", "saturated", or ``None`` (keep exploring).
 
         Args:
             step: actions taken so far.
@@ -108,8 +105,6 @@ class AdaptiveTrigger:
             frontier_m: total frontier length left (m).
             agent_xy: the agent's position (m).
             candidate_xy: positions of the candidates that may enter comparison (m).
-            target_counted: ground truth, whether a counted candidate is on the target; read
-                only with ``agent.early.oracle`` (a diagnostic bound), else ignored.
         """
         cfg = self.config
         if counted > self._best:
@@ -128,23 +123,14 @@ class AdaptiveTrigger:
         }
         stalled = step - then >= cfg.gain_window and gain <= cfg.min_area_gain_m2
         self.saturated = (
-            len(candidate_xy) >= cfg.min_candidates
+            len(candidate_xy) >= cfg.saturated_min_candidates
             and step - self._grew_at >= cfg.stale_steps
             and (frontier_m <= cfg.max_frontier_m or (stalled and frontier_m <= cfg.large_frontier_m))
         )
-        early = self.early
         fire_in_pool = False
-        if early is not None:
+        if self.in_pool_rule:
             self.p_in_pool_now = self.p_in_pool(step, counted)
-            fire_in_pool = counted >= early.min_candidates and self.p_in_pool_now >= early.min_in_pool
-            if early.oracle != "off":  # a diagnostic bound: the ground truth decides
-                if target_counted is None:
-                    raise ValueError(
-                        f"agent.early.oracle={early.oracle!r} needs the ground truth (target_counted)"
-                    )
-                fire_in_pool = bool(counted) and target_counted
-                if early.oracle == "trigger_and_prior":
-                    self.p_in_pool_now = ORACLE_IN_POOL[int(target_counted)] if counted else 0.0
+            fire_in_pool = counted >= cfg.min_candidates and self.p_in_pool_now >= cfg.min_in_pool
             self.last["p_in_pool"] = round(self.p_in_pool_now, 4)
         if self.budget_low(step, max_steps, agent_xy, candidate_xy):
             return "budget"
@@ -153,24 +139,16 @@ class AdaptiveTrigger:
         return "saturated" if self.saturated else None
 
     def p_in_pool(self, step: int, counted: int) -> float:
-        """The early trigger's estimate of P(target among the ``counted`` candidates) now.
+        """The estimate of P(target among the ``counted`` candidates) now.
 
         The steps since the counted pool last grew come from the calls to :meth:`reason` so far
-        (call it every step). 0.0 without ``agent.early`` or without a counted candidate.
+        (call it every step). 0.0 without the in_pool rule or without a counted candidate.
         """
-        if self.early is None or counted < 1:
+        if not self.in_pool_rule or counted < 1:
             return 0.0
         stale = step - self._grew_at if counted <= self._best else 0
         feats = in_pool_features(counted, step, stale)
-        return p_in_pool(self.early.in_pool_weights, feats)
-
-    def defers(self, frontier_m: float) -> bool:
-        """Whether the paper's trigger step waits (``defer_trigger_step``, frontiers > ``defer_frontier_m``).
-
-        Long frontiers mean rooms left to see; the budget rule still compares in time.
-        """
-        cfg = self.config
-        return bool(cfg.defer_trigger_step and frontier_m > cfg.defer_frontier_m)
+        return p_in_pool(self.config.in_pool_weights, feats)
 
     def budget_low(
         self,

@@ -7,25 +7,17 @@ pure numpy; the policy that uses it is :mod:`procompnav.core.rcj_belief`.
 
 Answer model: the target has attribute a with probability h(i, a) (from the NLI distribution, see
 :func:`has_probability`); the user reports the truth with probability 1 − ε, so
-P(yes | i, ε) = ε + (1 − 2ε) h(i, a) (:func:`yes_likelihood`). With compound answers, ε is the
-error of one visual judgement and a question that needs k of them is answered wrongly with
-probability 1 − (1 − ε)^k (:func:`compound_epsilons`).
+P(yes | i, ε) = ε + (1 − 2ε) h(i, a) (:func:`yes_likelihood`).
 """
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import numpy as np
 
 from procompnav.core.entailment import CONTRADICTION, ENTAILMENT, NEUTRAL, entailment_score
 
 __all__ = [
-    "MAX_QUESTION_EPSILON",
-    "check_weights",
-    "compound_epsilons",
     "entropy_bits",
-    "expected_error_reduction",
     "expected_information_gain",
     "has_probability",
     "marginal",
@@ -99,26 +91,6 @@ def neutral_from_omission(p_entail: np.ndarray, omit_rate: float) -> float:
     return w * p / (w * p + 1.0 - p)
 
 
-#: the error rate of one question is kept below a coin flip: at 0.5 an answer says nothing, and
-#: above it "yes" would be read as evidence for "no"
-MAX_QUESTION_EPSILON = 0.49
-
-
-def compound_epsilons(epsilons: np.ndarray, judgements: int) -> np.ndarray:
-    """The error rate of a question that needs ``judgements`` independent visual judgements.
-
-    The answer is wrong when any one of them is (errors taken as independent, each at ε; two
-    errors that cancel are ignored): 1 − (1 − ε)^k, capped at :data:`MAX_QUESTION_EPSILON`.
-
-    Example:
-        >>> compound_epsilons(np.array([0.1]), 3).round(3).tolist()
-        [0.271]
-    """
-    e = np.asarray(epsilons, dtype=np.float64)
-    k = max(1, int(judgements))
-    return np.minimum(e if k == 1 else 1.0 - (1.0 - e) ** k, MAX_QUESTION_EPSILON)
-
-
 def yes_likelihood(has: np.ndarray, epsilons: np.ndarray) -> np.ndarray:
     """P(yes | hypothesis, ε) = ε + (1 − 2ε) · P(has), shape (H, K) from has (H,) and ε (K,)."""
     h = np.asarray(has, dtype=np.float64)[:, None]
@@ -126,13 +98,10 @@ def yes_likelihood(has: np.ndarray, epsilons: np.ndarray) -> np.ndarray:
     return e + (1.0 - 2.0 * e) * h
 
 
-def prior(n: int, prior_out: float, k: int = 1, weights: np.ndarray | None = None) -> np.ndarray:
+def prior(n: int, prior_out: float, k: int = 1) -> np.ndarray:
     """The joint prior (n + 1, k): uniform over candidates and ε, ``prior_out`` on "not in the pool".
 
-    With ``weights`` (n,), candidate i's share is multiplied by weights[i] (the likelihood ratio of
-    evidence about it, e.g. :func:`check_weights`) and the whole is normalised, so "not in the
-    pool" gains what the weights take from the candidates. With n = 0 the whole mass is on "not in
-    the pool".
+    With n = 0 the whole mass is on "not in the pool".
     """
     b = np.zeros((n + 1, k))
     if n == 0:
@@ -140,49 +109,7 @@ def prior(n: int, prior_out: float, k: int = 1, weights: np.ndarray | None = Non
         return b
     b[:n, :] = (1.0 - prior_out) / (n * k)
     b[n, :] = prior_out / k
-    if weights is not None:
-        w = np.asarray(weights, dtype=np.float64).ravel()
-        if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
-            raise ValueError(f"prior weights must be {n} finite non-negative numbers, got {w}")
-        b[:n, :] *= w[:, None]
-        total = float(b.sum())
-        if not total > 0.0:
-            raise ValueError("prior weights of 0 everywhere and prior_out = 0 leave no hypothesis")
-        b /= total
     return b
-
-
-def check_weights(answers: Sequence[bool | None], false_reject: float, false_accept: float) -> np.ndarray:
-    """Likelihood ratios of category-check answers for "this candidate is the target", shape (n,).
-
-    A candidate is a real instance of the category or a false detection (a look-alike). The check
-    says "no" to a real instance with probability r (``false_reject``) and "yes" to a false one
-    with probability f (``false_accept``). Under "candidate i is the target", i is real; under every
-    other hypothesis it is real with the pool's share π of real candidates. So answer a_i weighs
-    the hypothesis by P(a_i | real) / (π P(a_i | real) + (1 − π) P(a_i | false)). π comes from the
-    share y of "yes" among the checked candidates (Laplace-smoothed, (yes + 1) / (checked + 2)):
-    y = π (1 − r) + (1 − π) f, so π = (y − f) / (1 − r − f), clipped to [0.05, 0.95]. A "no" weighs
-    more in a pool the check likes (20 yes and 1 no: 0.77) than among many "no"s (1 yes and 4 no:
-    0.15); the smoothing pulls π toward a half, so in a small pool even one "no" weighs little
-    (4 yes and 1 no: 0.35). ``None`` (not checked, or the check failed) is
-    no evidence: weight 1.
-
-    Example:
-        >>> check_weights([True, True, True, False], 0.1, 0.3).round(2).tolist()
-        [1.35, 1.35, 1.35, 0.3]
-        >>> check_weights([True, False, False, None], 0.1, 0.3).round(2).tolist()
-        [2.25, 0.17, 0.17, 1.0]
-    """
-    r, f = float(false_reject), float(false_accept)
-    if not (0.0 <= r < 1.0 and 0.0 <= f < 1.0 and r + f < 1.0):
-        raise ValueError(f"check error rates must lie in [0, 1) with r + f < 1, got r={r}, f={f}")
-    checked = [a for a in answers if a is not None]
-    y = (sum(1 for a in checked if a) + 1.0) / (len(checked) + 2.0)
-    pi = min(0.95, max(0.05, (y - f) / (1.0 - r - f)))
-    p_yes_real, p_yes_false = 1.0 - r, f
-    yes = p_yes_real / (pi * p_yes_real + (1.0 - pi) * p_yes_false)
-    no = r / (pi * r + (1.0 - pi) * (1.0 - p_yes_false))
-    return np.array([1.0 if a is None else (yes if a else no) for a in answers], dtype=np.float64)
 
 
 def marginal(belief: np.ndarray) -> np.ndarray:
@@ -211,43 +138,6 @@ def entropy_bits(p: np.ndarray) -> float:
     q = np.asarray(p, dtype=np.float64).ravel()
     q = q[q > 0]
     return float(-(q * np.log2(q)).sum())
-
-
-def expected_error_reduction(
-    belief: np.ndarray, p_yes: np.ndarray, groups: np.ndarray | None = None
-) -> float:
-    """How much one answer is expected to lower the probability of a wrong choice.
-
-    The choice is the most probable decision class (a candidate, or a group of candidates that no
-    question tells apart, or "not in the pool"); choosing now is wrong with probability
-    1 − max_g P(g), after the answer y with 1 − max_g P(g | y). The reduction is
-    E_y[max_g P(g | y)] − max_g P(g) = Σ_y max_g P(g, y) − max_g P(g) ≥ 0 (a maximum of sums is at
-    most the sum of maxima).
-
-    Args:
-        belief: the joint (H, K).
-        p_yes: P(yes | hypothesis, ε), shape (H, K).
-        groups: decision class of each hypothesis, ints of shape (H,); ``None``: one class each.
-
-    Returns:
-        The reduction in [0, 1].
-
-    Example:
-        >>> b = prior(2, 0.0)
-        >>> expected_error_reduction(b, np.array([[1.0], [0.0], [0.5]]))  # settles a coin flip
-        0.5
-    """
-    b = np.asarray(belief, dtype=np.float64)
-    joint_yes = (b * p_yes).sum(axis=1)
-    joint_no = b.sum(axis=1) - joint_yes
-    g = np.arange(b.shape[0]) if groups is None else np.asarray(groups)
-    k = int(g.max()) + 1
-    now = np.bincount(g, weights=b.sum(axis=1), minlength=k).max()
-    after = (
-        np.bincount(g, weights=joint_yes, minlength=k).max()
-        + np.bincount(g, weights=joint_no, minlength=k).max()
-    )
-    return float(min(1.0, max(0.0, after - now)))
 
 
 def _plogq(p: np.ndarray, q: np.ndarray) -> np.ndarray:

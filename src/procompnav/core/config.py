@@ -14,7 +14,6 @@ __all__ = [
     "HYPOTHESIS_STYLES",
     "KMEANS_MODALITIES",
     "BELIEF_LIKELIHOODS",
-    "BELIEF_QUESTION_RULES",
     "POLICIES",
     "PRE_PRUNE_EMPTY_POLICIES",
     "QUESTION_STYLES",
@@ -33,8 +32,6 @@ QUESTION_STYLES = ("template", "human")
 HYPOTHESIS_STYLES = ("category", "instance")
 POLICIES = ("paper", "belief")
 BELIEF_LIKELIHOODS = ("nli3", "score")
-BELIEF_QUESTION_RULES = ("info_gain", "contrast")
-BELIEF_OUT_LIKELIHOODS = ("fixed", "pool")
 BELIEF_NEUTRAL_MODES = ("fixed", "omission")
 
 
@@ -108,11 +105,6 @@ class RCJConfig:
     belief_prior_out: float = ranged(0.1, 0.0, 0.99)
     # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
     belief_out_yes: float = ranged(0.5, 0.0, 1.0)
-    # where P(yes | not in the pool) comes from: "fixed" = belief_out_yes; "pool" = the mean of
-    # P(has a) over the candidates, i.e. the pool taken as a sample of the category's instances, so
-    # that "not in the pool" gains only from answers that fit the pool as a whole worse than some
-    # candidate (with "fixed", every yes to a rare attribute moves mass to it)
-    belief_out_likelihood: str = one_of("fixed", BELIEF_OUT_LIKELIHOODS)
     # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + belief_neutral_yes * p(N) from
     # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
     # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
@@ -138,19 +130,6 @@ class RCJConfig:
     belief_estimate_epsilon: bool = False
     # error rates the joint belief weighs when belief_estimate_epsilon is on
     belief_epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
-    # an answer about an attribute of k claims needs k visual judgements and is wrong when any one
-    # is: epsilon (fixed or on the grid) is then per judgement and the question's error rate is
-    # 1 - (1 - epsilon)^k, capped at 0.49 (core/rcj_belief.py:judgements counts k: content words
-    # beyond the category and slot names, a spatial relation once). Motivation: a VLM judges
-    # existence, colour and position with different accuracies (MME, Fu et al. 2023, Qwen-VL-Chat:
-    # colour 0.896, existence 0.854, position 0.738); composing them per judgement is this
-    # project's assumption, under which "a gray tv next to it" is far less reliable than "beige
-    # color". The recorded epsilon (BeliefTrace.epsilon) stays the per-judgement one. False: one
-    # epsilon for every question
-    belief_compound_answers: bool = False
-    # how the question is chosen: "info_gain" = the attribute with the largest expected entropy
-    # reduction of the belief; "contrast" = the paper's argmax contrast on the core set (ablation)
-    belief_question_rule: str = one_of("info_gain", BELIEF_QUESTION_RULES)
     # answers to the same attribute in other words are not independent evidence (the candidate's
     # description is silent on all of them alike): skip attributes whose content words contain, or
     # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
@@ -165,10 +144,6 @@ class RCJConfig:
     # compares their summed probability with belief_stop_probability, and the choice is the most
     # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
     belief_group_identical: bool = False
-    # stop when the best question's expected reduction of the probability of choosing wrongly,
-    # E_y[max_i P(i | y)] - max_i P(i), is below this (the value of one more question against the
-    # error of choosing now); 0 = off (only belief_stop_probability, belief_min_gain and the budget)
-    belief_min_error_reduction: float = ranged(0.0, 0.0, 1.0)
     # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
     belief_resume_probability: float = ranged(0.5, 0.0, 1.0)
     # candidates below this probability take no part in grouping and proposals (they keep their
@@ -184,19 +159,6 @@ class RCJConfig:
     # a pending confirmation is asked only when it pays: when its expected gain is at least the best
     # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
     belief_confirm_if_best: bool = False
-    # with pool.verification (beyond the paper and the authors' code): false = a candidate the
-    # category check rejected is left out of the comparison (a hard gate); true = it enters the
-    # comparison, and every candidate's check answer weighs its prior (core/belief.py:check_weights),
-    # so a real instance the check wrongly rejected is down-weighted, not lost. The two rates below
-    # are the published ones the offline check also uses (models.offline.category_false_reject_rate,
-    # category_lookalike_accept_rate); they are not read from there: set them for your own check
-    belief_check_prior: bool = False
-    # P("no" | a real instance): POPE (Li et al., EMNLP 2023), yes/no object existence, open VLMs
-    # about 86 F1 (LLaVA-1.5 85.9): 10 % wrong answers
-    belief_check_false_reject: float = ranged(0.1, 0.0, 0.99)
-    # P("yes" | a false detection): HOPE (Xie et al. 2025, arXiv 2508.06530), visually similar
-    # negatives, precision 9-23 points below POPE's: a false "yes" on 0.21-0.44 of them; 0.3
-    belief_check_false_accept: float = ranged(0.3, 0.0, 0.99)
 
     @property
     def hypothesis_template(self) -> str:
@@ -218,15 +180,6 @@ class RCJConfig:
         _check_bool("rcj.belief_confirm", self.belief_confirm)
         _check_bool("rcj.belief_group_identical", self.belief_group_identical)
         _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
-        _check_bool("rcj.belief_compound_answers", self.belief_compound_answers)
-        _check_bool("rcj.belief_check_prior", self.belief_check_prior)
-        if self.belief_check_false_reject + self.belief_check_false_accept >= 1.0:
-            raise ConfigError(
-                "rcj.belief_check_false_reject + rcj.belief_check_false_accept must be below 1 "
-                f"(got {self.belief_check_false_reject} + {self.belief_check_false_accept}): a check "
-                "that errs that often says nothing about a candidate; lower one of them (defaults 0.1 "
-                "and 0.3)"
-            )
 
 
 def _check_bool(name: str, value: object) -> None:

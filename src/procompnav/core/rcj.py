@@ -33,7 +33,7 @@ strategy and documented once:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 
 from procompnav.core.config import RCJConfig
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
@@ -93,7 +93,6 @@ class RecursiveComparativeJudgment:
         facts: Sequence[Fact] = (),
         questions_asked: int = 0,
         prior_out: float | None = None,
-        check_answers: Mapping[int, bool | None] | None = None,
         on_round: Callable[[Round], None] | None = None,
     ) -> RCJResult:
         """Run RCJ on ``candidates`` until a decision (bounded by ``rcj.max_rounds``).
@@ -108,9 +107,6 @@ class RecursiveComparativeJudgment:
             prior_out: the belief policy's prior P(target not in the pool) for this run, e.g. from
                 the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.belief_prior_out``.
                 The paper policy has no such hypothesis and ignores it.
-            check_answers: the category check's answer per candidate id (``None``: not checked),
-                for the belief policy's prior (``rcj.belief_check_prior``); ``None``: a uniform
-                prior. The paper policy has no prior and ignores it.
             on_round: called with each round as soon as it is recorded (see ``rcj_driver.drive``).
 
         Returns:
@@ -123,9 +119,7 @@ class RecursiveComparativeJudgment:
         strategy: RCJStrategy
         if self.config.policy == "belief":
             assert self.entailment is not None
-            strategy = BeliefStrategy(
-                self.config, self.proposer, self.entailment, user, prior_out, check_answers
-            )
+            strategy = BeliefStrategy(self.config, self.proposer, self.entailment, user, prior_out)
         else:
             strategy = PaperStrategy(self.config, self.proposer, self.entailment, user)
         return drive(strategy, candidates, category, self.config.max_rounds, facts, questions_asked, on_round)

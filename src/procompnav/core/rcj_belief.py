@@ -5,28 +5,23 @@ leaves out a fact the target has loses the target. This strategy keeps a probabi
 candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.core.belief`):
 
 * **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` (or the caller's ``prior_out``,
-  e.g. the early trigger's estimate from the map) on "not in the pool", or with the caller's
-  ``check_answers`` weighted by the category check's answers (``rcj.belief_check_prior``); the facts
-  of earlier runs of the episode are evidence, applied at the start of every run (the soft
-  counterpart of the paper's pre-pruning).
+  e.g. the early trigger's estimate from the map) on "not in the pool"; the facts of earlier runs
+  of the episode are evidence, applied at the start of every run (the soft counterpart of the
+  paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
   and contradiction kept apart (neutral = the description is silent = ``rcj.belief_neutral_yes``,
   or with ``belief_neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
   pool's share of a; not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or
-  estimated from the answers with ``rcj.belief_estimate_epsilon``; with
-  ``rcj.belief_compound_answers``, ε is per visual judgement and a question about k claims, such as
-  "a gray tv next to it", errs with 1 − (1 − ε)^k, see :func:`judgements`). "Not in the pool" answers with
-  ``belief_out_yes`` or, with ``belief_out_likelihood = "pool"``, like the pool's average
-  candidate. Bayes update after every answer.
+  estimated from the answers with ``rcj.belief_estimate_epsilon``). "Not in the pool" answers
+  yes with ``belief_out_yes``. Bayes update after every answer.
 * **Questions**: the attributes the proposer offers for the core set of the likely candidates, for
   the whole likely set and for single likely candidates; the one with the largest expected
-  information gain is asked (``rcj.belief_question_rule = "contrast"``: the paper's contrast rule).
+  information gain is asked.
 * **Stop** (at each round's head, in this order): P(not in pool) >= ``belief_resume_probability``
   -> ``"need_more_candidates"`` (the agent resumes exploration and calls again with the facts);
   the top candidate's probability (with ``belief_group_identical``, its group of candidates with
   the same description, which no question can split) >= ``belief_stop_probability`` ->
   ``"target_found"``; the budget used, or no question gains more than ``belief_min_gain`` bits, or
-  none lowers the probability of a wrong choice by ``belief_min_error_reduction``, or
   ``max_rounds`` -> ``"forced_choice"`` of the top candidate. Ties go to the smallest id.
 * **Confirmation**: an answer that contradicts a top candidate held with at least
   ``belief_confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
@@ -43,15 +38,11 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from procompnav.core.attributes import contrast
 from procompnav.core.belief import (
-    check_weights,
-    compound_epsilons,
-    expected_error_reduction,
     expected_information_gain,
     has_probability,
     marginal,
@@ -62,14 +53,14 @@ from procompnav.core.belief import (
     yes_likelihood,
 )
 from procompnav.core.config import RCJConfig
-from procompnav.core.entailment import ENTAILMENT, entailment_score, logit_matrix
+from procompnav.core.entailment import ENTAILMENT, logit_matrix
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
 from procompnav.core.questions import make_question
 from procompnav.core.rcj_driver import RCJResult, RCJStatus, RunState, ids_of, replace, with_answer
 from procompnav.core.rcj_paper import core_group, excluded_attributes, propose_attributes
 from procompnav.core.types import BeliefTrace, Fact, Round
 
-__all__ = ["BeliefStrategy", "judgements"]
+__all__ = ["BeliefStrategy"]
 
 logger = logging.getLogger(__name__)
 
@@ -93,72 +84,6 @@ def content_words(attribute: str) -> frozenset[str]:
     return frozenset(w for w in _words(attribute) if w not in _FILLER)
 
 
-# words that name the slot of a claim, not a claim ("beige color", "made of metal")
-_SLOT_WORDS = frozenset(
-    {"color", "colour", "colored", "coloured", "shape", "shaped", "made", "material", "size"}
-)
-# words of a spatial relation; a run of them ("on top of", "next to") is one judgement
-_RELATION_WORDS = frozenset(
-    "next to on top under underneath beneath below above over atop nearby near beside behind front "
-    "in inside at around by close against left right side".split()
-)
-
-
-def _plurals(word: str) -> set[str]:
-    forms = {word, word + "s", word + "es"}
-    if word.endswith("f"):
-        forms.add(word[:-1] + "ves")  # shelf -> shelves
-    if word.endswith("fe"):
-        forms.add(word[:-2] + "ves")
-    return forms
-
-
-def judgements(attribute: str, category: str) -> int:
-    """How many separate visual judgements a yes/no answer about ``attribute`` needs (at least 1).
-
-    One per content word that is not the category's name or a slot word ("color", "made"), and one
-    per spatial relation (a run of relation words, filler words inside it included, is one). A
-    question about the object itself is one judgement per property; one about another object
-    needs that object's existence, each of its properties and the relation. The category's name
-    is removed as a whole phrase (its last word in singular or plural), so "a table lamp" about a
-    "table" still counts the lamp. A phrase as the proposer writes it, counted by words: "light
-    blue" counts twice. This composition is the project's assumption, not a measurement.
-
-    Example:
-        >>> judgements("beige color", "desk"), judgements("a gray tv next to it", "desk")
-        (1, 3)
-    """
-    words = _words(attribute)
-    name = _words(category)
-    if name:  # drop each occurrence of the category's name, its last word in any plural form
-        head, size = _plurals(name[-1]), len(name)
-        kept: list[str] = []
-        i = 0
-        while i < len(words):
-            if (
-                words[i : i + size - 1] == name[:-1]
-                and i + size - 1 < len(words)
-                and words[i + size - 1] in head
-            ):
-                i += size
-                continue
-            kept.append(words[i])
-            i += 1
-        words = kept
-    count, in_relation = 0, False
-    for w in words:
-        if w in _RELATION_WORDS:
-            count += not in_relation
-            in_relation = True
-        elif w in _FILLER:
-            continue  # "to the left of": "the" does not end the relation
-        else:
-            in_relation = False
-            if w not in _SLOT_WORDS:
-                count += 1
-    return max(1, count)
-
-
 def overlaps(attribute: str, asked: Sequence[str]) -> bool:
     """Whether ``attribute``'s content words contain or are contained in an asked attribute's."""
     mine = content_words(attribute)
@@ -174,9 +99,6 @@ class BeliefStrategy:
         entailment: the NLI model (its full E/N/C distribution is used).
         user: answers the yes/no questions.
         prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.belief_prior_out``.
-        check_answers: the category check's answer per candidate id (``None``: not checked); given,
-            the prior is weighted by :func:`~procompnav.core.belief.check_weights` with
-            ``rcj.belief_check_false_reject`` and ``belief_check_false_accept``; ``None``: uniform.
     """
 
     def __init__(
@@ -186,12 +108,10 @@ class BeliefStrategy:
         entailment: EntailmentModel,
         user: User,
         prior_out: float | None = None,
-        check_answers: Mapping[int, bool | None] | None = None,
     ) -> None:
         if prior_out is not None and not 0.0 <= prior_out < 1.0:
             raise ValueError(f"prior_out must lie in [0, 1), got {prior_out}")
         self.config = config
-        self.check_answers = None if check_answers is None else dict(check_answers)
         self.prior_out = config.belief_prior_out if prior_out is None else float(prior_out)
         self.proposer = proposer
         self.entailment = entailment
@@ -203,7 +123,6 @@ class BeliefStrategy:
         self.confirm: str | None = None  # attribute to ask again in the next round
         self.confirmed: set[str] = set()
         self.groups = np.zeros(1, dtype=np.int64)  # decision class of each hypothesis (see begin)
-        self.category = ""  # the run's category (judgements of a compound answer)
 
     # -- the driver's steps -------------------------------------------------------------------
 
@@ -212,13 +131,7 @@ class BeliefStrategy:
 
     def begin(self, run: RunState) -> RCJResult | None:
         """The prior over the pool, updated with the facts of earlier runs."""
-        weights = None
-        if self.check_answers is not None:
-            answers = [self.check_answers.get(i) for i in run.ids]
-            cfg = self.config
-            weights = check_weights(answers, cfg.belief_check_false_reject, cfg.belief_check_false_accept)
-        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons), weights)
-        self.category = run.category
+        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons))
         self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])
         for fact in run.facts:
@@ -261,19 +174,7 @@ class BeliefStrategy:
                 return self._top(
                     run, "forced_choice", f"no question gains more than {cfg.belief_min_gain} bits"
                 )
-            if cfg.belief_min_error_reduction > 0.0:
-                value = max(expected_error_reduction(before, self._p_yes(a), self.groups) for a in attrs)
-                if value < cfg.belief_min_error_reduction:
-                    run.rounds.append(
-                        self._stop_round(run, active, attrs, ranked[0][1], ranked, "no question pays")
-                    )
-                    reason = f"no question lowers P(wrong choice) by {cfg.belief_min_error_reduction}"
-                    return self._top(run, "forced_choice", f"{reason} (best: {value:.3f})")
-            if cfg.belief_question_rule == "contrast":
-                attribute = self._by_contrast(run, active, attrs)
-                kind = "contrast"
-            else:
-                attribute, kind = ranked[0][0], "info_gain"
+            attribute, kind = ranked[0][0], "info_gain"
             gain = dict(ranked)[attribute]
             source = sources[attribute]
         p_yes = self._p_yes(attribute)
@@ -425,15 +326,6 @@ class BeliefStrategy:
         self._score(run, attrs)
         return attrs, sources
 
-    def _by_contrast(self, run: RunState, active: list[int], attrs: list[str]) -> str:
-        """The paper's rule (Sec. 4.3.2) on the likely set: argmax contrast of s between G_c and G_r."""
-        core = core_group(self.config, run.cands, active) if len(active) >= 2 else active
-        rest = [i for i in active if i not in core]
-        s = np.stack([entailment_score(self.logits[a])[active] for a in attrs])
-        col = {p: k for k, p in enumerate(active)}
-        c = contrast(s, [col[i] for i in core], [col[i] for i in rest])
-        return attrs[int(np.argmax(c))]
-
     # -- likelihoods ---------------------------------------------------------------------------
 
     def _score(self, run: RunState, attrs: Sequence[str]) -> None:
@@ -459,11 +351,7 @@ class BeliefStrategy:
 
     def _p_yes(self, attribute: str) -> np.ndarray:
         """P(yes | hypothesis, ε), shape (n + 1, K); the last row is "not in the pool"."""
-        has = self._has(attribute)
-        out = float(has.mean()) if self.config.belief_out_likelihood == "pool" and has.size else None
-        has = np.append(has, self.config.belief_out_yes if out is None else out)
-        if self.config.belief_compound_answers:
-            return yes_likelihood(has, compound_epsilons(self.epsilons, judgements(attribute, self.category)))
+        has = np.append(self._has(attribute), self.config.belief_out_yes)
         return yes_likelihood(has, self.epsilons)
 
     def _gain(self, attribute: str) -> float:

@@ -8,9 +8,6 @@ candidates counted at the first trigger and their ground-truth instances. Per ru
 * pool, false / pool: mean counted candidates, and those on no instance of the category;
 * precision: candidates on an instance of the category / candidates (pooled over episodes);
 * recall: distinct instances in the pool / instances of the category seen by the trigger;
-* with ``rcj.belief_check_prior`` (the candidates the category check rejected enter the comparison
-  with a lower prior): target compared, the share of episodes whose first comparison held the
-  target, and false / compared, its candidates on no instance of the category;
 * target chosen | in pool: share of the target-in-pool episodes whose selected candidate is the
   target (the comparison stage's own accuracy); SR | in pool likewise for success.
 
@@ -75,12 +72,6 @@ def pool_quality_summary(records: Sequence[dict[str, Any]]) -> dict[str, float]:
         "false_per_pool": _mean([float(q["pool"]) - float(q["real"]) for _, q in compared]),
         "precision": _ratio(real, pool),
         "recall": _ratio(sum(int(q["instances"]) for _, q in compared), seen),
-        "target_compared": _mean(
-            [float(bool(q["target_compared"])) for _, q in compared if "target_compared" in q]
-        ),
-        "false_per_compared": _mean(
-            [float(q["compared"]) - float(q["compared_real"]) for _, q in compared if "compared" in q]
-        ),
         "chosen_given_in_pool": _mean([float(bool(q.get("selected_is_target"))) for _, q in in_pool]),
         "sr_given_in_pool": _mean([float(bool(r.get("success"))) for r, _ in in_pool]),
     }
@@ -99,12 +90,6 @@ def table_pool_quality(runs: Sequence[Run]) -> Table:
         Column("", "Target chosen | in pool", "chosen_given_in_pool", "pct", "up"),
         Column("", "SR | in pool", "sr_given_in_pool", "pct", "up"),
     ]
-    if any("target_compared" in (_quality(r) or {}) for run in runs for r in run.records):
-        at = [c.key for c in cols].index("false_per_pool") + 1  # rcj.belief_check_prior runs
-        cols[at:at] = [
-            Column("", "Target compared", "target_compared", "pct", "up"),
-            Column("", "False / compared", "false_per_compared", "num2", "down"),
-        ]
     rows = []
     for run in runs:
         s = pool_quality_summary(run.records)

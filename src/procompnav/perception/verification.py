@@ -10,7 +10,7 @@ filters each detection with an MLLM yes/no question (authors' code §2.2). With
    (``category_check``; asked once, on a collage of its largest views).
 
 When the comparison stage starts for another reason than N_min (the trigger step, exhausted
-exploration, the adaptive trigger), the agent must compare with what it has: :meth:`settle` then
+exploration, the early trigger), the agent must compare with what it has: :meth:`settle` then
 asks the category check about every candidate still pending, so that an instance glimpsed once is
 not lost (on ProcHouse many real instances are seen in a single frame at the paper's 30 deg FOV).
 The evidence thresholds thus decide what may reach N_min early; the category check decides what
@@ -176,14 +176,6 @@ class CandidateVerification:
     def accepted(self, ids: list[int]) -> list[int]:
         """The accepted ones among ``ids`` (order kept)."""
         return [i for i in ids if i in self._decided and self._decided[i].status == "accepted"]
-
-    def decided(self, ids: list[int]) -> list[int]:
-        """The accepted and rejected ones among ``ids`` (order kept): every candidate judged."""
-        return [i for i in ids if i in self._decided]
-
-    def check_answers(self, ids: list[int]) -> dict[int, bool | None]:
-        """The category check's answer for each judged one of ``ids`` (``None``: not asked or failed)."""
-        return {i: self._decided[i].answer for i in ids if i in self._decided}
 
     def not_rejected(self, ids: list[int]) -> list[int]:
         """The accepted and pending ones among ``ids`` (order kept)."""

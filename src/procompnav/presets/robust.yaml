@@ -2,7 +2,7 @@
 # one for "target not in the pool yet", NLI neutral read as unknown, a user error rate, questions by
 # expected information gain, a confirmation of surprising answers; nothing is pruned for good.
 # With verified candidates and the early trigger (below); for agent procompnav (the early trigger
-# re-explores on the user's answers; another pool agent: --set agent.trigger=adaptive).
+# re-explores on the user's answers; another pool agent: --set agent.trigger=paper).
 # Every rcj value is named here so that a run's config says what it used; where the preset differs
 # from the field's default, the line says why (core/config.py comments each field).
 extends: paper.yaml
@@ -10,11 +10,6 @@ rcj:
   policy: belief
   belief_prior_out: 0.1
   belief_out_yes: 0.5
-  # P(yes | not in the pool) is a coin flip: with the early trigger a pool of one or two
-  # candidates is no sample of the category, and with the pool's mean ("pool") an attribute every
-  # candidate shares could never tell "one of these" from "elsewhere" (README "Early comparison").
-  # The preset before the early trigger joined it used "pool"
-  belief_out_likelihood: fixed
   belief_likelihood: nli3
   belief_neutral_yes: 0.2
   # P(has a | silent) by Bayes from the captioner's omission rate (AMBER, GPT-4V: 67.1 % of the
@@ -27,13 +22,11 @@ rcj:
   # typing answers errs less; the grid spans 0.02 to 0.3
   belief_estimate_epsilon: true
   belief_epsilon_grid: [0.02, 0.1, 0.2, 0.3]
-  belief_question_rule: info_gain
   belief_skip_overlapping: true
   belief_stop_probability: 0.8
   belief_min_gain: 0.02
   # twins (the same description: no question can split them) count as one for the stop rule
   belief_group_identical: true
-  belief_min_error_reduction: 0.0
   belief_resume_probability: 0.5
   belief_active_min: 0.02
   belief_single_proposals: 3
@@ -41,14 +34,8 @@ rcj:
   belief_confirm_evidence: 0.6
   # a confirmation is asked only when its expected gain is at least the best new question's
   belief_confirm_if_best: true
-  belief_compound_answers: false
-  # the category check is a gate: a rejected candidate is not compared (README "The category check
-  # as evidence, not a gate": as a prior it kept the target in the comparison but did not raise SR)
-  belief_check_prior: false
-  belief_check_false_reject: 0.1
-  belief_check_false_accept: 0.3
 
-# Pool stage (the agent.*/pool.* keys; README "Verified candidates and an adaptive trigger"): a
+# Pool stage (the agent.*/pool.* keys; README "Verified candidates"): a
 # candidate enters comparison only with enough evidence and a "yes" from the category check
 # (pool.verification, perception/verification.py), as in --preset verified_pool.
 pool:
@@ -58,7 +45,7 @@ pool:
 # probably among the counted candidates; that estimate is the belief's prior on "not in the pool",
 # and the answers decide whether to explore on. On 900 episodes (3 splits x 300) it raised this
 # preset's SPL 1.40x (clean) and 1.21x (realistic) at the same SR (README "Beyond the paper"). The
-# preset as it was before: --set agent.trigger=paper --set rcj.belief_out_likelihood=pool
+# paper's trigger instead: --set agent.trigger=paper
 agent:
   trigger: early
   early:
