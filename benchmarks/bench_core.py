@@ -1,10 +1,11 @@
 """Time the pure core: core-set peeling, entailment scoring and a whole RCJ run with stub models.
 
-Usage: python benchmarks/bench_core.py
+Usage: python benchmarks/bench_core.py [--sizes 5 10 20 50] [--pairs 1000000] [--repeat 5]
 """
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
@@ -57,19 +58,31 @@ class Truthful:
         return Answer("yes" if yes else "no", yes, 1)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--sizes", type=int, nargs="+", default=[5, 10, 20, 50], help="pool sizes of the core set"
+    )
+    ap.add_argument("--rcj-sizes", type=int, nargs="+", default=[5, 10, 20], help="pool sizes of the RCJ run")
+    ap.add_argument("--pairs", type=int, default=1_000_000, help="NLI logit triples scored at once")
+    ap.add_argument("--repeat", type=int, default=5, help="calls per measurement (the best is printed)")
+    args = ap.parse_args(argv)
     rng = np.random.default_rng(0)
-    for n in (5, 10, 20, 50):
+    for n in args.sizes:
         t = rng.normal(size=(n, 384))
         i = rng.normal(size=(n, 1024))
         s = similarity_matrix(t, i)
-        print(f"similarity_matrix n={n:3d} (384+1024 dims): {best_of(similarity_matrix, t, i) * 1e3:8.3f} ms")
-        print(f"core_set          n={n:3d}:                  {best_of(core_set, s) * 1e3:8.3f} ms")
-    logits = rng.normal(size=(1_000_000, 3))
-    print(f"entailment_score  1e6 pairs:                 {best_of(entailment_score, logits) * 1e3:8.3f} ms")
+        sim_ms = best_of(similarity_matrix, t, i, repeat=args.repeat) * 1e3
+        print(f"similarity_matrix n={n:3d} (384+1024 dims): {sim_ms:8.3f} ms")
+        print(
+            f"core_set          n={n:3d}:                  {best_of(core_set, s, repeat=args.repeat) * 1e3:8.3f} ms"
+        )
+    logits = rng.normal(size=(args.pairs, 3))
+    score_ms = best_of(entailment_score, logits, repeat=args.repeat) * 1e3
+    print(f"entailment_score  {args.pairs:.0e} pairs:                 {score_ms:8.3f} ms")
 
     vocab = [f"w{k}" for k in range(12)]
-    for n in (5, 10, 20):
+    for n in args.rcj_sizes:
         sets = [set(rng.choice(vocab, size=6, replace=False)) for _ in range(n)]
         cands = [
             Candidate(k, " ".join(sorted(w)), rng.normal(size=384), rng.normal(size=1024))
@@ -77,7 +90,7 @@ def main() -> None:
         ]
         rcj = RecursiveComparativeJudgment(RCJConfig(question_budget=10), Shared(), Crisp())
         user = Truthful(sets[0])
-        dt = best_of(rcj.run, cands, "cabinet", user)
+        dt = best_of(rcj.run, cands, "cabinet", user, repeat=args.repeat)
         res = rcj.run(cands, "cabinet", user)
         print(
             f"RCJ run           n={n:3d}: {dt * 1e3:8.3f} ms  ({len(res.rounds)} rounds, status {res.status})"

@@ -49,7 +49,6 @@ def main() -> int:
     from procompnav.agents.models import build_models
     from procompnav.config import load_config
     from procompnav.sim.datasets import load_dataset
-    from procompnav.sim.prochouse.simulator import ProcHouseSimulator
 
     cfg0 = load_config(None, args.sets)
     t0 = time.perf_counter()
@@ -59,11 +58,7 @@ def main() -> int:
     t0 = time.perf_counter()
     models = build_models(cfg0)
     print(f"models built in {time.perf_counter() - t0:.2f} s")
-    sim = (
-        ds.simulator_factory(cfg0.sim)
-        if ds.simulator_factory is not None
-        else ProcHouseSimulator(cfg0.sim, scenes_dir=ds.scenes_dir)
-    )
+    sim = ds.make_simulator(cfg0.sim)
     for name in args.agents:
         cfg = load_config(None, [*args.sets, f"agent.name={name}"])
         walls: list[float] = []

@@ -172,6 +172,9 @@ def bench_timing(args, cfg):
     )
     for name in ("map_update", "frontiers", "plan"):
         v = np.array(TIMERS[name]) * 1e3
+        if not len(v):  # e.g. no plan in a few steps
+            print(f"  {name:<11} calls    0")
+            continue
         print(
             f"  {name:<11} calls {len(v):4d}  median {np.median(v):.2f} ms  mean {v.mean():.2f} ms  p90 {np.percentile(v, 90):.2f} ms"
         )

@@ -207,10 +207,15 @@ def report(episodes, rows, step_ms, step_cpu, detect_ms, n_dets, build_ms, wall,
     print(f"    steps with >= 1 detection: {busy.sum()} of {len(busy)}")
     for name, t in step_ms.items():
         t, c = np.array(t), np.array(step_cpu[name])
+        with_detections = (
+            f"wall median {np.median(t[busy]):.3f} ms, p90 {np.percentile(t[busy], 90):.3f}, "
+            f"CPU median {np.median(c[busy]):.3f} ms"
+            if busy.any()
+            else "none"
+        )
         print(
             f"    {name:18s} all steps: wall median {np.median(t):.3f} ms, p90 {np.percentile(t, 90):.3f}, "
-            f"max {t.max():.1f} | steps with detections: wall median {np.median(t[busy]):.3f} ms, "
-            f"p90 {np.percentile(t[busy], 90):.3f}, CPU median {np.median(c[busy]):.3f} ms"
+            f"max {t.max():.1f} | steps with detections: {with_detections}"
         )
     print("  pool quality (GT masks, exact depth):")
     header = (
@@ -255,9 +260,10 @@ def main(argv=None):
     ap.add_argument("--split", default="val_seen")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--only", choices=("speed", "quality"), default=None)
+    ap.add_argument("--repeats", type=int, default=300, help="timed associations per pool layout")
     args = ap.parse_args(argv)
     if args.only in (None, "speed"):
-        bench_association()
+        bench_association(repeats=args.repeats)
     if args.only in (None, "quality"):
         report(*run_episodes(args.episodes, args.steps, args.split, args.seed), args.steps)
 

@@ -207,15 +207,22 @@ def stats(x: np.ndarray) -> str:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--frames", default="/tmp/nav_frames.npz", help="npz of bench_navigation --save-frames")
-    p.add_argument("--vlfm-maps", default="1500x30,1000x20", help="VLFM map size(px)xpixels_per_meter list")
+    p.add_argument(
+        "--vlfm-maps",
+        default="1500x30,1000x20",
+        help="VLFM map size(px)xpixels_per_meter list ('': time ours only, without VLFM installed)",
+    )
     p.add_argument("--vlfm-heights", type=float, nargs=2, default=(0.15, 0.88), help="VLFM obstacle heights")
     p.add_argument("--vlfm-area-thresh", type=float, default=1.5, help="VLFM frontier area threshold (m²)")
     p.add_argument("--warmup", type=int, default=20, help="untimed frames first (numba JIT)")
     args = p.parse_args()
-    obstacle_map_cls = load_obstacle_map()
-    import cv2
+    vlfm_maps = [spec for spec in args.vlfm_maps.split(",") if spec.strip()]
+    obstacle_map_cls = None
+    if vlfm_maps:
+        obstacle_map_cls = load_obstacle_map()
+        import cv2
 
-    cv2.setNumThreads(1)
+        cv2.setNumThreads(1)
     if hasattr(os, "sched_setaffinity"):
         with contextlib.suppress(OSError):
             os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
@@ -237,7 +244,7 @@ def main() -> None:
     )
     runs: dict[str, tuple[np.ndarray, np.ndarray, list[tuple[float, float]]]] = {}
     runs["ours"] = run_ours(depth, c2w, intr, eps, args.warmup)
-    for spec in args.vlfm_maps.split(","):
+    for spec in vlfm_maps:
         size, ppm = (int(v) for v in spec.split("x"))
         runs[f"vlfm {size}px@{ppm}"] = run_vlfm(
             obstacle_map_cls,

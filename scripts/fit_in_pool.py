@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -95,6 +96,14 @@ def main() -> None:
     ap.add_argument("--all", action="store_true", help="fit on all directories together (after the checks)")
     a = ap.parse_args()
     data = [samples(d, a.verified) for d in a.traces]
+    for d, (_, y) in zip(a.traces, data, strict=True):
+        if not len(y):
+            print(
+                f"error: {d} has no step with a counted candidate to fit on; trace more or longer "
+                "episodes (scripts/trigger_traces.py)",
+                file=sys.stderr,
+            )
+            raise SystemExit(2)
     print("features:", ", ".join(IN_POOL_FEATURES))
     w = fit(*data[0])
     print(f"fit on {a.traces[0]}:", "[" + ", ".join(f"{v:.3f}" for v in w) + "]")

@@ -4,9 +4,9 @@ Runs ProCompNav episodes with the comparison stage switched off (N_min and the t
 reach) and writes, per step, what a trigger rule may read from the agent's own map and pool
 (explored area, frontier length, counted candidates with and without ``pool.verification``,
 distance to the farthest candidate) next to the ground truth a rule must not read (whether the
-target is in the pool, instances seen, house floor area, rooms entered). Any trigger rule can then
-be replayed offline on the traces (``scripts/trigger_replay.py``): the exploration before the first
-trigger does not depend on the trigger.
+target is in the pool, instances seen, house floor area, rooms entered). A trigger rule can then
+be fit or replayed offline on the traces (``scripts/fit_in_pool.py`` fits the early trigger's
+estimate): the exploration before the first trigger does not depend on the trigger.
 
 Example:
     PYTHONPATH=src python scripts/trigger_traces.py --dataset 'prochouse:val_seen?n=60&seed=7' \
