@@ -15,6 +15,7 @@ import argparse
 import tempfile
 import time
 from collections import defaultdict
+from typing import Any
 
 from procompnav.config import load_config
 from procompnav.eval.records import read_records
@@ -34,7 +35,7 @@ def main() -> None:
 
     cfg = load_config(None, args.overrides)
     out = args.out or tempfile.mkdtemp(prefix="bench_eval_")
-    kwargs = {}
+    kwargs: dict[str, Any] = {}
     dataset = args.dataset
     if args.fake:
         from procompnav.eval.fakes import FakeDataset, fake_build_models, fake_run_episode

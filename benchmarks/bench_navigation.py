@@ -53,8 +53,8 @@ def timed(name, fn):
 
 
 # Component timers (the benchmark wraps the functions; the library is unchanged).
-GridMap.update = timed("map_update", GridMap.update)
-explorer_mod.FrontierCache.__call__ = timed("frontiers", explorer_mod.FrontierCache.__call__)
+GridMap.update = timed("map_update", GridMap.update)  # type: ignore[method-assign]
+explorer_mod.FrontierCache.__call__ = timed("frontiers", explorer_mod.FrontierCache.__call__)  # type: ignore[method-assign]
 explorer_mod.plan_from = timed("plan", explorer_mod.plan_from)
 
 

@@ -188,3 +188,19 @@ def test_fit_in_pool_without_a_counted_candidate_says_so(tmp_path):
     (empty / "episodes.jsonl").write_text(json.dumps(record) + "\n")
     done = _run("scripts/fit_in_pool.py", [str(empty)], tmp_path, tmp_path / "cache")
     assert done.returncode == 2 and done.stderr.startswith("error: ") and "Traceback" not in done.stderr
+
+
+def test_the_scripts_type_check(tmp_path):
+    # scripts/check runs mypy on src, benchmarks and scripts; this keeps the scripts in CI's view
+    pytest.importorskip("mypy")
+    scripts = [str(p.relative_to(ROOT)) for p in PY_SCRIPTS]
+    done = subprocess.run(
+        [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "mypy"), *scripts],
+        cwd=ROOT,
+        env=_env(tmp_path / "cache"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert done.returncode == 0, done.stdout[-3000:]
