@@ -227,4 +227,3 @@ def test_make_user_llm_reads_the_episode_instruction_without_a_scene_graph():
     bare = Episode("e", "s", "cabinet", goal, (0, 0), 0.0)
     with pytest.raises(ConfigError, match="description"):
         make_user(UserConfig(kind="llm"), bare, object(), client=client)
-
