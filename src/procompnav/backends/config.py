@@ -19,8 +19,7 @@ from procompnav.backends.hf.config import (
     TextEmbedderConfig,
     ValueScorerConfig,
 )
-from procompnav.backends.remote.config import ChatEndpointConfig
-from procompnav.backends.remote.llm import ProposerOptions
+from procompnav.backends.remote.config import ChatEndpointConfig, ProposerOptions
 from procompnav.cfg import check_choice, check_range, one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
 from procompnav.plugins import MODELS

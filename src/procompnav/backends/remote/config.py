@@ -1,13 +1,16 @@
-"""Settings of one OpenAI-compatible chat-completions endpoint (vLLM, llama.cpp server, Ollama, APIs)."""
+"""Settings of one OpenAI-compatible chat-completions endpoint (vLLM, llama.cpp server, Ollama, APIs).
+
+Also the attribute proposer's prompt options (:class:`ProposerOptions`, ``models.proposer``).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import positive, ranged, validate
+from procompnav.cfg import check_range, positive, ranged, validate
 from procompnav.errors import ConfigError
 
-__all__ = ["ChatEndpointConfig"]
+__all__ = ["ChatEndpointConfig", "ProposerOptions"]
 
 
 @dataclass(frozen=True)
@@ -62,3 +65,22 @@ class ChatEndpointConfig:
             raise ConfigError("model must name the served model, e.g. 'Qwen/Qwen3-VL-8B-Instruct'")
         if not self.api_key_env.replace("_", "").isalnum():
             raise ConfigError(f"api_key_env={self.api_key_env!r} must be an environment variable name")
+
+
+@dataclass(frozen=True)
+class ProposerOptions:
+    """Prompt options of the attribute proposer.
+
+    Attributes:
+        do_not_use_line: append "DO NOT USE the following properties: [...]" with the attributes
+            already asked (authors' code §1.6; the paper's prompt has no such line).
+        at_most_line: append "... Extract at most 10 valid shared properties." (authors' code §1.6).
+        max_attributes: cap on returned attributes (paper App. H / authors' code §1.6: 10).
+    """
+
+    do_not_use_line: bool = False
+    at_most_line: bool = False
+    max_attributes: int = 10
+
+    def __post_init__(self) -> None:
+        check_range("max_attributes", self.max_attributes, 1, 100)

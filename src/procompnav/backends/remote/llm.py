@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from procompnav.backends import prompts
 from procompnav.backends.remote.chat import ChatClient, Image
+from procompnav.backends.remote.config import ProposerOptions
 from procompnav.backends.remote.parsing import (
     parse_attribute_lines,
     parse_labelled,
@@ -18,7 +18,6 @@ from procompnav.backends.remote.parsing import (
     parse_yes_no,
     strip_reasoning,
 )
-from procompnav.cfg import check_range
 from procompnav.errors import MalformedResponse
 
 if TYPE_CHECKING:
@@ -34,25 +33,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class ProposerOptions:
-    """Prompt options of the attribute proposer.
-
-    Attributes:
-        do_not_use_line: append "DO NOT USE the following properties: [...]" with the attributes
-            already asked (authors' code §1.6; the paper's prompt has no such line).
-        at_most_line: append "... Extract at most 10 valid shared properties." (authors' code §1.6).
-        max_attributes: cap on returned attributes (paper App. H / authors' code §1.6: 10).
-    """
-
-    do_not_use_line: bool = False
-    at_most_line: bool = False
-    max_attributes: int = 10
-
-    def __post_init__(self) -> None:
-        check_range("max_attributes", self.max_attributes, 1, 100)
 
 
 class LLMAttributeProposer:
