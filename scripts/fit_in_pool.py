@@ -5,7 +5,7 @@ Development tool (not used by any agent at run time). Reads traces written by
 of "the target is among the counted candidates" on what the agent itself can read at that step
 (``agents/trigger.py:in_pool_features``: counted candidates, step, steps since the counted pool
 last grew). Prints the weights in the order of
-``agent.early.in_pool_weights``, the log-loss and a calibration table, fitted on the first trace
+``agent.trigger.in_pool_weights``, the log-loss and a calibration table, fitted on the first trace
 directory and, when more are given, checked on the others (held out); ``--all`` then fits on all
 of them together (the weights printed last).
 
@@ -115,7 +115,7 @@ def main() -> None:
         y = np.concatenate([y for _, y in data])
         w = fit(x, y)
         report("all together", x, y, w)
-    print("agent.early.in_pool_weights:", "[" + ", ".join(f"{v:.3f}" for v in w) + "]")
+    print("agent.trigger.in_pool_weights:", "[" + ", ".join(f"{v:.3f}" for v in w) + "]")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 import dataclasses
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import pytest
 
@@ -9,12 +10,14 @@ from procompnav.cfg import (
     check_range,
     from_dict,
     load_yaml,
+    merge,
     one_of,
     override,
     positive,
     ranged,
     to_dict,
     validate,
+    variant,
 )
 from procompnav.errors import ConfigError
 
@@ -184,3 +187,67 @@ def test_run_config_fields_fail_with_their_dotted_path(assignment, message):
 
     with pytest.raises(ConfigError, match=f"^{message}"):
         load_config(None, [assignment])
+
+
+# --- variant sections: one of several dataclasses, chosen by name -----------------------------
+@dataclass(frozen=True)
+class Plain:
+    name: ClassVar[str] = "plain"
+
+
+@dataclass(frozen=True)
+class Fancy:
+    name: ClassVar[str] = "fancy"
+    level: int = ranged(1, 0, 9)
+    tone: str = "soft"
+
+    def __post_init__(self):
+        validate(self, "host.style")
+
+
+@dataclass(frozen=True)
+class Host:
+    name: str = "host"  # an ordinary field called name: merged as any other
+    style: Plain | Fancy = variant("plain", {"plain": Plain, "fancy": Fancy})
+
+    def __post_init__(self):
+        validate(self, "host")
+
+
+def test_a_variant_is_chosen_by_name_and_holds_only_its_own_fields():
+    assert Host().style == Plain() and Host(style="fancy").style == Fancy()
+    assert to_dict(Host(style=Fancy(level=3))) == {
+        "name": "host",
+        "style": {"name": "fancy", "level": 3, "tone": "soft"},
+    }
+    assert to_dict(Host()) == {"name": "host", "style": {"name": "plain"}}
+    assert from_dict(Host, {"style": "fancy"}).style == Fancy()
+    assert from_dict(Host, {"style": {"name": "fancy", "level": 2}}).style == Fancy(level=2)
+    assert from_dict(Host, to_dict(Host(style=Fancy(level=4)))) == Host(style=Fancy(level=4))
+    with pytest.raises(
+        ConfigError, match=r"^host.style='odd' is not allowed; choose one of \['plain', 'fancy'\]"
+    ):
+        Host(style="odd")
+    with pytest.raises(ConfigError, match="set it first"):  # a field of a variant not chosen
+        override(Host(), ["style.level=2"])
+    with pytest.raises(ConfigError, match="host.style.level=12 is out of range"):
+        override(Host(), ["style=fancy", "style.level=12"])
+    assert allowed_values(dataclasses.fields(Host)[1]) == "one of ['plain', 'fancy']"
+
+
+def test_variant_fields_merge_by_name():
+    fancy = override(Host(), ["style=fancy", "style.level=3"])
+    assert fancy.style == Fancy(level=3)
+    assert override(Host(), ["style.level=3", "style=fancy"]).style == Fancy(level=3)  # either order
+    assert override(fancy, ["style=fancy"]).style == Fancy(level=3)  # named again: fields kept
+    assert override(fancy, ["style.tone=loud"]).style == Fancy(level=3, tone="loud")
+    assert override(fancy, ["style=plain"]).style == Plain()  # another one: its fields dropped
+    # the ordinary field "name" of a section is no variant name: the rest of the section stays
+    assert override(fancy, ["name=other"]) == Host(name="other", style=Fancy(level=3))
+    # YAML layers (presets) merge the same way with the class given
+    layered = merge({"style": {"name": "fancy", "level": 5}}, {"style": {"tone": "loud"}}, Host)
+    assert from_dict(Host, layered).style == Fancy(level=5, tone="loud")
+    assert merge({"style": "fancy"}, {"style": {"level": 2}}, Host) == {
+        "style": {"level": 2, "name": "fancy"}
+    }
+    assert merge({"style": {"name": "fancy", "level": 5}}, {"style": "plain"}, Host) == {"style": "plain"}

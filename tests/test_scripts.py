@@ -48,6 +48,7 @@ TINY: dict[str, list[str]] = {
     "benchmarks/bench_render.py": ["--frames", "2", "--raycast-frames", "1"],
     "benchmarks/bench_vlfm_map.py": ["--frames", "{frames}", "--vlfm-maps", "", "--warmup", "1"],
     "scripts/compare_records.py": ["{run}", "{run}"],
+    "scripts/config_fields.py": ["--preset", "robust", "--sections"],
     "scripts/fit_in_pool.py": ["{traces}", "{traces}", "--all"],
     "scripts/trigger_traces.py": ["--dataset", "{ds}", "--episodes", "1", "--out", "{tmp}/traces"],
 }
@@ -65,7 +66,8 @@ PRINTS = {
     "benchmarks/bench_render.py": "raycast",
     "benchmarks/bench_vlfm_map.py": "ours",
     "scripts/compare_records.py": "identical",
-    "scripts/fit_in_pool.py": "agent.early.in_pool_weights",
+    "scripts/config_fields.py": "rcj.policy",
+    "scripts/fit_in_pool.py": "agent.trigger.in_pool_weights",
     "scripts/trigger_traces.py": "",  # it prints nothing: its traces are checked below
 }
 NEEDS = {"benchmarks/bench_recording.py": "rerun"}  # an optional extra (procompnav[viz])

@@ -7,6 +7,12 @@ construction with a message naming the field path, the value and the allowed ran
 Rules that relate several fields (``max_rooms >= min_rooms``) stay explicit code after it, using
 the ``check_*`` helpers.
 
+A section that comes in variants (the RCJ policy, the comparison trigger) is a field declared with
+:func:`variant`: a name selects one of its dataclasses (``rcj.policy: belief``,
+``--set rcj.policy=belief``), the fields below it belong to the chosen one only
+(``--set rcj.policy.stop_probability=0.9``), and a run's config holds just that one, with its name
+as ``name``.
+
 This module also turns nested dicts (from YAML) into such dataclasses, applies ``--set a.b.c=value``
 overrides by dotted path, and turns configs back into plain dicts for records.
 
@@ -55,6 +61,7 @@ __all__ = [
     "ranged",
     "to_dict",
     "validate",
+    "variant",
 ]
 
 T = TypeVar("T")
@@ -97,7 +104,7 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> None:
 
 
 # Field metadata keys read by :func:`validate`.
-_RANGE, _POSITIVE, _CHOICES = "range", "positive", "choices"
+_RANGE, _POSITIVE, _CHOICES, _VARIANTS = "range", "positive", "choices", "variants"
 
 
 def ranged(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
@@ -118,6 +125,21 @@ def one_of(default: Any, choices: Iterable[object]) -> Any:
     return dataclasses.field(default=default, metadata={_CHOICES: tuple(choices)})
 
 
+def variant(default: str, choices: Mapping[str, type]) -> Any:
+    """A section field chosen by name among ``choices`` (name -> frozen config dataclass).
+
+    Each choice declares its name as ``name: ClassVar[str]``. The field holds an instance of one of
+    them (``default``'s by default); a name given instead (``RCJConfig(policy="belief")``, YAML
+    ``policy: belief``) becomes that choice with its defaults, a mapping with ``name`` that choice
+    with those fields.
+    """
+    table = dict(choices)
+    for name, cls in table.items():
+        if getattr(cls, "name", None) != name:
+            raise TypeError(f"variant {name!r}: {cls.__name__}.name must be {name!r}")
+    return dataclasses.field(default_factory=table[default], metadata={_VARIANTS: table})
+
+
 def allowed_values(f: dataclasses.Field[Any]) -> str:
     """The allowed values a field declares, for help texts: ``"[0.0, 1.0]"``, ``"> 0"``, ``"one of [...]"``, or ``""``."""
     meta = f.metadata
@@ -128,6 +150,8 @@ def allowed_values(f: dataclasses.Field[Any]) -> str:
         return "> 0"
     if _CHOICES in meta:
         return f"one of {list(meta[_CHOICES])}"
+    if _VARIANTS in meta:
+        return f"one of {list(meta[_VARIANTS])}"
     return ""
 
 
@@ -156,7 +180,9 @@ def validate(cfg: Any, section: str) -> None:
             continue
         name = f"{section}.{f.name}" if section else f.name
         value = getattr(cfg, f.name)
-        if _CHOICES in meta:
+        if _VARIANTS in meta:
+            object.__setattr__(cfg, f.name, _variant_value(meta[_VARIANTS], value, name, None))
+        elif _CHOICES in meta:
             check_choice(name, value, meta[_CHOICES])
         elif value is None:
             continue
@@ -166,6 +192,37 @@ def validate(cfg: Any, section: str) -> None:
             if _is_int_field(f) and (isinstance(value, bool) or not isinstance(value, int)):
                 raise ConfigError(f"{name}={value!r} must be an integer")
             check_range(name, value, *meta[_RANGE])
+
+
+def _variant_value(table: Mapping[str, type], value: Any, path: str, default: type | None) -> Any:
+    """The instance a variant field holds for ``value`` (an instance, a name, or a mapping)."""
+    if isinstance(value, tuple(table.values())):
+        return value
+    if isinstance(value, str):
+        if value not in table:
+            raise ConfigError(f"{path}={value!r} is not allowed; choose one of {list(table)}")
+        return table[value]()
+    if isinstance(value, Mapping):
+        name = value.get("name")
+        if name is None and default is not None:
+            name = default.name  # type: ignore[attr-defined]
+        if not isinstance(name, str) or name not in table:
+            raise ConfigError(f"{path}.name={name!r} is not allowed; choose one of {list(table)}")
+        rest = {k: v for k, v in value.items() if k != "name"}
+        cls = table[name]
+        try:
+            return from_dict(cls, rest, _path=path)
+        except ConfigError as exc:
+            own = {f.name for f in dataclasses.fields(cls)}
+            other = [
+                n
+                for n, c in table.items()
+                if n != name and set(rest) - own <= {f.name for f in dataclasses.fields(c)}
+            ]
+            if set(rest) - own and other:
+                raise ConfigError(f"{exc} (those are fields of {path}={other[0]}: set it first)") from None
+            raise
+    raise ConfigError(f"{path}: expected one of {list(table)} or a mapping with 'name', got {value!r}")
 
 
 def _convert(tp: Any, value: Any, path: str) -> Any:
@@ -244,7 +301,12 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
     kwargs = {}
     for name, value in data.items():
         path = f"{_path}.{name}" if _path else name
-        kwargs[name] = _convert(hints[name], value, path)
+        table = fields[name].metadata.get(_VARIANTS)
+        if table is not None:
+            default = fields[name].default_factory  # type: ignore[misc]
+            kwargs[name] = _variant_value(table, value, path, default)  # type: ignore[arg-type]
+        else:
+            kwargs[name] = _convert(hints[name], value, path)
     try:
         return cls(**kwargs)
     except ConfigError as exc:
@@ -256,7 +318,13 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
 def to_dict(cfg: Any) -> Any:
     """Turn a config dataclass (or nested structure) into plain JSON/YAML-able data."""
     if dataclasses.is_dataclass(cfg) and not isinstance(cfg, type):
-        return {f.name: to_dict(getattr(cfg, f.name)) for f in dataclasses.fields(cfg)}
+        out = {}
+        for f in dataclasses.fields(cfg):
+            value = getattr(cfg, f.name)
+            out[f.name] = to_dict(value)
+            if _VARIANTS in f.metadata:  # the chosen variant's name first, then its fields
+                out[f.name] = {"name": value.name, **out[f.name]}
+        return out
     if isinstance(cfg, (list, tuple)):
         return [to_dict(v) for v in cfg]
     if isinstance(cfg, Mapping):
@@ -277,19 +345,51 @@ def _parse_scalar(text: str) -> Any:
         return text
 
 
-def merge(base: dict[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
-    """``base`` with ``patch`` merged in, section by section (``patch`` wins); neither is changed."""
-    return _merge(base, patch)
+def merge(base: dict[str, Any], patch: Mapping[str, Any], cls: type | None = None) -> dict[str, Any]:
+    """``base`` with ``patch`` merged in, section by section (``patch`` wins); neither is changed.
+
+    With ``cls`` (the config dataclass both describe), a :func:`variant` field merges by its name:
+    naming the variant it holds keeps its fields, naming another drops them, and fields without a
+    name go to the variant named before.
+    """
+    return _merge(base, patch, cls)
 
 
-def _merge(base: dict[str, Any], patch: Mapping[str, Any]) -> dict[str, Any]:
+def _merge(base: dict[str, Any], patch: Mapping[str, Any], cls: type | None = None) -> dict[str, Any]:
     out = dict(base)
+    known = (
+        {f.name: f for f in dataclasses.fields(cls)}
+        if cls is not None and dataclasses.is_dataclass(cls)
+        else {}
+    )
+    hints = typing.get_type_hints(cls) if known else {}
     for key, value in patch.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
-            out[key] = _merge(dict(out[key]), value)
+        old = out.get(key)
+        f = known.get(key)
+        table = f.metadata.get(_VARIANTS) if f is not None else None
+        if table is not None:
+            out[key] = _merge_variant(old, value)
+        elif isinstance(value, Mapping) and isinstance(old, Mapping):
+            sub = hints.get(key)
+            out[key] = _merge(
+                dict(old), value, sub if isinstance(sub, type) and dataclasses.is_dataclass(sub) else None
+            )
         else:
             out[key] = value
     return out
+
+
+def _merge_variant(old: Any, value: Any) -> Any:
+    """A variant field's data after ``value`` is merged into ``old`` (each a name or a mapping)."""
+    before = old if isinstance(old, str) else old.get("name") if isinstance(old, Mapping) else None
+    if isinstance(value, str):
+        return old if value == before and isinstance(old, Mapping) else value  # named again: kept
+    if isinstance(value, Mapping):
+        after = value.get("name", before)
+        if after == before and isinstance(old, Mapping):
+            return {**old, **value}
+        return dict(value) if after is None else {**value, "name": after}  # another one: fresh
+    return value
 
 
 def override(cfg: T, assignments: Iterable[str] | Mapping[str, Any]) -> T:
@@ -321,9 +421,14 @@ def override(cfg: T, assignments: Iterable[str] | Mapping[str, Any]) -> T:
         if not all(parts):
             raise ConfigError(f"override key {key!r} is not a dotted field path")
         for part in parts[:-1]:
+            if isinstance(node.get(part), str):  # a variant named, then one of its fields
+                node[part] = {"name": node[part]}
             node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    merged = _merge(to_dict(cfg), patch)
+        if isinstance(value, str) and isinstance(node.get(parts[-1]), dict):
+            node[parts[-1]]["name"] = value  # its fields set first, then the variant named
+        else:
+            node[parts[-1]] = value
+    merged = _merge(to_dict(cfg), patch, type(cfg))
     return from_dict(type(cfg), merged)
 
 

@@ -40,23 +40,6 @@ class Config:
     user: UserConfig = field(default_factory=UserConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
 
-    def __post_init__(self) -> None:
-        # rules across sections (each section validates its own fields)
-        if self.agent.trigger == "early":
-            if self.rcj.policy != "belief":
-                raise ConfigError(
-                    "agent.trigger=early needs rcj.policy=belief: its estimate becomes the belief's "
-                    "P(target not in the pool), which the paper policy does not have; keep "
-                    "rcj.policy=belief (--preset robust or early_compare), or compare with the paper "
-                    "policy on the paper's trigger: --set agent.trigger=paper"
-                )
-            if self.agent.name != "procompnav":
-                raise ConfigError(
-                    f"agent.trigger=early is for agent.name=procompnav (it re-explores on the user's "
-                    f"answers), got agent.name={self.agent.name!r}; --preset robust sets it: add "
-                    "--set agent.trigger=paper (robust's pool stage before the early trigger joined it)"
-                )
-
     def to_dict(self) -> dict[str, Any]:
         """Plain data, e.g. for ``summary.json``."""
         return to_dict(self)
@@ -105,7 +88,7 @@ def load_config(preset: str | Path | None = None, overrides: list[str] | None = 
                 path = _preset_dir() / f"{part}.yaml"
                 if not path.exists():
                     raise ConfigError(f"unknown preset {part!r}; available: {available_presets()}")
-            data = merge(data, load_yaml(path))
+            data = merge(data, load_yaml(path), Config)
     cfg = from_dict(Config, data)
     if overrides:
         cfg = override(cfg, overrides)

@@ -85,7 +85,7 @@ def test_early_trigger_compares_with_its_estimate_as_the_prior_and_explores_on(e
             "in_pool",
         )
         # every comparison started from 1 - the estimate of that moment as P(not in the pool),
-        # unless the map said the pool was complete (None: rcj.belief_prior_out)
+        # unless the map said the pool was complete (None: rcj.policy.prior_out)
         assert len(notes["prior_out"]) == len(runs) >= 1
         prior = notes["prior_out"][0]
         assert prior is None or prior == pytest.approx(1.0 - first["p_in_pool"], abs=1e-3)
@@ -112,7 +112,7 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
         "rcj.policy=belief",
         # these short episodes compare without a counted candidate's estimate, so the configured
         # prior applies: above the resume threshold, every first comparison explores on
-        "rcj.belief_prior_out=0.6",
+        "rcj.policy.prior_out=0.6",
     )
     maturity = load_config(None, FAST).pool.maturity_steps
     explored_on = 0

@@ -124,7 +124,7 @@ def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra)
     [
         ("procompnav", ["rcj.policy=belief"]),
         ("procompnav", ["rcj.tau=0.7", "rcj.question_budget=2"]),
-        ("procompnav", ["rcj.policy=belief", "rcj.belief_confirm=false"]),
+        ("procompnav", ["rcj.policy=belief", "rcj.policy.confirm=false"]),
         ("pooled", ["rcj.question_budget=2"]),
     ],
     ids=["belief", "tau_budget", "belief_ablation", "pooled_budget"],

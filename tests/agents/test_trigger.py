@@ -12,7 +12,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "navigation"))
 from nav_synth import BoxSim, room_boxes  # noqa: E402
 
-from procompnav.agents.config import AgentConfig, EarlyTriggerConfig  # noqa: E402
+from procompnav.agents.config import AgentConfig, EarlyTriggerConfig, PaperTriggerConfig  # noqa: E402
 from procompnav.agents.trigger import EarlyTrigger, in_pool_features, p_in_pool  # noqa: E402
 from procompnav.config import load_config  # noqa: E402
 from procompnav.core.embodiment import Embodiment
@@ -124,7 +124,7 @@ def test_budget_rule_leaves_steps_to_reach_the_farthest_candidate():
 
 
 def test_paper_trigger_is_the_default_and_options_are_validated():
-    assert AgentConfig().trigger == "paper"
+    assert AgentConfig().trigger.name == "paper"
     with pytest.raises(ConfigError, match="agent.trigger"):
         AgentConfig(trigger="sometimes")
     with pytest.raises(ConfigError, match="stale_steps"):
@@ -185,16 +185,28 @@ def test_early_trigger_options_are_validated():
         EarlyTriggerConfig(in_pool_weights=(1.0, 2.0))
     with pytest.raises(ConfigError, match="min_in_pool"):
         EarlyTriggerConfig(min_in_pool=1.5)
-    with pytest.raises(ConfigError, match="rcj.policy=belief"):
-        load_config("paper", ["agent.trigger=early"])
-    with pytest.raises(ConfigError, match="agent.name=procompnav"):
-        load_config("robust", ["agent.trigger=early", "agent.name=pooled"])
-    assert load_config("early_compare").agent.trigger == "early"
+    assert load_config("early_compare").agent.trigger.name == "early"
+
+
+def test_the_trigger_is_a_section_chosen_by_name():
+    # the paper's trigger has no fields of the early one: they exist only once it is chosen
+    paper = load_config("paper")
+    assert paper.agent.trigger == PaperTriggerConfig() and "min_in_pool" not in str(paper.to_dict())
+    with pytest.raises(ConfigError, match="set it first"):
+        load_config("paper", ["agent.trigger.min_in_pool=0.6"])
+    chosen = load_config("paper", ["agent.trigger=early", "agent.trigger.min_in_pool=0.6"])
+    assert chosen.agent.trigger == EarlyTriggerConfig(min_in_pool=0.6)
+    assert chosen.to_dict()["agent"]["trigger"]["name"] == "early"
+    # named again, it keeps its fields; another one drops them
+    assert load_config("robust", ["agent.trigger=early"]).agent.trigger == load_config("robust").agent.trigger
+    assert load_config("robust", ["agent.trigger=paper"]).agent.trigger == PaperTriggerConfig()
+    with pytest.raises(ConfigError, match="agent.trigger='sometimes' is not allowed"):
+        load_config("paper", ["agent.trigger=sometimes"])
 
 
 def test_the_saturation_flag_holds_whichever_rule_fires():
     # the early trigger fires first, but the flag still says what the map shows (the agent then
-    # keeps rcj.belief_prior_out instead of the estimate's prior)
+    # keeps rcj.policy.prior_out instead of the estimate's prior)
     t = EarlyTrigger(EarlyTriggerConfig(min_in_pool=0.0, stale_steps=10), BODY.forward_step)
     reasons = [t.reason(s, 10_000, 2, 50.0, 1.0, (0, 0), [(1.0, 0.0)] * 2) for s in range(20)]
     assert set(reasons) == {"in_pool"}
@@ -203,17 +215,17 @@ def test_the_saturation_flag_holds_whichever_rule_fires():
     assert not t.saturated
 
 
-def test_robust_carries_the_early_trigger_and_says_how_to_leave_it():
+def test_robust_carries_the_early_trigger_and_the_paper_trigger_is_one_line_away():
     robust = load_config("robust")
-    assert robust.agent.trigger == "early" and robust.pool.verification.enabled
+    assert robust.agent.trigger.name == "early" and robust.pool.verification.enabled
     # early_compare is robust without the check, with the clean weights
     early = load_config("early_compare")
     assert not early.pool.verification.enabled
-    assert early.agent.early.in_pool_weights == EarlyTriggerConfig().in_pool_weights
-    with pytest.raises(ConfigError, match="--set agent.trigger=paper"):
-        load_config("robust", ["agent.name=pooled"])
-    with pytest.raises(ConfigError, match="--set agent.trigger=paper"):
-        load_config("robust", ["rcj.policy=paper"])
-    # the paper's trigger is one --set line away and loads for any pool agent
+    assert early.agent.trigger.in_pool_weights == EarlyTriggerConfig().in_pool_weights
+    assert robust.agent.trigger.in_pool_weights != early.agent.trigger.in_pool_weights
+    # the early rules time the comparison for any pool agent and policy; only the belief policy
+    # takes the estimate as its prior
+    assert load_config("robust", ["agent.name=pooled"]).agent.trigger.name == "early"
+    assert load_config("robust", ["rcj.policy=paper"]).rcj.policy.name == "paper"
     old = load_config("robust", ["agent.trigger=paper", "agent.name=pooled"])
-    assert old.agent.trigger == "paper"
+    assert old.agent.trigger.name == "paper"

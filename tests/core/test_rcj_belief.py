@@ -18,7 +18,7 @@ from rcj_stubs import (
     truth_of,
 )
 
-from procompnav.core.config import RCJConfig
+from procompnav.core.config import BeliefPolicy, RCJConfig
 from procompnav.core.rcj import RecursiveComparativeJudgment
 from procompnav.core.rcj_belief import BeliefStrategy, content_words, overlaps
 from procompnav.core.rcj_driver import RunState
@@ -72,7 +72,7 @@ def test_neutral_as_unknown_keeps_the_target_and_finds_it():
     first = res.rounds[0].belief
     assert first is not None and first.after["2"] > 0.0  # the Yes lowered the target, kept it
     # with the paper's score as the likelihood, silence counts as "no" and the target is lost
-    assert omission_case(RCJConfig(policy="belief", belief_likelihood="score")).selected == 1
+    assert omission_case(RCJConfig(policy=BeliefPolicy(likelihood="score"))).selected == 1
 
 
 def test_every_round_records_its_belief_and_why_the_question_was_asked():
@@ -96,7 +96,7 @@ def test_a_pool_without_the_target_resumes_exploration_keeping_the_facts():
     cands = plain(list(stated))
     res = run_belief(BELIEF, cands, stated, user, proposer=proposer)
     assert res.status == "need_more_candidates" and res.selected is None
-    assert "not in the pool" in res.reason and res.belief["out"] >= BELIEF.belief_resume_probability
+    assert "not in the pool" in res.reason and res.belief["out"] >= BELIEF.policy.resume_probability
     assert Fact("red box nearby", True) in res.facts
     # one more candidate joins; the facts alone identify it
     stated2 = dict(stated, **{"a cabinet with a red box nearby": frozenset({"red box nearby"})})
@@ -119,9 +119,7 @@ COLOURS = {RED: frozenset({"red"}), BLUE: frozenset({"blue"})}
 
 @pytest.mark.parametrize("estimate", [False, True])
 def test_an_answer_against_strong_evidence_is_confirmed(estimate):
-    cfg = RCJConfig(
-        policy="belief", belief_stop_probability=0.99, question_budget=6, belief_estimate_epsilon=estimate
-    )
+    cfg = RCJConfig(question_budget=6, policy=BeliefPolicy(stop_probability=0.99, estimate_epsilon=estimate))
     # truthful about "red" (target = the red one), then one wrong answer, then truthful
     user = ScriptedUser([True, True], attributes=frozenset({"red"}))
     proposer = ScriptedProposer({}, default=["red", "blue"])
@@ -133,7 +131,7 @@ def test_an_answer_against_strong_evidence_is_confirmed(estimate):
     if estimate:  # the contradicting answers raise the estimated error rate
         assert res.rounds[-1].belief.epsilon > res.rounds[0].belief.epsilon
     off = run_belief(
-        RCJConfig(policy="belief", belief_stop_probability=0.99, question_budget=6, belief_confirm=False),
+        RCJConfig(question_budget=6, policy=BeliefPolicy(stop_probability=0.99, confirm=False)),
         plain([RED, BLUE]),
         COLOURS,
         ScriptedUser([True, True], attributes=frozenset({"red"})),
@@ -152,7 +150,7 @@ def test_budget_user_failure_and_config_errors():
         RCJConfig(policy="bayes")
     with pytest.raises(ConfigError, match="da_mode=nli"):
         RecursiveComparativeJudgment(RCJConfig(policy="belief", da_mode="llm"), UnionProposer({}), None)
-    assert RCJConfig().policy == "paper"
+    assert RCJConfig().policy.name == "paper" and RCJConfig(policy="belief").policy == BeliefPolicy()
 
 
 # --- the options of this session's diagnosis (presets/robust.yaml) --------------------------------
@@ -173,7 +171,7 @@ def twin_pool():
 def test_twins_count_as_one_for_the_stop_rule():
     user = TruthfulUser(TWINS[TWIN])
     alone = run_belief(RCJConfig(policy="belief"), twin_pool(), TWINS, user)
-    grouped = run_belief(RCJConfig(policy="belief", belief_group_identical=True), twin_pool(), TWINS, user)
+    grouped = run_belief(RCJConfig(policy=BeliefPolicy(group_identical=True)), twin_pool(), TWINS, user)
     assert grouped.status == "target_found" and grouped.selected == 0
     assert "twin" in grouped.reason
     # alone, no question can split the twins: it asks on until nothing gains, then forces a choice
@@ -188,13 +186,11 @@ def test_neutral_by_omission_depends_on_how_common_the_attribute_is():
     silent = {"a cabinet": frozenset({"red"})}
     proposer = ScriptedProposer({}, default=["red"])
     user = TruthfulUser(frozenset({"red"}))
-    cfg = RCJConfig(policy="belief", question_budget=1, belief_neutral_mode="omission")
+    cfg = RCJConfig(question_budget=1, policy=BeliefPolicy(neutral_mode="omission"))
     res = run_belief(cfg, plain(descs), stated, user, silent=silent, proposer=proposer)
-    assert res.rounds[0].scores[1] > RCJConfig().belief_neutral_yes  # common: silence is likely an omission
+    assert res.rounds[0].scores[1] > BeliefPolicy().neutral_yes  # common: silence is likely an omission
     off = run_belief(
-        RCJConfig(
-            policy="belief", question_budget=1, belief_neutral_mode="omission", belief_caption_omit_rate=0.0
-        ),
+        RCJConfig(question_budget=1, policy=BeliefPolicy(neutral_mode="omission", caption_omit_rate=0.0)),
         plain(descs),
         stated,
         user,
@@ -209,7 +205,7 @@ def test_a_confirmation_is_asked_only_when_it_pays(if_best):
     # the red cabinet is silent on "blue", so asking "blue" again says less than asking "red"
     stated = {RED: frozenset({"red"}), BLUE: frozenset({"blue"})}
     nli = ThreeWayEntailment(stated, {RED: frozenset({"blue"})})
-    cfg = RCJConfig(policy="belief", belief_confirm_if_best=if_best)
+    cfg = RCJConfig(policy=BeliefPolicy(confirm_if_best=if_best))
     user = TruthfulUser(frozenset({"red"}))
     strategy = BeliefStrategy(cfg, ScriptedProposer({}, default=["red", "blue"]), nli, user)
     cands = plain([RED, BLUE])
@@ -241,14 +237,15 @@ def pools(draw):
     sets = draw(st.lists(st.frozensets(st.sampled_from(VOCAB)), min_size=n, max_size=n, unique=True))
     target = draw(st.integers(0, n - 1))
     cfg = RCJConfig(
-        policy="belief",
         question_budget=draw(st.integers(1, 10)),
         max_rounds=10,
-        belief_epsilon=draw(st.sampled_from([0.0, 0.05, 0.2])),
-        belief_estimate_epsilon=draw(st.booleans()),
-        belief_neutral_mode=draw(st.sampled_from(["fixed", "omission"])),
-        belief_group_identical=draw(st.booleans()),
-        belief_confirm_if_best=draw(st.booleans()),
+        policy=BeliefPolicy(
+            epsilon=draw(st.sampled_from([0.0, 0.05, 0.2])),
+            estimate_epsilon=draw(st.booleans()),
+            neutral_mode=draw(st.sampled_from(["fixed", "omission"])),
+            group_identical=draw(st.booleans()),
+            confirm_if_best=draw(st.booleans()),
+        ),
     )
     return sets, target, cfg, draw(st.integers(0, 2**31 - 1))
 
@@ -284,13 +281,13 @@ def test_a_perfect_user_with_crisp_scores_needs_no_more_than_binary_search(robus
     sets = [frozenset(f"bit {j}" for j in range(bits) if code >> j & 1) for code in codes]
     descs = [f"cabinet {k}" for k in range(n)]
     stated = dict(zip(descs, sets, strict=True))
-    cfg = RCJConfig(policy="belief", belief_epsilon=0.0, question_budget=20, max_rounds=20)
+    cfg = RCJConfig(question_budget=20, max_rounds=20, policy=BeliefPolicy(epsilon=0.0))
     if robust:  # the options of presets/robust.yaml other than the estimated epsilon
         cfg = dataclasses.replace(
             cfg,
-            belief_neutral_mode="omission",
-            belief_group_identical=True,
-            belief_confirm_if_best=True,
+            policy=dataclasses.replace(
+                cfg.policy, neutral_mode="omission", group_identical=True, confirm_if_best=True
+            ),
         )
     res = run_belief(cfg, plain(descs), stated, TruthfulUser(sets[target]), margin=60.0)
     # the target is chosen; a forced choice only when it states no attribute at all (code 0):
@@ -308,12 +305,12 @@ def test_the_callers_prior_on_not_in_the_pool_replaces_the_configured_one():
     user = TruthfulUser(frozenset({"red"}))
     rcj = RecursiveComparativeJudgment(BELIEF, proposer, nli)
     default = rcj.run(plain(list(stated)), "cabinet", user)
-    assert default.rounds[0].belief.before["out"] == pytest.approx(BELIEF.belief_prior_out)
+    assert default.rounds[0].belief.before["out"] == pytest.approx(BELIEF.policy.prior_out)
     early = rcj.run(plain(list(stated)), "cabinet", user, prior_out=0.4)
     assert early.rounds[0].belief.before["out"] == pytest.approx(0.4)
     assert early.rounds[0].belief.before["0"] == pytest.approx(0.3)
     # at or above the resume threshold nothing is asked: the agent explores on
-    far = rcj.run(plain(list(stated)), "cabinet", user, prior_out=BELIEF.belief_resume_probability)
+    far = rcj.run(plain(list(stated)), "cabinet", user, prior_out=BELIEF.policy.resume_probability)
     assert far.status == "need_more_candidates" and far.questions_asked == 0
     with pytest.raises(ValueError, match="prior_out"):
         rcj.run(plain(list(stated)), "cabinet", user, prior_out=1.0)

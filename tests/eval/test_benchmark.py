@@ -91,9 +91,6 @@ def test_bad_matrices_fail_before_any_cell_runs(tmp_path):
         matrix_cells([], ["val_seen"], ["paper"])
     with pytest.raises(ConfigError, match="preset 'paper'"):
         fake_matrix(tmp_path, overrides=["rcj.no_such_field=1"])
-    # a rule across sections that only one of the agents breaks
-    with pytest.raises(ConfigError, match="with agent 'pooled'.*agent.name=procompnav"):
-        fake_matrix(tmp_path, agents=["procompnav", "pooled"], presets=["early_compare"])
     assert not (tmp_path / "runs").exists()
 
 
@@ -179,7 +176,6 @@ def test_real_matrix_shares_the_pool_stage_with_the_same_records_and_cleans_up(t
 def test_merged_presets_run_as_one_cell_like_eval(tmp_path):
     from procompnav.config import load_config
 
-    # robust's early trigger is for the procompnav agent (a config error for pooled, checked up front)
     result = fake_matrix(
         tmp_path, agents=["procompnav"], splits=["val_seen"], presets=["robust+realistic"], report=False
     )
@@ -187,5 +183,5 @@ def test_merged_presets_run_as_one_cell_like_eval(tmp_path):
     assert cell.run_dir(tmp_path) == tmp_path / "runs" / "robust_realistic" / "val_seen" / "procompnav"
     saved = (cell.run_dir(tmp_path) / "config.yaml").read_text()
     merged = load_config("robust+realistic")
-    assert merged.rcj.policy == "belief" and f"policy: {merged.rcj.policy}" in saved
+    assert merged.rcj.policy.name == "belief" and "policy:\n    name: belief" in saved
     assert summary.episodes == 2

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
+from procompnav.agents.config import EarlyTriggerConfig
 from procompnav.agents.dialogue import Dialogue, ProgressFn
 from procompnav.agents.models import Models
 from procompnav.agents.timing import Timer
@@ -229,13 +230,12 @@ class Agent:
             from procompnav.perception.verification import CandidateVerification
 
             state.vetting = CandidateVerification(verification, self.cfg.pool, state.category)
-        if state.trigger is None and self.cfg.agent.trigger == "early":
+        early = self.cfg.agent.trigger
+        if state.trigger is None and isinstance(early, EarlyTriggerConfig):
             from procompnav.agents.trigger import EarlyTrigger
 
             # TextNav compares with its own verifier and has no belief: no in_pool rule there
-            state.trigger = EarlyTrigger(
-                self.cfg.agent.early, state.simulator.embodiment.forward_step, not state.is_textnav
-            )
+            state.trigger = EarlyTrigger(early, state.simulator.embodiment.forward_step, not state.is_textnav)
 
     # --- helpers for strategies ---------------------------------------------------------------
     def explore(self, state: EpisodeState) -> Action:
@@ -362,7 +362,7 @@ class Agent:
         ``None`` otherwise, and also when the map says the pool is complete (the saturation rule
         holds, or nothing is left to explore), when the steps left only reach the candidates, or
         without a counted candidate: the estimate does not read the map, so the belief policy then
-        uses ``rcj.belief_prior_out`` as with the paper's trigger. Reads what the last
+        uses ``rcj.policy.prior_out`` as with the paper's trigger. Reads what the last
         :meth:`read_map` call saw.
         """
         if state.trigger is None or not state.trigger.in_pool_rule:

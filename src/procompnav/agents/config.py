@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 
 from procompnav import plugins
-from procompnav.cfg import one_of, ranged, validate
+from procompnav.cfg import one_of, ranged, validate, variant
 from procompnav.core.matching import AIUTA_MAX_QUESTIONS_PER_OBJECT
 from procompnav.errors import ConfigError
 
@@ -13,6 +14,7 @@ __all__ = [
     "AGENT_NAMES",
     "TRIGGERS",
     "EarlyTriggerConfig",
+    "PaperTriggerConfig",
     "IN_POOL_FEATURES",
     "POOLED_TIE_BREAKS",
     "SINGLE_VIEW_MODES",
@@ -38,17 +40,28 @@ POOLED_TIE_BREAKS = ("entailment", "reasoner", "first")
 SINGLE_VIEW_MODES = ("single_view", "pool")
 # when the pool agents (procompnav, pooled) start comparing: "paper" = N_min or the trigger step
 # (paper Sec. 5.1; plus trigger_on_exhausted); "early" = that, or as soon as the estimated
-# P(target among the counted candidates) reaches agent.early.min_in_pool, or once more exploring is
+# P(target among the counted candidates) reaches agent.trigger.min_in_pool, or once more exploring is
 # unlikely to add an instance, or when the step budget left is only enough to compare and drive
 # there (agents/trigger.py; not in the paper, which names the fixed N_min as a limitation, Sec. 6),
-# comparing with that estimate as the belief's prior and re-exploring when the answers say the
-# target is elsewhere (needs rcj.policy = "belief")
+# with rcj.policy = "belief" (the procompnav agent) comparing with that estimate as the belief's
+# prior and re-exploring when the answers say the target is elsewhere; another policy or the
+# pooled agent only takes its timing
 TRIGGERS = ("paper", "early")
 
 
 # what the early trigger's estimate of P(target in the counted pool) reads, in the order of
-# agent.early.in_pool_weights (agents/trigger.py:in_pool_features computes them)
+# agent.trigger.in_pool_weights (agents/trigger.py:in_pool_features computes them)
 IN_POOL_FEATURES = ("bias", "log_counted", "step_per_100", "stale_per_100")
+
+
+@dataclass(frozen=True)
+class PaperTriggerConfig:
+    """``agent.trigger = "paper"``: N_min, the trigger step or exhausted exploration (paper Sec. 5.1).
+
+    Its settings are the ``agent`` fields (``n_min``, ``trigger_step``, ``trigger_on_exhausted``).
+    """
+
+    name: ClassVar[str] = "paper"
 
 
 @dataclass(frozen=True)
@@ -60,9 +73,11 @@ class EarlyTriggerConfig:
     The early trigger estimates P(target among the counted candidates) from what the agent reads
     (agents/trigger.py:in_pool_features), compares once it reaches ``min_in_pool``, and hands
     1 − the estimate to the belief policy as P(target not in the pool): the user's answers then
-    decide between "one of these" and "elsewhere" (``rcj.belief_resume_probability``), and the
+    decide between "one of these" and "elsewhere" (``rcj.policy.resume_probability``), and the
     agent explores on with the answers as facts when they point elsewhere.
     """
+
+    name: ClassVar[str] = "early"
 
     # compare once the estimate reaches this (0.5: "more likely in the pool than not")
     min_in_pool: float = ranged(0.5, 0.0, 1.0)
@@ -111,10 +126,10 @@ class EarlyTriggerConfig:
     detour_factor: float = ranged(1.5, 1.0, 10.0)
 
     def __post_init__(self) -> None:
-        validate(self, "agent.early")
+        validate(self, "agent.trigger")
         if len(self.in_pool_weights) != len(IN_POOL_FEATURES):
             raise ConfigError(
-                f"agent.early.in_pool_weights needs {len(IN_POOL_FEATURES)} numbers "
+                f"agent.trigger.in_pool_weights needs {len(IN_POOL_FEATURES)} numbers "
                 f"({', '.join(IN_POOL_FEATURES)}), got {len(self.in_pool_weights)}"
             )
 
@@ -140,9 +155,10 @@ class AgentConfig:
     # trigger step would only burn steps, so it is on by default)
     trigger_on_exhausted: bool = True
     # (the reference's 20-step maturity delay, §2.7, is pool.maturity_steps)
-    # one of TRIGGERS; "paper" is the paper's rule, "early" adds agent.early's rules
-    trigger: str = one_of("paper", TRIGGERS)
-    early: EarlyTriggerConfig = field(default_factory=EarlyTriggerConfig)
+    # one of TRIGGERS and its settings: "paper" is the paper's rule, "early" adds its own rules
+    trigger: PaperTriggerConfig | EarlyTriggerConfig = variant(
+        "paper", {"paper": PaperTriggerConfig, "early": EarlyTriggerConfig}
+    )
     zero_candidate_policy: str = one_of("keep_exploring", ZERO_CANDIDATE_POLICIES)
     # exploration counts as exhausted once Explorer.explore() returned None this many steps in a row
     # (the agent turns in place meanwhile: 12 x 30 deg = one full turn, paper App. E turn angle)

@@ -6,7 +6,7 @@ step (400; 600 on TextNav, paper Sec. 5.1) or, optionally, until no frontier is 
 empty remainder ("need_more_candidates", Sec. 4.3.4) resumes stage 1 until one more candidate has
 joined the pool, then RCJ runs again on the whole pool, pre-pruned by the facts collected so far.
 With ``rcj.policy=belief`` (beyond the paper) the same path is taken when the belief puts
-P(target not in the pool) above ``rcj.belief_resume_probability``; the facts are its evidence.
+P(target not in the pool) above ``rcj.policy.resume_probability``; the facts are its evidence.
 The identified candidate is approached and the agent stops there.
 
 Decisions the paper leaves open (documented here once):
@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from procompnav.agents.base import Agent, EpisodeState
+from procompnav.agents.config import EarlyTriggerConfig
 from procompnav.agents.record import jsonable
 from procompnav.core.matching import consistency_scores, most_consistent
 from procompnav.core.rcj import RCJResult, RecursiveComparativeJudgment
@@ -52,7 +53,7 @@ class ProCompNavAgent(Agent):
         self.wait_for: int | None = None  # pool size to reach before the next RCJ run
         self.goal_attributes: list[str] | None = None
         # agent.trigger = "early": the belief's prior on "not in the pool" comes from the map
-        self.early = self.cfg.agent.trigger == "early" and not state.is_textnav
+        self.early = self.cfg.agent.trigger.name == "early" and not state.is_textnav
         state.notes["rcj_runs"] = []
 
     def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
@@ -121,7 +122,7 @@ class ProCompNavAgent(Agent):
 
         An early comparison may have explored on without asking (its prior said "elsewhere");
         when steps or frontiers run out, the belief then gets the remaining budget with
-        ``rcj.belief_prior_out`` (the estimate no longer matters: there is nowhere else to look).
+        ``rcj.policy.prior_out`` (the estimate no longer matters: there is nowhere else to look).
         """
         return self.early and self.questions_asked < self.cfg.rcj.question_budget
 
@@ -147,13 +148,14 @@ class ProCompNavAgent(Agent):
     def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
         """Early trigger: whether an uncertain stop of the belief policy explores on instead.
 
-        Yes while P(target not in the pool) >= ``agent.early.resume_forced_out`` and steps and
+        Yes while P(target not in the pool) >= ``agent.trigger.resume_forced_out`` and steps and
         frontiers are left (the budget rule and exhaustion end it with a forced choice).
         """
-        if not self.early or result.belief is None:
+        early = self.cfg.agent.trigger
+        if not self.early or result.belief is None or not isinstance(early, EarlyTriggerConfig):
             return False
         p_out = float(result.belief.get("out", 0.0))
-        if p_out < self.cfg.agent.early.resume_forced_out:
+        if p_out < early.resume_forced_out:
             return False
         return not (self.exhausted(state) or self.budget_low(state))
 
@@ -172,7 +174,7 @@ class ProCompNavAgent(Agent):
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
         prior_out = self.prior_out(state)
-        if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
+        if self.early:  # the prior of each run; None: rcj.policy.prior_out (the map says complete)
             state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
         return driver.run(
             cands,

@@ -6,7 +6,7 @@ and adds three, read from the agent's own map and pool only (never ground truth)
 
 * **in_pool**: the estimated probability that the target is among the counted candidates
   (:func:`p_in_pool`, a logistic model of :func:`in_pool_features` fit on development traces,
-  ``agent.early``) has reached ``min_in_pool``. The agent then passes 1 − the estimate to the
+  ``agent.trigger``) has reached ``min_in_pool``. The agent then passes 1 − the estimate to the
   belief policy as P(target not in the pool). Off on TextNav episodes (no belief to pass it to).
 * **saturated**: more exploring is unlikely to add an instance. At least
   ``saturated_min_candidates`` candidates (not rejected by ``pool.verification``), the counted
@@ -65,7 +65,7 @@ class EarlyTrigger:
     """Per-episode state of the early trigger; call :meth:`reason` once per pool-stage step.
 
     Args:
-        config: ``agent.early``.
+        config: ``agent.trigger`` (the early trigger's settings).
         forward_step: metres per ``move_forward`` (the simulator's embodiment).
         in_pool_rule: whether the in_pool rule and its estimate apply (off on TextNav episodes,
             which compare with their own verifier and have no belief to pass the estimate to).

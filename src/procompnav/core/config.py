@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from procompnav.cfg import check_range, one_of, ranged, validate
+from procompnav.cfg import check_range, one_of, ranged, validate, variant
 from procompnav.core.entailment import HYPOTHESIS_TEMPLATE, PAPER_HYPOTHESIS_TEMPLATE
 from procompnav.errors import ConfigError
 
@@ -14,7 +15,9 @@ __all__ = [
     "HYPOTHESIS_STYLES",
     "KMEANS_MODALITIES",
     "BELIEF_LIKELIHOODS",
+    "BeliefPolicy",
     "POLICIES",
+    "PaperPolicy",
     "PRE_PRUNE_EMPTY_POLICIES",
     "QUESTION_STYLES",
     "REFINEMENT_MODES",
@@ -33,6 +36,94 @@ HYPOTHESIS_STYLES = ("category", "instance")
 POLICIES = ("paper", "belief")
 BELIEF_LIKELIHOODS = ("nli3", "score")
 BELIEF_NEUTRAL_MODES = ("fixed", "omission")
+
+
+@dataclass(frozen=True)
+class PaperPolicy:
+    """``rcj.policy = "paper"``: the paper's RCJ (Sec. 4.3); its settings are the ``rcj`` fields."""
+
+    name: ClassVar[str] = "paper"
+
+
+@dataclass(frozen=True)
+class BeliefPolicy:
+    """``rcj.policy = "belief"``: RCJ with a belief over the pool (core/rcj_belief.py; not in the paper).
+
+    None of these is from the paper; preset ``robust`` names each of them.
+    """
+
+    name: ClassVar[str] = "belief"
+
+    # prior P(target not in the pool yet); the rest is spread uniformly over the candidates
+    prior_out: float = ranged(0.1, 0.0, 0.99)
+    # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
+    out_yes: float = ranged(0.5, 0.0, 1.0)
+    # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + neutral_yes * p(N) from
+    # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
+    # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
+    likelihood: str = one_of("nli3", BELIEF_LIKELIHOODS)
+    # P(target has a) when the description says nothing about a (NLI neutral). Bayes with a caption
+    # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
+    # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
+    neutral_yes: float = ranged(0.2, 0.0, 1.0)
+    # "fixed" = neutral_yes for every attribute; "omission" = Bayes per attribute a: a
+    # description is silent on a fact the instance has with the captioner's omission rate w
+    # (caption_omit_rate), so P(has a | silent) = w p / (w p + 1 - p), with p the share of
+    # the category's instances that have a, estimated from the pool: the stated share corrected for
+    # omissions, (sum_i P_i(E) + 0.5) / ((n + 1)(1 - w)), clipped to [0.01, 0.99]
+    neutral_mode: str = one_of("fixed", BELIEF_NEUTRAL_MODES)
+    # the captioner's omission rate w for neutral_mode = "omission": AMBER (Wang et al. 2023,
+    # arXiv 2311.07397) generative task, GPT-4V's descriptions name 67.1 % of the annotated
+    # objects (the same measurement as models.noise.caption_omit_rate of the realistic profile)
+    caption_omit_rate: float = ranged(0.33, 0.0, 0.99)
+    # user reliability: probability that an answer is wrong (0 = a perfect user)
+    epsilon: float = ranged(0.05, 0.0, 0.49)
+    # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
+    # uniform prior over epsilon_grid; epsilon is then unused
+    estimate_epsilon: bool = False
+    # error rates the joint belief weighs when estimate_epsilon is on
+    epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
+    # answers to the same attribute in other words are not independent evidence (the candidate's
+    # description is silent on all of them alike): skip attributes whose content words contain, or
+    # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
+    # next to it")
+    skip_overlapping: bool = True
+    # stop and pick the top candidate once its probability reaches this
+    stop_probability: float = ranged(0.8, 0.0, 1.0)
+    # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
+    min_gain: float = ranged(0.02, 0.0, 10.0)
+    # candidates with the same description (after case and spacing) are one hypothesis for the
+    # decision: no question can tell them apart (their NLI scores are equal), so the stop rule
+    # compares their summed probability with stop_probability, and the choice is the most
+    # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
+    group_identical: bool = False
+    # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
+    resume_probability: float = ranged(0.5, 0.0, 1.0)
+    # candidates below this probability take no part in grouping and proposals (they keep their
+    # probability and can come back; nothing is pruned for good)
+    active_min: float = ranged(0.02, 0.0, 1.0)
+    # distinctive-attribute proposals for this many of the most probable candidates, per round
+    single_proposals: int = ranged(3, 0, 100)
+    # ask a confirmation when an answer contradicts strong evidence (within the question budget)
+    confirm: bool = True
+    # "strong evidence": the top candidate had at least this probability before the answer, and the
+    # answer was less likely than not under it; the confirmation asks the same attribute again
+    confirm_evidence: float = ranged(0.6, 0.0, 1.0)
+    # a pending confirmation is asked only when it pays: when its expected gain is at least the best
+    # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
+    confirm_if_best: bool = False
+
+    def __post_init__(self) -> None:
+        validate(self, "rcj.policy")
+        _check_bool("rcj.policy.estimate_epsilon", self.estimate_epsilon)
+        if not self.epsilon_grid:
+            raise ConfigError("rcj.policy.epsilon_grid must name at least one error rate, e.g. [0.05]")
+        for eps in self.epsilon_grid:
+            check_range("rcj.policy.epsilon_grid[]", eps, 0.0, 0.49)
+        _check_bool("rcj.policy.skip_overlapping", self.skip_overlapping)
+        _check_bool("rcj.policy.confirm", self.confirm)
+        _check_bool("rcj.policy.group_identical", self.group_identical)
+        _check_bool("rcj.policy.confirm_if_best", self.confirm_if_best)
 
 
 @dataclass(frozen=True)
@@ -96,69 +187,11 @@ class RCJConfig:
     # "instance" = the paper's "the instance has attribute {a}" (App. C)
     hypothesis_style: str = one_of("category", HYPOTHESIS_STYLES)
 
-    # Which RCJ strategy runs CoIN episodes: "paper" (Sec. 4.3: split, ask, prune for good) or
-    # "belief" (beyond the paper: a Bayesian belief over the pool, questions by expected
-    # information gain, nothing pruned for good; core/rcj_belief.py). TextNav (App. D) has its own.
-    policy: str = one_of("paper", POLICIES)
-    # --- rcj.policy = "belief" (none of these is from the paper; preset "robust") ---
-    # prior P(target not in the pool yet); the rest is spread uniformly over the candidates
-    belief_prior_out: float = ranged(0.1, 0.0, 0.99)
-    # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
-    belief_out_yes: float = ranged(0.5, 0.0, 1.0)
-    # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + belief_neutral_yes * p(N) from
-    # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
-    # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
-    belief_likelihood: str = one_of("nli3", BELIEF_LIKELIHOODS)
-    # P(target has a) when the description says nothing about a (NLI neutral). Bayes with a caption
-    # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
-    # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
-    belief_neutral_yes: float = ranged(0.2, 0.0, 1.0)
-    # "fixed" = belief_neutral_yes for every attribute; "omission" = Bayes per attribute a: a
-    # description is silent on a fact the instance has with the captioner's omission rate w
-    # (belief_caption_omit_rate), so P(has a | silent) = w p / (w p + 1 - p), with p the share of
-    # the category's instances that have a, estimated from the pool: the stated share corrected for
-    # omissions, (sum_i P_i(E) + 0.5) / ((n + 1)(1 - w)), clipped to [0.01, 0.99]
-    belief_neutral_mode: str = one_of("fixed", BELIEF_NEUTRAL_MODES)
-    # the captioner's omission rate w for belief_neutral_mode = "omission": AMBER (Wang et al. 2023,
-    # arXiv 2311.07397) generative task, GPT-4V's descriptions name 67.1 % of the annotated
-    # objects (the same measurement as models.noise.caption_omit_rate of the realistic profile)
-    belief_caption_omit_rate: float = ranged(0.33, 0.0, 0.99)
-    # user reliability: probability that an answer is wrong (0 = a perfect user)
-    belief_epsilon: float = ranged(0.05, 0.0, 0.49)
-    # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
-    # uniform prior over belief_epsilon_grid; belief_epsilon is then unused
-    belief_estimate_epsilon: bool = False
-    # error rates the joint belief weighs when belief_estimate_epsilon is on
-    belief_epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
-    # answers to the same attribute in other words are not independent evidence (the candidate's
-    # description is silent on all of them alike): skip attributes whose content words contain, or
-    # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
-    # next to it")
-    belief_skip_overlapping: bool = True
-    # stop and pick the top candidate once its probability reaches this
-    belief_stop_probability: float = ranged(0.8, 0.0, 1.0)
-    # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
-    belief_min_gain: float = ranged(0.02, 0.0, 10.0)
-    # candidates with the same description (after case and spacing) are one hypothesis for the
-    # decision: no question can tell them apart (their NLI scores are equal), so the stop rule
-    # compares their summed probability with belief_stop_probability, and the choice is the most
-    # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
-    belief_group_identical: bool = False
-    # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
-    belief_resume_probability: float = ranged(0.5, 0.0, 1.0)
-    # candidates below this probability take no part in grouping and proposals (they keep their
-    # probability and can come back; nothing is pruned for good)
-    belief_active_min: float = ranged(0.02, 0.0, 1.0)
-    # distinctive-attribute proposals for this many of the most probable candidates, per round
-    belief_single_proposals: int = ranged(3, 0, 100)
-    # ask a confirmation when an answer contradicts strong evidence (within the question budget)
-    belief_confirm: bool = True
-    # "strong evidence": the top candidate had at least this probability before the answer, and the
-    # answer was less likely than not under it; the confirmation asks the same attribute again
-    belief_confirm_evidence: float = ranged(0.6, 0.0, 1.0)
-    # a pending confirmation is asked only when it pays: when its expected gain is at least the best
-    # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
-    belief_confirm_if_best: bool = False
+    # Which RCJ strategy runs CoIN episodes, and its own settings: "paper" (Sec. 4.3: split, ask,
+    # prune for good) or "belief" (beyond the paper: a Bayesian belief over the pool, questions by
+    # expected information gain, nothing pruned for good; core/rcj_belief.py; preset "robust").
+    # TextNav (App. D) episodes always run their own strategy (rcj.textnav_* above).
+    policy: PaperPolicy | BeliefPolicy = variant("paper", {"paper": PaperPolicy, "belief": BeliefPolicy})
 
     @property
     def hypothesis_template(self) -> str:
@@ -171,15 +204,6 @@ class RCJConfig:
         _check_bool("rcj.pre_prune", self.pre_prune)
         _check_bool("rcj.textnav_two_way_refinement", self.textnav_two_way_refinement)
         _check_bool("rcj.textnav_verify_single", self.textnav_verify_single)
-        _check_bool("rcj.belief_estimate_epsilon", self.belief_estimate_epsilon)
-        if not self.belief_epsilon_grid:
-            raise ConfigError("rcj.belief_epsilon_grid must name at least one error rate, e.g. [0.05]")
-        for eps in self.belief_epsilon_grid:
-            check_range("rcj.belief_epsilon_grid[]", eps, 0.0, 0.49)
-        _check_bool("rcj.belief_skip_overlapping", self.belief_skip_overlapping)
-        _check_bool("rcj.belief_confirm", self.belief_confirm)
-        _check_bool("rcj.belief_group_identical", self.belief_group_identical)
-        _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
 
 
 def _check_bool(name: str, value: object) -> None:

@@ -76,7 +76,7 @@ class RecursiveComparativeJudgment:
     ) -> None:
         if config.da_mode == "nli" and entailment is None:
             raise ConfigError("rcj.da_mode='nli' needs an entailment model; pass one or set rcj.da_mode=llm")
-        if config.policy == "belief" and config.da_mode != "nli":
+        if config.policy.name == "belief" and config.da_mode != "nli":
             raise ConfigError(
                 "rcj.policy=belief needs rcj.da_mode=nli (its likelihoods come from the NLI model)"
             )
@@ -105,7 +105,7 @@ class RecursiveComparativeJudgment:
                 evidence of the belief).
             questions_asked: valid questions already asked this episode (for the budget).
             prior_out: the belief policy's prior P(target not in the pool) for this run, e.g. from
-                the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.belief_prior_out``.
+                the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.policy.prior_out``.
                 The paper policy has no such hypothesis and ignores it.
             on_round: called with each round as soon as it is recorded (see ``rcj_driver.drive``).
 
@@ -117,7 +117,7 @@ class RecursiveComparativeJudgment:
             BackendError: a model back-end failed.
         """
         strategy: RCJStrategy
-        if self.config.policy == "belief":
+        if self.config.policy.name == "belief":
             assert self.entailment is not None
             strategy = BeliefStrategy(self.config, self.proposer, self.entailment, user, prior_out)
         else:

@@ -4,28 +4,28 @@ The paper's RCJ (Sec. 4.3.4) prunes for good: one answer removes a group, and a 
 leaves out a fact the target has loses the target. This strategy keeps a probability for every
 candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.core.belief`):
 
-* **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` (or the caller's ``prior_out``,
+* **Prior**: uniform over the candidates, ``rcj.policy.prior_out`` (or the caller's ``prior_out``,
   e.g. the early trigger's estimate from the map) on "not in the pool"; the facts of earlier runs
   of the episode are evidence, applied at the start of every run (the soft counterpart of the
   paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
-  and contradiction kept apart (neutral = the description is silent = ``rcj.belief_neutral_yes``,
-  or with ``belief_neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
-  pool's share of a; not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or
-  estimated from the answers with ``rcj.belief_estimate_epsilon``). "Not in the pool" answers
-  yes with ``belief_out_yes``. Bayes update after every answer.
+  and contradiction kept apart (neutral = the description is silent = ``rcj.policy.neutral_yes``,
+  or with ``neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
+  pool's share of a; not "no"); the user errs with probability ε (``rcj.policy.epsilon``, or
+  estimated from the answers with ``rcj.policy.estimate_epsilon``). "Not in the pool" answers
+  yes with ``out_yes``. Bayes update after every answer.
 * **Questions**: the attributes the proposer offers for the core set of the likely candidates, for
   the whole likely set and for single likely candidates; the one with the largest expected
   information gain is asked.
-* **Stop** (at each round's head, in this order): P(not in pool) >= ``belief_resume_probability``
+* **Stop** (at each round's head, in this order): P(not in pool) >= ``resume_probability``
   -> ``"need_more_candidates"`` (the agent resumes exploration and calls again with the facts);
-  the top candidate's probability (with ``belief_group_identical``, its group of candidates with
-  the same description, which no question can split) >= ``belief_stop_probability`` ->
-  ``"target_found"``; the budget used, or no question gains more than ``belief_min_gain`` bits, or
+  the top candidate's probability (with ``group_identical``, its group of candidates with
+  the same description, which no question can split) >= ``stop_probability`` ->
+  ``"target_found"``; the budget used, or no question gains more than ``min_gain`` bits, or
   ``max_rounds`` -> ``"forced_choice"`` of the top candidate. Ties go to the smallest id.
 * **Confirmation**: an answer that contradicts a top candidate held with at least
-  ``belief_confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
-  as independent), if the budget allows and, with ``belief_confirm_if_best``, only if the repeat
+  ``confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
+  as independent), if the budget allows and, with ``confirm_if_best``, only if the repeat
   gains at least as much as the best new question.
 * A user back-end failure ends the run with ``"user_error"`` and ``pool`` = the top candidate
   (the belief's choice); an unanswerable attribute is set aside, as in the paper strategy.
@@ -52,7 +52,7 @@ from procompnav.core.belief import (
     update,
     yes_likelihood,
 )
-from procompnav.core.config import RCJConfig
+from procompnav.core.config import BeliefPolicy, RCJConfig
 from procompnav.core.entailment import ENTAILMENT, logit_matrix
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
 from procompnav.core.questions import make_question
@@ -65,7 +65,7 @@ __all__ = ["BeliefStrategy"]
 logger = logging.getLogger(__name__)
 
 _RUNNERS_UP = 3  # runners-up recorded per round (record size only; no effect on decisions)
-# words that carry no content when attributes are compared for overlap (belief_skip_overlapping)
+# words that carry no content when attributes are compared for overlap (skip_overlapping)
 _FILLER = frozenset({"a", "an", "the", "it", "its", "of", "is", "has", "have", "with", "and"})
 
 
@@ -94,11 +94,11 @@ class BeliefStrategy:
     """RCJ with a Bayesian belief over the pool and questions by expected information gain.
 
     Args:
-        config: the ``rcj`` section (``policy = "belief"`` and the ``belief_*`` fields apply).
+        config: the ``rcj`` section; ``rcj.policy`` is the belief policy's settings.
         proposer: proposes attributes for a group's descriptions (paper App. J).
         entailment: the NLI model (its full E/N/C distribution is used).
         user: answers the yes/no questions.
-        prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.belief_prior_out``.
+        prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.policy.prior_out``.
     """
 
     def __init__(
@@ -111,15 +111,19 @@ class BeliefStrategy:
     ) -> None:
         if prior_out is not None and not 0.0 <= prior_out < 1.0:
             raise ValueError(f"prior_out must lie in [0, 1), got {prior_out}")
+        if not isinstance(config.policy, BeliefPolicy):
+            raise ValueError(f"BeliefStrategy needs rcj.policy=belief, got rcj.policy={config.policy.name}")
+        policy = config.policy
         self.config = config
-        self.prior_out = config.belief_prior_out if prior_out is None else float(prior_out)
+        self.policy = policy
+        self.prior_out = policy.prior_out if prior_out is None else float(prior_out)
         self.proposer = proposer
         self.entailment = entailment
         self.user = user
-        grid = config.belief_epsilon_grid if config.belief_estimate_epsilon else (config.belief_epsilon,)
+        grid = policy.epsilon_grid if policy.estimate_epsilon else (policy.epsilon,)
         self.epsilons = np.asarray(grid, dtype=np.float64)
         self.logits: dict[str, np.ndarray] = {}  # attribute -> (n, 3) NLI logits on the run's candidates
-        self.belief = prior(0, config.belief_prior_out, len(self.epsilons))
+        self.belief = prior(0, policy.prior_out, len(self.epsilons))
         self.confirm: str | None = None  # attribute to ask again in the next round
         self.confirmed: set[str] = set()
         self.groups = np.zeros(1, dtype=np.int64)  # decision class of each hypothesis (see begin)
@@ -149,7 +153,7 @@ class BeliefStrategy:
                 return decided
         active = self._active(run)
         before = self.belief
-        if self.confirm is not None and cfg.belief_confirm_if_best:
+        if self.confirm is not None and self.policy.confirm_if_best:
             # the confirmation competes with the new questions on expected gain
             attrs, sources = self._proposals(run, active)
             best_new = max((self._gain(a) for a in attrs), default=0.0)
@@ -168,11 +172,11 @@ class BeliefStrategy:
             attrs, sources = self._proposals(run, active)
             ranked = [(a, self._gain(a)) for a in attrs]
             ranked.sort(key=lambda ag: -ag[1])  # stable: proposal order breaks ties
-            if not ranked or ranked[0][1] <= cfg.belief_min_gain:
+            if not ranked or ranked[0][1] <= self.policy.min_gain:
                 best = ranked[0][1] if ranked else 0.0
                 run.rounds.append(self._stop_round(run, active, attrs, best, ranked))
                 return self._top(
-                    run, "forced_choice", f"no question gains more than {cfg.belief_min_gain} bits"
+                    run, "forced_choice", f"no question gains more than {self.policy.min_gain} bits"
                 )
             attribute, kind = ranked[0][0], "info_gain"
             gain = dict(ranked)[attribute]
@@ -224,9 +228,9 @@ class BeliefStrategy:
         )
         run.rounds.append(replace(rnd, pruned_pool=ids_of(run.ids, self._active(run)), belief=trace))
         logger.debug("belief round: asked %r -> %s (gain %.3f bits)", attribute, answer.value, gain)
-        if cfg.belief_confirm and kind != "confirmation":
+        if self.policy.confirm and kind != "confirmation":
             contradicted = self._p_answer_given(top_before, p_yes, answer.value) < 0.5
-            strong = m_before[top_before] >= cfg.belief_confirm_evidence
+            strong = m_before[top_before] >= self.policy.confirm_evidence
             if contradicted and strong and attribute.strip().lower() not in self.confirmed:
                 self.confirm = attribute
         return None
@@ -242,13 +246,13 @@ class BeliefStrategy:
         cfg = self.config
         m = marginal(self.belief)
         n = len(run.cands)
-        if m[n] >= cfg.belief_resume_probability:
+        if m[n] >= self.policy.resume_probability:
             self._report(run)
-            reason = f"P(target not in the pool) = {m[n]:.2f} >= {cfg.belief_resume_probability}"
+            reason = f"P(target not in the pool) = {m[n]:.2f} >= {self.policy.resume_probability}"
             return run.result("need_more_candidates", None, self._active(run), reason)
         top = self._top_position(run)
         p_top = float(m[: n + 1][self.groups == self.groups[top]].sum())
-        if p_top >= cfg.belief_stop_probability:
+        if p_top >= self.policy.stop_probability:
             same = int((self.groups[:n] == self.groups[top]).sum())
             what = (
                 f"candidate {run.ids[top]}"
@@ -269,7 +273,7 @@ class BeliefStrategy:
         """The most probable candidate (first = smallest id among ties), of the most probable group."""
         n = len(run.cands)
         m = marginal(self.belief)[:n]
-        if not self.config.belief_group_identical:
+        if not self.policy.group_identical:
             return int(np.argmax(m))
         mass = np.bincount(self.groups[:n], weights=m)[self.groups[:n]]
         return int(min(range(n), key=lambda i: (-round(float(mass[i]), 12), -float(m[i]), i)))
@@ -277,7 +281,7 @@ class BeliefStrategy:
     def _decision_classes(self, run: RunState) -> np.ndarray:
         """Decision class of each hypothesis: twins (same description) share one when grouped."""
         n = len(run.cands)
-        if not self.config.belief_group_identical:
+        if not self.policy.group_identical:
             return np.arange(n + 1)
         first: dict[str, int] = {}
         classes = [
@@ -287,9 +291,9 @@ class BeliefStrategy:
         return np.asarray([*classes, n], dtype=np.int64)
 
     def _active(self, run: RunState) -> list[int]:
-        """Candidates with at least ``belief_active_min`` probability (all of them if none has)."""
+        """Candidates with at least ``active_min`` probability (all of them if none has)."""
         m = marginal(self.belief)[: len(run.cands)]
-        active = [i for i in range(len(run.cands)) if m[i] >= self.config.belief_active_min]
+        active = [i for i in range(len(run.cands)) if m[i] >= self.policy.active_min]
         return active or list(range(len(run.cands)))
 
     # -- questions -----------------------------------------------------------------------------
@@ -307,7 +311,7 @@ class BeliefStrategy:
             if len(core) < len(active):
                 groups.append((active, "pool"))
         by_belief = sorted(active, key=lambda i: (-m[i], run.ids[i]))
-        groups += [([i], "distinctive") for i in by_belief[: cfg.belief_single_proposals]]
+        groups += [([i], "distinctive") for i in by_belief[: self.policy.single_proposals]]
         attrs: list[str] = []
         sources: dict[str, str] = {}
         seen: set[str] = set()
@@ -317,7 +321,7 @@ class BeliefStrategy:
                 continue
             done.append(group)
             for a in propose_attributes(cfg, self.proposer, run.cands, group, run.category, exclude):
-                if cfg.belief_skip_overlapping and overlaps(a, asked):
+                if self.policy.skip_overlapping and overlaps(a, asked):
                     continue
                 if a.strip().lower() not in seen:
                     seen.add(a.strip().lower())
@@ -340,18 +344,17 @@ class BeliefStrategy:
 
     def _has(self, attribute: str) -> np.ndarray:
         """P(target has ``attribute`` | candidate i), shape (n,)."""
-        cfg = self.config
         logits = self.logits[attribute]
-        neutral = cfg.belief_neutral_yes
-        if cfg.belief_neutral_mode == "omission":
+        neutral = self.policy.neutral_yes
+        if self.policy.neutral_mode == "omission":
             neutral = neutral_from_omission(
-                nli_probabilities(logits)[:, ENTAILMENT], cfg.belief_caption_omit_rate
+                nli_probabilities(logits)[:, ENTAILMENT], self.policy.caption_omit_rate
             )
-        return has_probability(logits, cfg.belief_likelihood, neutral)
+        return has_probability(logits, self.policy.likelihood, neutral)
 
     def _p_yes(self, attribute: str) -> np.ndarray:
         """P(yes | hypothesis, ε), shape (n + 1, K); the last row is "not in the pool"."""
-        has = np.append(self._has(attribute), self.config.belief_out_yes)
+        has = np.append(self._has(attribute), self.policy.out_yes)
         return yes_likelihood(has, self.epsilons)
 
     def _gain(self, attribute: str) -> float:

@@ -7,33 +7,34 @@
 # from the field's default, the line says why (core/config.py comments each field).
 extends: paper.yaml
 rcj:
-  policy: belief
-  belief_prior_out: 0.1
-  belief_out_yes: 0.5
-  belief_likelihood: nli3
-  belief_neutral_yes: 0.2
-  # P(has a | silent) by Bayes from the captioner's omission rate (AMBER, GPT-4V: 67.1 % of the
-  # objects named) and the pool's share of a, per attribute, instead of one fixed 0.2
-  belief_neutral_mode: omission
-  belief_caption_omit_rate: 0.33
-  belief_epsilon: 0.05
-  # the user's error rate is estimated from the answers (joint belief over the grid): published
-  # VLM yes/no accuracy ranges from about 0.9 (MME colour) to 0.74 (MME position), and a person
-  # typing answers errs less; the grid spans 0.02 to 0.3
-  belief_estimate_epsilon: true
-  belief_epsilon_grid: [0.02, 0.1, 0.2, 0.3]
-  belief_skip_overlapping: true
-  belief_stop_probability: 0.8
-  belief_min_gain: 0.02
-  # twins (the same description: no question can split them) count as one for the stop rule
-  belief_group_identical: true
-  belief_resume_probability: 0.5
-  belief_active_min: 0.02
-  belief_single_proposals: 3
-  belief_confirm: true
-  belief_confirm_evidence: 0.6
-  # a confirmation is asked only when its expected gain is at least the best new question's
-  belief_confirm_if_best: true
+  policy:
+    name: belief
+    prior_out: 0.1
+    out_yes: 0.5
+    likelihood: nli3
+    neutral_yes: 0.2
+    # P(has a | silent) by Bayes from the captioner's omission rate (AMBER, GPT-4V: 67.1 % of the
+    # objects named) and the pool's share of a, per attribute, instead of one fixed 0.2
+    neutral_mode: omission
+    caption_omit_rate: 0.33
+    epsilon: 0.05
+    # the user's error rate is estimated from the answers (joint belief over the grid): published
+    # VLM yes/no accuracy ranges from about 0.9 (MME colour) to 0.74 (MME position), and a person
+    # typing answers errs less; the grid spans 0.02 to 0.3
+    estimate_epsilon: true
+    epsilon_grid: [0.02, 0.1, 0.2, 0.3]
+    skip_overlapping: true
+    stop_probability: 0.8
+    min_gain: 0.02
+    # twins (the same description: no question can split them) count as one for the stop rule
+    group_identical: true
+    resume_probability: 0.5
+    active_min: 0.02
+    single_proposals: 3
+    confirm: true
+    confirm_evidence: 0.6
+    # a confirmation is asked only when its expected gain is at least the best new question's
+    confirm_if_best: true
 
 # Pool stage (the agent.*/pool.* keys; README "Verified candidates"): a
 # candidate enters comparison only with enough evidence and a "yes" from the category check
@@ -47,8 +48,8 @@ pool:
 # preset's SPL 1.40x (clean) and 1.21x (realistic) at the same SR (README "Beyond the paper"). The
 # paper's trigger instead: --set agent.trigger=paper
 agent:
-  trigger: early
-  early:
+  trigger:
+    name: early
     # scripts/fit_in_pool.py --verified --all on realistic development traces
     # (scripts/trigger_traces.py --preset realistic, prochouse:val_seen?n=100&seed=7 and
     # val_unseen?n=100&seed=7; 10 629 rows; held-out log-loss 0.543 and 0.624, constant 0.69).
