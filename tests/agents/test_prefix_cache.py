@@ -103,8 +103,8 @@ def test_a_damaged_file_is_ignored_and_the_episode_played_from_its_start(world, 
 
 @pytest.mark.parametrize(
     "extra",
-    [["pool.verification.enabled=true"], ["user.error_rate=0.2"]],
-    ids=["verified_pool", "user_errors"],
+    [["pool.verification.enabled=true"], ["agent.trigger=early"], ["user.error_rate=0.2"]],
+    ids=["verified_pool", "early_trigger", "user_errors"],
 )
 def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra):
     episodes, sim, models = world
