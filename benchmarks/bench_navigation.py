@@ -53,8 +53,8 @@ def timed(name, fn):
 
 
 # Component timers (the benchmark wraps the functions; the library is unchanged).
-GridMap.update = timed("map_update", GridMap.update)
-explorer_mod.FrontierCache.__call__ = timed("frontiers", explorer_mod.FrontierCache.__call__)
+GridMap.update = timed("map_update", GridMap.update)  # type: ignore[method-assign]
+explorer_mod.FrontierCache.__call__ = timed("frontiers", explorer_mod.FrontierCache.__call__)  # type: ignore[method-assign]
 explorer_mod.plan_from = timed("plan", explorer_mod.plan_from)
 
 
@@ -172,6 +172,9 @@ def bench_timing(args, cfg):
     )
     for name in ("map_update", "frontiers", "plan"):
         v = np.array(TIMERS[name]) * 1e3
+        if not len(v):  # e.g. no plan in a few steps
+            print(f"  {name:<11} calls    0")
+            continue
         print(
             f"  {name:<11} calls {len(v):4d}  median {np.median(v):.2f} ms  mean {v.mean():.2f} ms  p90 {np.percentile(v, 90):.2f} ms"
         )

@@ -6,7 +6,7 @@ step (400; 600 on TextNav, paper Sec. 5.1) or, optionally, until no frontier is 
 empty remainder ("need_more_candidates", Sec. 4.3.4) resumes stage 1 until one more candidate has
 joined the pool, then RCJ runs again on the whole pool, pre-pruned by the facts collected so far.
 With ``rcj.policy=belief`` (beyond the paper) the same path is taken when the belief puts
-P(target not in the pool) above ``rcj.belief_resume_probability``; the facts are its evidence.
+P(target not in the pool) above ``rcj.policy.resume_probability``; the facts are its evidence.
 The identified candidate is approached and the agent stops there.
 
 Decisions the paper leaves open (documented here once):
@@ -25,7 +25,8 @@ import logging
 from collections.abc import Sequence
 from typing import Any
 
-from procompnav.agents.base import Agent, EpisodeState, instance_of
+from procompnav.agents.base import Agent, EpisodeState
+from procompnav.agents.config import EarlyTriggerConfig
 from procompnav.agents.record import jsonable
 from procompnav.core.matching import consistency_scores, most_consistent
 from procompnav.core.rcj import RCJResult, RecursiveComparativeJudgment
@@ -52,7 +53,7 @@ class ProCompNavAgent(Agent):
         self.wait_for: int | None = None  # pool size to reach before the next RCJ run
         self.goal_attributes: list[str] | None = None
         # agent.trigger = "early": the belief's prior on "not in the pool" comes from the map
-        self.early = self.cfg.agent.trigger == "early" and not state.is_textnav
+        self.early = self.cfg.agent.trigger.name == "early" and not state.is_textnav
         state.notes["rcj_runs"] = []
 
     def decide(self, state: EpisodeState, changed: Sequence[int]) -> Action:
@@ -63,7 +64,7 @@ class ProCompNavAgent(Agent):
             if self.pool_size(state) < self.wait_for:
                 if self.exhausted(state):
                     why = "exploration exhausted"
-                elif self.budget_low(state):  # agent.trigger = "adaptive" or "early" only
+                elif self.budget_low(state):  # agent.trigger = "early" only
                     why = "step budget"
                 else:
                     return self.explore(state)
@@ -84,8 +85,7 @@ class ProCompNavAgent(Agent):
     # -- stage 2 ---------------------------------------------------------------------------------
     def _compare(self, state: EpisodeState, last: bool = False) -> Action:
         """One RCJ run on the pool; ``last``: no more exploring, whatever the run concludes."""
-        judged = state.vetting.decided(state.pool.ids) if self._check_prior(state) else None
-        cands = self.candidates(state, judged)  # None: the default (the accepted ones, if verifying)
+        cands = self.candidates(state)  # the accepted ones, if verifying
         state.dialogue.show_candidates(cands)
         state.emit("rcj_start", pool=[c.id for c in cands], run=self.runs)
         with state.timer("rcj"):
@@ -122,7 +122,7 @@ class ProCompNavAgent(Agent):
 
         An early comparison may have explored on without asking (its prior said "elsewhere");
         when steps or frontiers run out, the belief then gets the remaining budget with
-        ``rcj.belief_prior_out`` (the estimate no longer matters: there is nowhere else to look).
+        ``rcj.policy.prior_out`` (the estimate no longer matters: there is nowhere else to look).
         """
         return self.early and self.questions_asked < self.cfg.rcj.question_budget
 
@@ -148,23 +148,16 @@ class ProCompNavAgent(Agent):
     def _explore_on(self, state: EpisodeState, result: RCJResult) -> bool:
         """Early trigger: whether an uncertain stop of the belief policy explores on instead.
 
-        Yes while P(target not in the pool) >= ``agent.early.resume_forced_out`` and steps and
+        Yes while P(target not in the pool) >= ``agent.trigger.resume_forced_out`` and steps and
         frontiers are left (the budget rule and exhaustion end it with a forced choice).
         """
-        if not self.early or result.belief is None:
+        early = self.cfg.agent.trigger
+        if not self.early or result.belief is None or not isinstance(early, EarlyTriggerConfig):
             return False
         p_out = float(result.belief.get("out", 0.0))
-        if p_out < self.cfg.agent.early.resume_forced_out:
+        if p_out < early.resume_forced_out:
             return False
         return not (self.exhausted(state) or self.budget_low(state))
-
-    def _check_prior(self, state: EpisodeState) -> bool:
-        """``rcj.belief_check_prior``: every judged candidate is compared, the rejected included.
-
-        Pending candidates stay out either way: they have had no check. (The config makes the
-        option require the belief policy and ``pool.verification``; TextNav ignores it.)
-        """
-        return self.cfg.rcj.belief_check_prior and state.vetting is not None and not state.is_textnav
 
     def _run_rcj(self, state: EpisodeState, cands: list[Candidate]) -> RCJResult:
         m = state.models
@@ -181,14 +174,8 @@ class ProCompNavAgent(Agent):
             )
         driver = RecursiveComparativeJudgment(self.cfg.rcj, m.proposer, m.entailment)
         prior_out = self.prior_out(state)
-        if self.early:  # the prior of each run; None: rcj.belief_prior_out (the map says complete)
+        if self.early:  # the prior of each run; None: rcj.policy.prior_out (the map says complete)
             state.notes.setdefault("prior_out", []).append(None if prior_out is None else round(prior_out, 4))
-        checks = None
-        if self._check_prior(state):  # the check's answers weigh the belief's prior
-            checks = state.vetting.check_answers([c.id for c in cands])
-            state.notes.setdefault("check_answers", []).append({str(k): v for k, v in sorted(checks.items())})
-            if state.compared_at_first is None:  # for the record's pool quality (ground truth)
-                state.compared_at_first = {k: (instance_of(state.pool, k), v) for k, v in checks.items()}
         return driver.run(
             cands,
             state.category,
@@ -196,7 +183,6 @@ class ProCompNavAgent(Agent):
             self.facts,
             self.questions_asked,
             prior_out=prior_out,
-            check_answers=checks,
             on_round=show,
         )
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from procompnav.cfg import check_range, one_of, ranged, validate
+from procompnav.cfg import check_range, one_of, ranged, validate, variant
 from procompnav.core.entailment import HYPOTHESIS_TEMPLATE, PAPER_HYPOTHESIS_TEMPLATE
 from procompnav.errors import ConfigError
 
@@ -14,8 +15,9 @@ __all__ = [
     "HYPOTHESIS_STYLES",
     "KMEANS_MODALITIES",
     "BELIEF_LIKELIHOODS",
-    "BELIEF_QUESTION_RULES",
+    "BeliefPolicy",
     "POLICIES",
+    "PaperPolicy",
     "PRE_PRUNE_EMPTY_POLICIES",
     "QUESTION_STYLES",
     "REFINEMENT_MODES",
@@ -33,9 +35,95 @@ QUESTION_STYLES = ("template", "human")
 HYPOTHESIS_STYLES = ("category", "instance")
 POLICIES = ("paper", "belief")
 BELIEF_LIKELIHOODS = ("nli3", "score")
-BELIEF_QUESTION_RULES = ("info_gain", "contrast")
-BELIEF_OUT_LIKELIHOODS = ("fixed", "pool")
 BELIEF_NEUTRAL_MODES = ("fixed", "omission")
+
+
+@dataclass(frozen=True)
+class PaperPolicy:
+    """``rcj.policy = "paper"``: the paper's RCJ (Sec. 4.3); its settings are the ``rcj`` fields."""
+
+    name: ClassVar[str] = "paper"
+
+
+@dataclass(frozen=True)
+class BeliefPolicy:
+    """``rcj.policy = "belief"``: RCJ with a belief over the pool (core/rcj_belief.py; not in the paper).
+
+    None of these is from the paper; preset ``robust`` names each of them.
+    """
+
+    name: ClassVar[str] = "belief"
+
+    # prior P(target not in the pool yet); the rest is spread uniformly over the candidates
+    prior_out: float = ranged(0.1, 0.0, 0.99)
+    # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
+    out_yes: float = ranged(0.5, 0.0, 1.0)
+    # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + neutral_yes * p(N) from
+    # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
+    # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
+    likelihood: str = one_of("nli3", BELIEF_LIKELIHOODS)
+    # P(target has a) when the description says nothing about a (NLI neutral). Bayes with a caption
+    # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
+    # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
+    neutral_yes: float = ranged(0.2, 0.0, 1.0)
+    # "fixed" = neutral_yes for every attribute; "omission" = Bayes per attribute a: a
+    # description is silent on a fact the instance has with the captioner's omission rate w
+    # (caption_omit_rate), so P(has a | silent) = w p / (w p + 1 - p), with p the share of
+    # the category's instances that have a, estimated from the pool: the stated share corrected for
+    # omissions, (sum_i P_i(E) + 0.5) / ((n + 1)(1 - w)), clipped to [0.01, 0.99]
+    neutral_mode: str = one_of("fixed", BELIEF_NEUTRAL_MODES)
+    # the captioner's omission rate w for neutral_mode = "omission": AMBER (Wang et al. 2023,
+    # arXiv 2311.07397) generative task, GPT-4V's descriptions name 67.1 % of the annotated
+    # objects (the same measurement as models.noise.caption_omit_rate of the realistic profile)
+    caption_omit_rate: float = ranged(0.33, 0.0, 0.99)
+    # user reliability: probability that an answer is wrong (0 = a perfect user)
+    epsilon: float = ranged(0.05, 0.0, 0.49)
+    # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
+    # uniform prior over epsilon_grid; epsilon is then unused
+    estimate_epsilon: bool = False
+    # error rates the joint belief weighs when estimate_epsilon is on
+    epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
+    # answers to the same attribute in other words are not independent evidence (the candidate's
+    # description is silent on all of them alike): skip attributes whose content words contain, or
+    # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
+    # next to it")
+    skip_overlapping: bool = True
+    # stop and pick the top candidate once its probability reaches this
+    stop_probability: float = ranged(0.8, 0.0, 1.0)
+    # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
+    min_gain: float = ranged(0.02, 0.0, 10.0)
+    # candidates with the same description (after case and spacing) are one hypothesis for the
+    # decision: no question can tell them apart (their NLI scores are equal), so the stop rule
+    # compares their summed probability with stop_probability, and the choice is the most
+    # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
+    group_identical: bool = False
+    # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
+    resume_probability: float = ranged(0.5, 0.0, 1.0)
+    # candidates below this probability take no part in grouping and proposals (they keep their
+    # probability and can come back; nothing is pruned for good)
+    active_min: float = ranged(0.02, 0.0, 1.0)
+    # distinctive-attribute proposals for this many of the most probable candidates, per round
+    single_proposals: int = ranged(3, 0, 100)
+    # ask a confirmation when an answer contradicts strong evidence (within the question budget)
+    confirm: bool = True
+    # "strong evidence": the top candidate had at least this probability before the answer, and the
+    # answer was less likely than not under it; the confirmation asks the same attribute again
+    confirm_evidence: float = ranged(0.6, 0.0, 1.0)
+    # a pending confirmation is asked only when it pays: when its expected gain is at least the best
+    # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
+    confirm_if_best: bool = False
+
+    def __post_init__(self) -> None:
+        validate(self, "rcj.policy")
+        _check_bool("rcj.policy.estimate_epsilon", self.estimate_epsilon)
+        if not self.epsilon_grid:
+            raise ConfigError("rcj.policy.epsilon_grid must name at least one error rate, e.g. [0.05]")
+        for eps in self.epsilon_grid:
+            check_range("rcj.policy.epsilon_grid[]", eps, 0.0, 0.49)
+        _check_bool("rcj.policy.skip_overlapping", self.skip_overlapping)
+        _check_bool("rcj.policy.confirm", self.confirm)
+        _check_bool("rcj.policy.group_identical", self.group_identical)
+        _check_bool("rcj.policy.confirm_if_best", self.confirm_if_best)
 
 
 @dataclass(frozen=True)
@@ -50,8 +138,9 @@ class RCJConfig:
     tau: float = ranged(0.9, 0.0, 1.0)
     # paper Table 3 "w/o refinement", App. G "No refinement": False disables Sec. 4.3.3
     refinement: bool = True
-    # refinement absorbs the whole G_r: "paper" keeps the degenerate split (Sec. 4.3.3-4.3.4);
-    # "reference" tries the next attribute by contrast (authors' code §1.13-1.14)
+    # what happens when refinement absorbs the whole G_r: "paper" keeps a* and the degenerate split
+    # (paper Sec. 4.3.3-4.3.4: a No then means "target not in the pool"); "reference" tries the next
+    # attribute by contrast and keeps the first non-degenerate split (authors' code §1.13-1.14)
     refinement_mode: str = one_of("paper", REFINEMENT_MODES)
     # yes/no questions per episode (paper Sec. 5.1: "question budget to 4 for CoIN following CoIN-Bench")
     question_budget: int = ranged(4, 0, 100)
@@ -72,13 +161,16 @@ class RCJConfig:
     # how often one attribute may be asked per episode; the paper never repeats a question (asked
     # attributes are excluded from proposals); the authors' code allows 5 (authors' code §1.24)
     max_same_attribute: int = ranged(1, 1, 100)
-    # a* whose contrast is <= this splits nothing: ask single candidates' distinctive attributes
-    # (authors' code §1.6), else force a choice; -1 = always ask the argmax (Sec. 4.3.2 alone)
+    # paper Sec. 4.3.2 takes the argmax contrast; when even that is <= min_contrast the attribute
+    # splits nothing (G_r shares it), so the driver looks for one that does: distinctive attributes
+    # of single candidates (the authors' |G_c| = 1 prompt, authors' code §1.6), else the forced choice.
+    # Set to -1 to ask the argmax whatever its contrast, as the paper's formula alone does.
     min_contrast: float = ranged(1e-6, -1.0, 1.0)
     # paper Sec. 4.3.4: pre-prune an enlarged pool with the facts collected so far
     pre_prune: bool = True
-    # pre-pruning removes every candidate (the paper is silent): "need_more_candidates" explores on;
-    # "unpruned" compares the unpruned pool (authors' code §1.27)
+    # paper silent on a pre-pruning that removes every candidate: "need_more_candidates" asks the
+    # caller to keep exploring; "unpruned" continues with the unpruned pool (authors' code §1.27 after the
+    # trigger step)
     pre_prune_empty_policy: str = one_of("need_more_candidates", PRE_PRUNE_EMPTY_POLICIES)
     # TextNav (paper App. D) refines one way (G_r -> G_c); the authors' code also moves G_c members
     # with s < tau to G_r (authors' code §1.13)
@@ -95,103 +187,11 @@ class RCJConfig:
     # "instance" = the paper's "the instance has attribute {a}" (App. C)
     hypothesis_style: str = one_of("category", HYPOTHESIS_STYLES)
 
-    # RCJ strategy of CoIN episodes: "paper" (Sec. 4.3) or "belief" (beyond the paper,
-    # core/rcj_belief.py; docs/agents-and-users.md); TextNav (App. D) has its own
-    policy: str = one_of("paper", POLICIES)
-    # --- rcj.policy = "belief" (none of these is from the paper; preset "robust") ---
-    # prior P(target not in the pool yet); the rest is spread uniformly over the candidates
-    belief_prior_out: float = ranged(0.1, 0.0, 0.99)
-    # P(yes | target not in the pool): an unseen instance's attribute is a coin flip
-    belief_out_yes: float = ranged(0.5, 0.0, 1.0)
-    # where P(yes | not in the pool) comes from: "fixed" = belief_out_yes; "pool" = the mean of
-    # P(has a) over the candidates, i.e. the pool taken as a sample of the category's instances, so
-    # that "not in the pool" gains only from answers that fit the pool as a whole worse than some
-    # candidate (with "fixed", every yes to a rare attribute moves mass to it)
-    belief_out_likelihood: str = one_of("fixed", BELIEF_OUT_LIKELIHOODS)
-    # how P(target has a | candidate) comes from NLI: "nli3" = p(E) + belief_neutral_yes * p(N) from
-    # the softmax of the three logits (neutral = the description is silent = unknown, not "no");
-    # "score" = the paper's s(d, a) = sigma(lE - max(lN, lC)) taken as that probability (ablation)
-    belief_likelihood: str = one_of("nli3", BELIEF_LIKELIHOODS)
-    # P(target has a) when the description says nothing about a (NLI neutral). Bayes with a caption
-    # recall of about 0.8 and an even prior P(has a) = 0.5 gives 0.2 * 0.5 / (0.2 * 0.5 + 0.5) ~ 0.17,
-    # rounded to 0.2; 0.5 would read "silent" as no information at all, 0 as "no" (the paper's score)
-    belief_neutral_yes: float = ranged(0.2, 0.0, 1.0)
-    # "fixed" = belief_neutral_yes for every attribute; "omission" = Bayes per attribute a: a
-    # description is silent on a fact the instance has with the captioner's omission rate w
-    # (belief_caption_omit_rate), so P(has a | silent) = w p / (w p + 1 - p), with p the share of
-    # the category's instances that have a, estimated from the pool: the stated share corrected for
-    # omissions, (sum_i P_i(E) + 0.5) / ((n + 1)(1 - w)), clipped to [0.01, 0.99]
-    belief_neutral_mode: str = one_of("fixed", BELIEF_NEUTRAL_MODES)
-    # the captioner's omission rate w for belief_neutral_mode = "omission": AMBER (Wang et al. 2023,
-    # arXiv 2311.07397) generative task, GPT-4V's descriptions name 67.1 % of the annotated
-    # objects (the same measurement as models.noise.caption_omit_rate of the realistic profile)
-    belief_caption_omit_rate: float = ranged(0.33, 0.0, 0.99)
-    # user reliability: probability that an answer is wrong (0 = a perfect user)
-    belief_epsilon: float = ranged(0.05, 0.0, 0.49)
-    # estimate the error rate from the answers: the belief is joint over (candidate, epsilon) with a
-    # uniform prior over belief_epsilon_grid; belief_epsilon is then unused
-    belief_estimate_epsilon: bool = False
-    # error rates the joint belief weighs when belief_estimate_epsilon is on
-    belief_epsilon_grid: tuple[float, ...] = (0.01, 0.05, 0.1, 0.2)
-    # an answer about an attribute of k claims needs k visual judgements and is wrong when any one
-    # is: epsilon (fixed or on the grid) is then per judgement and the question's error rate is
-    # 1 - (1 - epsilon)^k, capped at 0.49 (core/rcj_belief.py:judgements counts k: content words
-    # beyond the category and slot names, a spatial relation once). Motivation: a VLM judges
-    # existence, colour and position with different accuracies (MME, Fu et al. 2023, Qwen-VL-Chat:
-    # colour 0.896, existence 0.854, position 0.738); composing them per judgement is this
-    # project's assumption, under which "a gray tv next to it" is far less reliable than "beige
-    # color". The recorded epsilon (BeliefTrace.epsilon) stays the per-judgement one. False: one
-    # epsilon for every question
-    belief_compound_answers: bool = False
-    # how the question is chosen: "info_gain" = the attribute with the largest expected entropy
-    # reduction of the belief; "contrast" = the paper's argmax contrast on the core set (ablation)
-    belief_question_rule: str = one_of("info_gain", BELIEF_QUESTION_RULES)
-    # answers to the same attribute in other words are not independent evidence (the candidate's
-    # description is silent on all of them alike): skip attributes whose content words contain, or
-    # are contained in, those of an attribute asked before ("a chair next to it" after "a pink chair
-    # next to it")
-    belief_skip_overlapping: bool = True
-    # stop and pick the top candidate once its probability reaches this
-    belief_stop_probability: float = ranged(0.8, 0.0, 1.0)
-    # stop (and pick the top candidate) when no question's expected gain exceeds this, in bits
-    belief_min_gain: float = ranged(0.02, 0.0, 10.0)
-    # candidates with the same description (after case and spacing) are one hypothesis for the
-    # decision: no question can tell them apart (their NLI scores are equal), so the stop rule
-    # compares their summed probability with belief_stop_probability, and the choice is the most
-    # probable of the group; false: each candidate on its own (asks on for a split nothing can make)
-    belief_group_identical: bool = False
-    # stop when the best question's expected reduction of the probability of choosing wrongly,
-    # E_y[max_i P(i | y)] - max_i P(i), is below this (the value of one more question against the
-    # error of choosing now); 0 = off (only belief_stop_probability, belief_min_gain and the budget)
-    belief_min_error_reduction: float = ranged(0.0, 0.0, 1.0)
-    # resume pool construction (keeping the facts) once P(target not in the pool) reaches this
-    belief_resume_probability: float = ranged(0.5, 0.0, 1.0)
-    # candidates below this probability take no part in grouping and proposals (they keep their
-    # probability and can come back; nothing is pruned for good)
-    belief_active_min: float = ranged(0.02, 0.0, 1.0)
-    # distinctive-attribute proposals for this many of the most probable candidates, per round
-    belief_single_proposals: int = ranged(3, 0, 100)
-    # ask a confirmation when an answer contradicts strong evidence (within the question budget)
-    belief_confirm: bool = True
-    # "strong evidence": the top candidate had at least this probability before the answer, and the
-    # answer was less likely than not under it; the confirmation asks the same attribute again
-    belief_confirm_evidence: float = ranged(0.6, 0.0, 1.0)
-    # a pending confirmation is asked only when it pays: when its expected gain is at least the best
-    # new question's (the joint belief over epsilon prices a repeated question; false: always ask it)
-    belief_confirm_if_best: bool = False
-    # with pool.verification (beyond the paper and the authors' code): false = a candidate the
-    # category check rejected is left out of the comparison (a hard gate); true = it enters the
-    # comparison, and every candidate's check answer weighs its prior (core/belief.py:check_weights),
-    # so a real instance the check wrongly rejected is down-weighted, not lost. The two rates below
-    # are the published ones the offline check also uses (models.offline.category_false_reject_rate,
-    # category_lookalike_accept_rate); they are not read from there: set them for your own check
-    belief_check_prior: bool = False
-    # P("no" | a real instance): POPE (Li et al., EMNLP 2023), yes/no object existence, open VLMs
-    # about 86 F1 (LLaVA-1.5 85.9): 10 % wrong answers
-    belief_check_false_reject: float = ranged(0.1, 0.0, 0.99)
-    # P("yes" | a false detection): HOPE (Xie et al. 2025, arXiv 2508.06530), visually similar
-    # negatives, precision 9-23 points below POPE's: a false "yes" on 0.21-0.44 of them; 0.3
-    belief_check_false_accept: float = ranged(0.3, 0.0, 0.99)
+    # Which RCJ strategy runs CoIN episodes, and its own settings: "paper" (Sec. 4.3: split, ask,
+    # prune for good) or "belief" (beyond the paper: a Bayesian belief over the pool, questions by
+    # expected information gain, nothing pruned for good; core/rcj_belief.py; preset "robust").
+    # TextNav (App. D) episodes always run their own strategy (rcj.textnav_* above).
+    policy: PaperPolicy | BeliefPolicy = variant("paper", {"paper": PaperPolicy, "belief": BeliefPolicy})
 
     @property
     def hypothesis_template(self) -> str:
@@ -204,24 +204,6 @@ class RCJConfig:
         _check_bool("rcj.pre_prune", self.pre_prune)
         _check_bool("rcj.textnav_two_way_refinement", self.textnav_two_way_refinement)
         _check_bool("rcj.textnav_verify_single", self.textnav_verify_single)
-        _check_bool("rcj.belief_estimate_epsilon", self.belief_estimate_epsilon)
-        if not self.belief_epsilon_grid:
-            raise ConfigError("rcj.belief_epsilon_grid must name at least one error rate, e.g. [0.05]")
-        for eps in self.belief_epsilon_grid:
-            check_range("rcj.belief_epsilon_grid[]", eps, 0.0, 0.49)
-        _check_bool("rcj.belief_skip_overlapping", self.belief_skip_overlapping)
-        _check_bool("rcj.belief_confirm", self.belief_confirm)
-        _check_bool("rcj.belief_group_identical", self.belief_group_identical)
-        _check_bool("rcj.belief_confirm_if_best", self.belief_confirm_if_best)
-        _check_bool("rcj.belief_compound_answers", self.belief_compound_answers)
-        _check_bool("rcj.belief_check_prior", self.belief_check_prior)
-        if self.belief_check_false_reject + self.belief_check_false_accept >= 1.0:
-            raise ConfigError(
-                "rcj.belief_check_false_reject + rcj.belief_check_false_accept must be below 1 "
-                f"(got {self.belief_check_false_reject} + {self.belief_check_false_accept}): a check "
-                "that errs that often says nothing about a candidate; lower one of them (defaults 0.1 "
-                "and 0.3)"
-            )
 
 
 def _check_bool(name: str, value: object) -> None:

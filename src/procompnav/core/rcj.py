@@ -33,7 +33,7 @@ strategy and documented once:
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 
 from procompnav.core.config import RCJConfig
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
@@ -76,7 +76,7 @@ class RecursiveComparativeJudgment:
     ) -> None:
         if config.da_mode == "nli" and entailment is None:
             raise ConfigError("rcj.da_mode='nli' needs an entailment model; pass one or set rcj.da_mode=llm")
-        if config.policy == "belief" and config.da_mode != "nli":
+        if config.policy.name == "belief" and config.da_mode != "nli":
             raise ConfigError(
                 "rcj.policy=belief needs rcj.da_mode=nli (its likelihoods come from the NLI model)"
             )
@@ -93,7 +93,6 @@ class RecursiveComparativeJudgment:
         facts: Sequence[Fact] = (),
         questions_asked: int = 0,
         prior_out: float | None = None,
-        check_answers: Mapping[int, bool | None] | None = None,
         on_round: Callable[[Round], None] | None = None,
     ) -> RCJResult:
         """Run RCJ on ``candidates`` until a decision (bounded by ``rcj.max_rounds``).
@@ -106,11 +105,8 @@ class RecursiveComparativeJudgment:
                 evidence of the belief).
             questions_asked: valid questions already asked this episode (for the budget).
             prior_out: the belief policy's prior P(target not in the pool) for this run, e.g. from
-                the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.belief_prior_out``.
+                the agent's map (``agent.trigger = "early"``); ``None``: ``rcj.policy.prior_out``.
                 The paper policy has no such hypothesis and ignores it.
-            check_answers: the category check's answer per candidate id (``None``: not checked),
-                for the belief policy's prior (``rcj.belief_check_prior``); ``None``: a uniform
-                prior. The paper policy has no prior and ignores it.
             on_round: called with each round as soon as it is recorded (see ``rcj_driver.drive``).
 
         Returns:
@@ -121,11 +117,9 @@ class RecursiveComparativeJudgment:
             BackendError: a model back-end failed.
         """
         strategy: RCJStrategy
-        if self.config.policy == "belief":
+        if self.config.policy.name == "belief":
             assert self.entailment is not None
-            strategy = BeliefStrategy(
-                self.config, self.proposer, self.entailment, user, prior_out, check_answers
-            )
+            strategy = BeliefStrategy(self.config, self.proposer, self.entailment, user, prior_out)
         else:
             strategy = PaperStrategy(self.config, self.proposer, self.entailment, user)
         return drive(strategy, candidates, category, self.config.max_rounds, facts, questions_asked, on_round)

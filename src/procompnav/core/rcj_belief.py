@@ -4,33 +4,28 @@ The paper's RCJ (Sec. 4.3.4) prunes for good: one answer removes a group, and a 
 leaves out a fact the target has loses the target. This strategy keeps a probability for every
 candidate plus one for "the target is not in the pool yet" (:mod:`procompnav.core.belief`):
 
-* **Prior**: uniform over the candidates, ``rcj.belief_prior_out`` (or the caller's ``prior_out``,
-  e.g. the early trigger's estimate from the map) on "not in the pool", or with the caller's
-  ``check_answers`` weighted by the category check's answers (``rcj.belief_check_prior``); the facts
-  of earlier runs of the episode are evidence, applied at the start of every run (the soft
-  counterpart of the paper's pre-pruning).
+* **Prior**: uniform over the candidates, ``rcj.policy.prior_out`` (or the caller's ``prior_out``,
+  e.g. the early trigger's estimate from the map) on "not in the pool"; the facts of earlier runs
+  of the episode are evidence, applied at the start of every run (the soft counterpart of the
+  paper's pre-pruning).
 * **Likelihood**: P(target has a | candidate) from the NLI distribution with entailment, neutral
-  and contradiction kept apart (neutral = the description is silent = ``rcj.belief_neutral_yes``,
-  or with ``belief_neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
-  pool's share of a; not "no"); the user errs with probability ε (``rcj.belief_epsilon``, or
-  estimated from the answers with ``rcj.belief_estimate_epsilon``; with
-  ``rcj.belief_compound_answers``, ε is per visual judgement and a question about k claims, such as
-  "a gray tv next to it", errs with 1 − (1 − ε)^k, see :func:`judgements`). "Not in the pool" answers with
-  ``belief_out_yes`` or, with ``belief_out_likelihood = "pool"``, like the pool's average
-  candidate. Bayes update after every answer.
+  and contradiction kept apart (neutral = the description is silent = ``rcj.policy.neutral_yes``,
+  or with ``neutral_mode = "omission"`` Bayes from the captioner's omission rate and the
+  pool's share of a; not "no"); the user errs with probability ε (``rcj.policy.epsilon``, or
+  estimated from the answers with ``rcj.policy.estimate_epsilon``). "Not in the pool" answers
+  yes with ``out_yes``. Bayes update after every answer.
 * **Questions**: the attributes the proposer offers for the core set of the likely candidates, for
   the whole likely set and for single likely candidates; the one with the largest expected
-  information gain is asked (``rcj.belief_question_rule = "contrast"``: the paper's contrast rule).
-* **Stop** (at each round's head, in this order): P(not in pool) >= ``belief_resume_probability``
+  information gain is asked.
+* **Stop** (at each round's head, in this order): P(not in pool) >= ``resume_probability``
   -> ``"need_more_candidates"`` (the agent resumes exploration and calls again with the facts);
-  the top candidate's probability (with ``belief_group_identical``, its group of candidates with
-  the same description, which no question can split) >= ``belief_stop_probability`` ->
-  ``"target_found"``; the budget used, or no question gains more than ``belief_min_gain`` bits, or
-  none lowers the probability of a wrong choice by ``belief_min_error_reduction``, or
+  the top candidate's probability (with ``group_identical``, its group of candidates with
+  the same description, which no question can split) >= ``stop_probability`` ->
+  ``"target_found"``; the budget used, or no question gains more than ``min_gain`` bits, or
   ``max_rounds`` -> ``"forced_choice"`` of the top candidate. Ties go to the smallest id.
 * **Confirmation**: an answer that contradicts a top candidate held with at least
-  ``belief_confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
-  as independent), if the budget allows and, with ``belief_confirm_if_best``, only if the repeat
+  ``confirm_evidence`` is asked once more (the same attribute; the user's errors are taken
+  as independent), if the budget allows and, with ``confirm_if_best``, only if the repeat
   gains at least as much as the best new question.
 * A user back-end failure ends the run with ``"user_error"`` and ``pool`` = the top candidate
   (the belief's choice); an unanswerable attribute is set aside, as in the paper strategy.
@@ -43,15 +38,11 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from procompnav.core.attributes import contrast
 from procompnav.core.belief import (
-    check_weights,
-    compound_epsilons,
-    expected_error_reduction,
     expected_information_gain,
     has_probability,
     marginal,
@@ -61,20 +52,20 @@ from procompnav.core.belief import (
     update,
     yes_likelihood,
 )
-from procompnav.core.config import RCJConfig
-from procompnav.core.entailment import ENTAILMENT, entailment_score, logit_matrix
+from procompnav.core.config import BeliefPolicy, RCJConfig
+from procompnav.core.entailment import ENTAILMENT, logit_matrix
 from procompnav.core.protocols import AttributeProposer, EntailmentModel, User
 from procompnav.core.questions import make_question
 from procompnav.core.rcj_driver import RCJResult, RCJStatus, RunState, ids_of, replace, with_answer
 from procompnav.core.rcj_paper import core_group, excluded_attributes, propose_attributes
 from procompnav.core.types import BeliefTrace, Fact, Round
 
-__all__ = ["BeliefStrategy", "judgements"]
+__all__ = ["BeliefStrategy"]
 
 logger = logging.getLogger(__name__)
 
 _RUNNERS_UP = 3  # runners-up recorded per round (record size only; no effect on decisions)
-# words that carry no content when attributes are compared for overlap (belief_skip_overlapping)
+# words that carry no content when attributes are compared for overlap (skip_overlapping)
 _FILLER = frozenset({"a", "an", "the", "it", "its", "of", "is", "has", "have", "with", "and"})
 
 
@@ -133,72 +124,6 @@ def content_words(attribute: str) -> frozenset[str]:
     return frozenset(out)
 
 
-# words that name the slot of a claim, not a claim ("beige color", "made of metal")
-_SLOT_WORDS = frozenset(
-    {"color", "colour", "colored", "coloured", "shape", "shaped", "made", "material", "size"}
-)
-# words of a spatial relation; a run of them ("on top of", "next to") is one judgement
-_RELATION_WORDS = frozenset(
-    "next to on top under underneath beneath below above over atop nearby near beside behind front "
-    "in inside at around by close against left right side".split()
-)
-
-
-def _plurals(word: str) -> set[str]:
-    forms = {word, word + "s", word + "es"}
-    if word.endswith("f"):
-        forms.add(word[:-1] + "ves")  # shelf -> shelves
-    if word.endswith("fe"):
-        forms.add(word[:-2] + "ves")
-    return forms
-
-
-def judgements(attribute: str, category: str) -> int:
-    """How many separate visual judgements a yes/no answer about ``attribute`` needs (at least 1).
-
-    One per content word that is not the category's name or a slot word ("color", "made"), and one
-    per spatial relation (a run of relation words, filler words inside it included, is one). A
-    question about the object itself is one judgement per property; one about another object
-    needs that object's existence, each of its properties and the relation. The category's name
-    is removed as a whole phrase (its last word in singular or plural), so "a table lamp" about a
-    "table" still counts the lamp. A phrase as the proposer writes it, counted by words: "light
-    blue" counts twice. This composition is the project's assumption, not a measurement.
-
-    Example:
-        >>> judgements("beige color", "desk"), judgements("a gray tv next to it", "desk")
-        (1, 3)
-    """
-    words = _words(attribute)
-    name = _words(category)
-    if name:  # drop each occurrence of the category's name, its last word in any plural form
-        head, size = _plurals(name[-1]), len(name)
-        kept: list[str] = []
-        i = 0
-        while i < len(words):
-            if (
-                words[i : i + size - 1] == name[:-1]
-                and i + size - 1 < len(words)
-                and words[i + size - 1] in head
-            ):
-                i += size
-                continue
-            kept.append(words[i])
-            i += 1
-        words = kept
-    count, in_relation = 0, False
-    for w in words:
-        if w in _RELATION_WORDS:
-            count += not in_relation
-            in_relation = True
-        elif w in _FILLER:
-            continue  # "to the left of": "the" does not end the relation
-        else:
-            in_relation = False
-            if w not in _SLOT_WORDS:
-                count += 1
-    return max(1, count)
-
-
 def overlaps(attribute: str, asked: Sequence[str]) -> bool:
     """Whether ``attribute``'s content words (:func:`content_words`) contain or are contained in an asked attribute's.
 
@@ -216,14 +141,11 @@ class BeliefStrategy:
     """RCJ with a Bayesian belief over the pool and questions by expected information gain.
 
     Args:
-        config: the ``rcj`` section (``policy = "belief"`` and the ``belief_*`` fields apply).
+        config: the ``rcj`` section; ``rcj.policy`` is the belief policy's settings.
         proposer: proposes attributes for a group's descriptions (paper App. J).
         entailment: the NLI model (its full E/N/C distribution is used).
         user: answers the yes/no questions.
-        prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.belief_prior_out``.
-        check_answers: the category check's answer per candidate id (``None``: not checked); given,
-            the prior is weighted by :func:`~procompnav.core.belief.check_weights` with
-            ``rcj.belief_check_false_reject`` and ``belief_check_false_accept``; ``None``: uniform.
+        prior_out: P(target not in the pool) before any evidence; ``None``: ``rcj.policy.prior_out``.
     """
 
     def __init__(
@@ -233,24 +155,25 @@ class BeliefStrategy:
         entailment: EntailmentModel,
         user: User,
         prior_out: float | None = None,
-        check_answers: Mapping[int, bool | None] | None = None,
     ) -> None:
         if prior_out is not None and not 0.0 <= prior_out < 1.0:
             raise ValueError(f"prior_out must lie in [0, 1), got {prior_out}")
+        if not isinstance(config.policy, BeliefPolicy):
+            raise ValueError(f"BeliefStrategy needs rcj.policy=belief, got rcj.policy={config.policy.name}")
+        policy = config.policy
         self.config = config
-        self.check_answers = None if check_answers is None else dict(check_answers)
-        self.prior_out = config.belief_prior_out if prior_out is None else float(prior_out)
+        self.policy = policy
+        self.prior_out = policy.prior_out if prior_out is None else float(prior_out)
         self.proposer = proposer
         self.entailment = entailment
         self.user = user
-        grid = config.belief_epsilon_grid if config.belief_estimate_epsilon else (config.belief_epsilon,)
+        grid = policy.epsilon_grid if policy.estimate_epsilon else (policy.epsilon,)
         self.epsilons = np.asarray(grid, dtype=np.float64)
         self.logits: dict[str, np.ndarray] = {}  # attribute -> (n, 3) NLI logits on the run's candidates
-        self.belief = prior(0, config.belief_prior_out, len(self.epsilons))
+        self.belief = prior(0, policy.prior_out, len(self.epsilons))
         self.confirm: str | None = None  # attribute to ask again in the next round
         self.confirmed: set[str] = set()
         self.groups = np.zeros(1, dtype=np.int64)  # decision class of each hypothesis (see begin)
-        self.category = ""  # the run's category (judgements of a compound answer)
 
     # -- the driver's steps -------------------------------------------------------------------
 
@@ -259,13 +182,7 @@ class BeliefStrategy:
 
     def begin(self, run: RunState) -> RCJResult | None:
         """The prior over the pool, updated with the facts of earlier runs."""
-        weights = None
-        if self.check_answers is not None:
-            answers = [self.check_answers.get(i) for i in run.ids]
-            cfg = self.config
-            weights = check_weights(answers, cfg.belief_check_false_reject, cfg.belief_check_false_accept)
-        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons), weights)
-        self.category = run.category
+        self.belief = prior(len(run.cands), self.prior_out, len(self.epsilons))
         self.groups = self._decision_classes(run)
         self._score(run, [f.attribute for f in run.facts])
         for fact in run.facts:
@@ -283,7 +200,7 @@ class BeliefStrategy:
                 return decided
         active = self._active(run)
         before = self.belief
-        if self.confirm is not None and cfg.belief_confirm_if_best:
+        if self.confirm is not None and self.policy.confirm_if_best:
             # the confirmation competes with the new questions on expected gain
             attrs, sources = self._proposals(run, active)
             best_new = max((self._gain(a) for a in attrs), default=0.0)
@@ -302,25 +219,13 @@ class BeliefStrategy:
             attrs, sources = self._proposals(run, active)
             ranked = [(a, self._gain(a)) for a in attrs]
             ranked.sort(key=lambda ag: -ag[1])  # stable: proposal order breaks ties
-            if not ranked or ranked[0][1] <= cfg.belief_min_gain:
+            if not ranked or ranked[0][1] <= self.policy.min_gain:
                 best = ranked[0][1] if ranked else 0.0
                 run.rounds.append(self._stop_round(run, active, attrs, best, ranked))
                 return self._top(
-                    run, "forced_choice", f"no question gains more than {cfg.belief_min_gain} bits"
+                    run, "forced_choice", f"no question gains more than {self.policy.min_gain} bits"
                 )
-            if cfg.belief_min_error_reduction > 0.0:
-                value = max(expected_error_reduction(before, self._p_yes(a), self.groups) for a in attrs)
-                if value < cfg.belief_min_error_reduction:
-                    run.rounds.append(
-                        self._stop_round(run, active, attrs, ranked[0][1], ranked, "no question pays")
-                    )
-                    reason = f"no question lowers P(wrong choice) by {cfg.belief_min_error_reduction}"
-                    return self._top(run, "forced_choice", f"{reason} (best: {value:.3f})")
-            if cfg.belief_question_rule == "contrast":
-                attribute = self._by_contrast(run, active, attrs)
-                kind = "contrast"
-            else:
-                attribute, kind = ranked[0][0], "info_gain"
+            attribute, kind = ranked[0][0], "info_gain"
             gain = dict(ranked)[attribute]
             source = sources[attribute]
         p_yes = self._p_yes(attribute)
@@ -370,9 +275,9 @@ class BeliefStrategy:
         )
         run.rounds.append(replace(rnd, pruned_pool=ids_of(run.ids, self._active(run)), belief=trace))
         logger.debug("belief round: asked %r -> %s (gain %.3f bits)", attribute, answer.value, gain)
-        if cfg.belief_confirm and kind != "confirmation":
+        if self.policy.confirm and kind != "confirmation":
             contradicted = self._p_answer_given(top_before, p_yes, answer.value) < 0.5
-            strong = m_before[top_before] >= cfg.belief_confirm_evidence
+            strong = m_before[top_before] >= self.policy.confirm_evidence
             if contradicted and strong and attribute.strip().lower() not in self.confirmed:
                 self.confirm = attribute
         return None
@@ -388,13 +293,13 @@ class BeliefStrategy:
         cfg = self.config
         m = marginal(self.belief)
         n = len(run.cands)
-        if m[n] >= cfg.belief_resume_probability:
+        if m[n] >= self.policy.resume_probability:
             self._report(run)
-            reason = f"P(target not in the pool) = {m[n]:.2f} >= {cfg.belief_resume_probability}"
+            reason = f"P(target not in the pool) = {m[n]:.2f} >= {self.policy.resume_probability}"
             return run.result("need_more_candidates", None, self._active(run), reason)
         top = self._top_position(run)
         p_top = float(m[: n + 1][self.groups == self.groups[top]].sum())
-        if p_top >= cfg.belief_stop_probability:
+        if p_top >= self.policy.stop_probability:
             same = int((self.groups[:n] == self.groups[top]).sum())
             what = (
                 f"candidate {run.ids[top]}"
@@ -415,7 +320,7 @@ class BeliefStrategy:
         """The most probable candidate (first = smallest id among ties), of the most probable group."""
         n = len(run.cands)
         m = marginal(self.belief)[:n]
-        if not self.config.belief_group_identical:
+        if not self.policy.group_identical:
             return int(np.argmax(m))
         mass = np.bincount(self.groups[:n], weights=m)[self.groups[:n]]
         return int(min(range(n), key=lambda i: (-round(float(mass[i]), 12), -float(m[i]), i)))
@@ -423,7 +328,7 @@ class BeliefStrategy:
     def _decision_classes(self, run: RunState) -> np.ndarray:
         """Decision class of each hypothesis: twins (same description) share one when grouped."""
         n = len(run.cands)
-        if not self.config.belief_group_identical:
+        if not self.policy.group_identical:
             return np.arange(n + 1)
         first: dict[str, int] = {}
         classes = [
@@ -433,9 +338,9 @@ class BeliefStrategy:
         return np.asarray([*classes, n], dtype=np.int64)
 
     def _active(self, run: RunState) -> list[int]:
-        """Candidates with at least ``belief_active_min`` probability (all of them if none has)."""
+        """Candidates with at least ``active_min`` probability (all of them if none has)."""
         m = marginal(self.belief)[: len(run.cands)]
-        active = [i for i in range(len(run.cands)) if m[i] >= self.config.belief_active_min]
+        active = [i for i in range(len(run.cands)) if m[i] >= self.policy.active_min]
         return active or list(range(len(run.cands)))
 
     # -- questions -----------------------------------------------------------------------------
@@ -453,7 +358,7 @@ class BeliefStrategy:
             if len(core) < len(active):
                 groups.append((active, "pool"))
         by_belief = sorted(active, key=lambda i: (-m[i], run.ids[i]))
-        groups += [([i], "distinctive") for i in by_belief[: cfg.belief_single_proposals]]
+        groups += [([i], "distinctive") for i in by_belief[: self.policy.single_proposals]]
         attrs: list[str] = []
         sources: dict[str, str] = {}
         seen: set[str] = set()
@@ -463,7 +368,7 @@ class BeliefStrategy:
                 continue
             done.append(group)
             for a in propose_attributes(cfg, self.proposer, run.cands, group, run.category, exclude):
-                if cfg.belief_skip_overlapping and overlaps(a, asked):
+                if self.policy.skip_overlapping and overlaps(a, asked):
                     continue
                 if a.strip().lower() not in seen:
                     seen.add(a.strip().lower())
@@ -471,15 +376,6 @@ class BeliefStrategy:
                     sources[a] = source
         self._score(run, attrs)
         return attrs, sources
-
-    def _by_contrast(self, run: RunState, active: list[int], attrs: list[str]) -> str:
-        """The paper's rule (Sec. 4.3.2) on the likely set: argmax contrast of s between G_c and G_r."""
-        core = core_group(self.config, run.cands, active) if len(active) >= 2 else active
-        rest = [i for i in active if i not in core]
-        s = np.stack([entailment_score(self.logits[a])[active] for a in attrs])
-        col = {p: k for k, p in enumerate(active)}
-        c = contrast(s, [col[i] for i in core], [col[i] for i in rest])
-        return attrs[int(np.argmax(c))]
 
     # -- likelihoods ---------------------------------------------------------------------------
 
@@ -495,22 +391,17 @@ class BeliefStrategy:
 
     def _has(self, attribute: str) -> np.ndarray:
         """P(target has ``attribute`` | candidate i), shape (n,)."""
-        cfg = self.config
         logits = self.logits[attribute]
-        neutral = cfg.belief_neutral_yes
-        if cfg.belief_neutral_mode == "omission":
+        neutral = self.policy.neutral_yes
+        if self.policy.neutral_mode == "omission":
             neutral = neutral_from_omission(
-                nli_probabilities(logits)[:, ENTAILMENT], cfg.belief_caption_omit_rate
+                nli_probabilities(logits)[:, ENTAILMENT], self.policy.caption_omit_rate
             )
-        return has_probability(logits, cfg.belief_likelihood, neutral)
+        return has_probability(logits, self.policy.likelihood, neutral)
 
     def _p_yes(self, attribute: str) -> np.ndarray:
         """P(yes | hypothesis, ε), shape (n + 1, K); the last row is "not in the pool"."""
-        has = self._has(attribute)
-        out = float(has.mean()) if self.config.belief_out_likelihood == "pool" and has.size else None
-        has = np.append(has, self.config.belief_out_yes if out is None else out)
-        if self.config.belief_compound_answers:
-            return yes_likelihood(has, compound_epsilons(self.epsilons, judgements(attribute, self.category)))
+        has = np.append(self._has(attribute), self.policy.out_yes)
         return yes_likelihood(has, self.epsilons)
 
     def _gain(self, attribute: str) -> float:
