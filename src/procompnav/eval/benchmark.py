@@ -179,7 +179,7 @@ def check_matrix(
             configs[preset] = load_config(preset, list(overrides))
         except ConfigError as exc:
             raise ConfigError(f"benchmark: preset {preset!r}: {exc}") from exc
-        for agent in agents:  # rules across sections (e.g. agent.trigger=early is for procompnav)
+        for agent in agents:  # each agent loads with the preset before any cell runs
             try:
                 load_config(preset, [*overrides, f"agent.name={agent}"])
             except ConfigError as exc:

@@ -1,8 +1,8 @@
 # Beyond the paper: the belief policy of RCJ with verified candidates and the early trigger (core/rcj_belief.py). A probability per candidate plus
 # one for "target not in the pool yet", NLI neutral read as unknown, a user error rate, questions by
 # expected information gain, a confirmation of surprising answers; nothing is pruned for good.
-# With verified candidates and the early trigger (below); for agent procompnav (the early trigger
-# re-explores on the user's answers; another pool agent: --set agent.trigger=paper).
+# With verified candidates and the early trigger (below); with agent pooled the early rules time the
+# comparison too, but only procompnav explores on when the user's answers point elsewhere.
 # Every rcj value is named here so that a run's config says what it used; where the preset differs
 # from the field's default, the line says why (core/config.py comments each field).
 extends: paper.yaml
