@@ -138,9 +138,8 @@ class RCJConfig:
     tau: float = ranged(0.9, 0.0, 1.0)
     # paper Table 3 "w/o refinement", App. G "No refinement": False disables Sec. 4.3.3
     refinement: bool = True
-    # what happens when refinement absorbs the whole G_r: "paper" keeps a* and the degenerate split
-    # (paper Sec. 4.3.3-4.3.4: a No then means "target not in the pool"); "reference" tries the next
-    # attribute by contrast and keeps the first non-degenerate split (authors' code §1.13-1.14)
+    # refinement absorbs the whole G_r: "paper" keeps the degenerate split (Sec. 4.3.3-4.3.4);
+    # "reference" tries the next attribute by contrast (authors' code §1.13-1.14)
     refinement_mode: str = one_of("paper", REFINEMENT_MODES)
     # yes/no questions per episode (paper Sec. 5.1: "question budget to 4 for CoIN following CoIN-Bench")
     question_budget: int = ranged(4, 0, 100)
@@ -161,16 +160,13 @@ class RCJConfig:
     # how often one attribute may be asked per episode; the paper never repeats a question (asked
     # attributes are excluded from proposals); the authors' code allows 5 (authors' code §1.24)
     max_same_attribute: int = ranged(1, 1, 100)
-    # paper Sec. 4.3.2 takes the argmax contrast; when even that is <= min_contrast the attribute
-    # splits nothing (G_r shares it), so the driver looks for one that does: distinctive attributes
-    # of single candidates (the authors' |G_c| = 1 prompt, authors' code §1.6), else the forced choice.
-    # Set to -1 to ask the argmax whatever its contrast, as the paper's formula alone does.
+    # a* whose contrast is <= this splits nothing: ask single candidates' distinctive attributes
+    # (authors' code §1.6), else force a choice; -1 = always ask the argmax (Sec. 4.3.2 alone)
     min_contrast: float = ranged(1e-6, -1.0, 1.0)
     # paper Sec. 4.3.4: pre-prune an enlarged pool with the facts collected so far
     pre_prune: bool = True
-    # paper silent on a pre-pruning that removes every candidate: "need_more_candidates" asks the
-    # caller to keep exploring; "unpruned" continues with the unpruned pool (authors' code §1.27 after the
-    # trigger step)
+    # pre-pruning removes every candidate (the paper is silent): "need_more_candidates" explores on;
+    # "unpruned" compares the unpruned pool (authors' code §1.27)
     pre_prune_empty_policy: str = one_of("need_more_candidates", PRE_PRUNE_EMPTY_POLICIES)
     # TextNav (paper App. D) refines one way (G_r -> G_c); the authors' code also moves G_c members
     # with s < tau to G_r (authors' code §1.13)

@@ -11,6 +11,10 @@ candidates counted at the first trigger and their ground-truth instances. Per ru
 * target chosen | in pool: share of the target-in-pool episodes whose selected candidate is the
   target (the comparison stage's own accuracy); SR | in pool likewise for success.
 
+Every number but the count of compared episodes comes with its 95 % interval, resampling houses
+(``scene_id``; :class:`~procompnav.eval.tables.Intervals`): means over the episodes that qualify,
+and precision and recall as pooled ratios (a drawn house brings its candidates and instances).
+
 ``table_target_stage`` says where the target was at the first trigger when it was not in the pool
 (``pool_quality.target_stage``, records since it was added): rejected by the category check,
 waiting for evidence, in view but on no candidate, or not yet seen; each a share of the episodes
@@ -24,12 +28,15 @@ from collections.abc import Sequence
 from typing import Any
 
 from procompnav.agents.record import TARGET_STAGES
-from procompnav.eval.tables import Column, Run, Table, split_title
+from procompnav.core.stats import Interval
+from procompnav.eval.metrics import houses_of
+from procompnav.eval.tables import Column, Intervals, Run, Table, split_title
 
 __all__ = [
     "STAGE_TITLES",
     "has_pool_quality",
     "has_target_stage",
+    "pool_quality_intervals",
     "pool_quality_summary",
     "table_pool_quality",
     "table_target_stage",
@@ -77,23 +84,68 @@ def pool_quality_summary(records: Sequence[dict[str, Any]]) -> dict[str, float]:
     }
 
 
-def table_pool_quality(runs: Sequence[Run]) -> Table:
-    """One row per run: the pool at the first trigger against ground truth (module docstring)."""
+# (record, its pool_quality) of one episode
+_Quality = tuple[dict[str, Any], dict[str, Any]]
+
+
+def pool_quality_intervals(
+    records: Sequence[dict[str, Any]], ci: Intervals | None = None
+) -> dict[str, Interval]:
+    """:func:`pool_quality_summary`'s numbers (but the counts) with their intervals over houses.
+
+    Each is an :class:`~procompnav.core.stats.Interval` whose ``n`` is the episodes it rests on
+    (compared, or target in pool) and ``clusters`` their houses; precision and recall are ratios
+    of sums, resampled with their houses.
+    """
+    ci = ci or Intervals()
+    recs = sorted(records, key=lambda r: (str(r.get("split", "")), str(r.get("episode_id", ""))))
+    compared = [(r, q) for r in recs if (q := _quality(r)) is not None and q.get("trigger_step") is not None]
+    in_pool = [(r, q) for r, q in compared if q.get("target_in_pool")]
+
+    def mean(rows: list[_Quality], value: Any, den: Any = None) -> Interval:
+        houses = houses_of([r for r, _ in rows])
+        nums = [float(value(r, q)) for r, q in rows]
+        return ci.mean(nums, houses, None if den is None else [float(den(r, q)) for r, q in rows])
+
+    prior = [(r, q) for r, q in compared if "target_compared" in q]
+    return {
+        "trigger_step": mean(compared, lambda r, q: q["trigger_step"]),
+        "target_in_pool": mean(compared, lambda r, q: bool(q.get("target_in_pool"))),
+        "pool": mean(compared, lambda r, q: q["pool"]),
+        "false_per_pool": mean(compared, lambda r, q: float(q["pool"]) - float(q["real"])),
+        "precision": mean(compared, lambda r, q: q["real"], lambda r, q: q["pool"]),
+        "recall": mean(compared, lambda r, q: q["instances"], lambda r, q: q.get("seen_at_trigger") or 0),
+        "target_compared": mean(prior, lambda r, q: bool(q["target_compared"])),
+        "false_per_compared": mean(
+            [(r, q) for r, q in compared if "compared" in q],
+            lambda r, q: float(q["compared"]) - float(q["compared_real"]),
+        ),
+        "chosen_given_in_pool": mean(in_pool, lambda r, q: bool(q.get("selected_is_target"))),
+        "sr_given_in_pool": mean(in_pool, lambda r, q: bool(r.get("success"))),
+    }
+
+
+def table_pool_quality(runs: Sequence[Run], ci: Intervals | None = None) -> Table:
+    """One row per run: the pool at the first trigger against ground truth (module docstring).
+
+    Cells but "Compared" are intervals over houses (``ci``, default :class:`Intervals`).
+    """
     cols = [
         Column("", "Compared", "compared", "int"),
-        Column("", "Trigger step", "trigger_step", "num"),
-        Column("", "Target in pool (compared)", "target_in_pool", "pct", "up"),
-        Column("", "Pool", "pool", "num2"),
-        Column("", "False / pool", "false_per_pool", "num2", "down"),
-        Column("", "Precision", "precision", "pct", "up"),
-        Column("", "Recall", "recall", "pct", "up"),
-        Column("", "Target chosen | in pool", "chosen_given_in_pool", "pct", "up"),
-        Column("", "SR | in pool", "sr_given_in_pool", "pct", "up"),
+        Column("", "Trigger step", "trigger_step", "num", n_key="compared_n"),
+        Column("", "Target in pool (compared)", "target_in_pool", "pct", "up", n_key="compared_n"),
+        Column("", "Pool", "pool", "num2", n_key="compared_n"),
+        Column("", "False / pool", "false_per_pool", "num2", "down", n_key="compared_n"),
+        Column("", "Precision", "precision", "pct", "up", n_key="compared_n"),
+        Column("", "Recall", "recall", "pct", "up", n_key="compared_n"),
+        Column("", "Target chosen | in pool", "chosen_given_in_pool", "pct", "up", n_key="in_pool_n"),
+        Column("", "SR | in pool", "sr_given_in_pool", "pct", "up", n_key="in_pool_n"),
     ]
     rows = []
     for run in runs:
         s = pool_quality_summary(run.records)
-        rows.append((run.label, [s[c.key] for c in cols]))
+        ivs = pool_quality_intervals(run.records, ci)
+        rows.append((run.label, [ivs[c.key] if c.n_key else s[c.key] for c in cols]))
     return Table(f"Pool quality at the comparison trigger ({_splits(runs)})", "Method", cols, rows)
 
 
