@@ -102,7 +102,7 @@ def _docstring_attributes(cls: type) -> dict[str, str]:
     """``Attributes:`` entries of a Google-style class docstring: name -> text (continuations joined)."""
     doc = inspect.getdoc(cls) or ""
     entries: dict[str, str] = {}
-    in_block, current = False, []
+    in_block, current = False, list[str]()
     for line in doc.splitlines():
         if re.match(r"^(Attributes|Args):\s*$", line):
             in_block, current = True, []
@@ -358,6 +358,8 @@ def main(argv: list[str] | None = None) -> int:
             print(
                 f"{path.relative_to(ROOT)} is stale: run python scripts/gen_config_docs.py", file=sys.stderr
             )
+        if not stale:
+            print("docs/configuration.md and the README's preset table are current")
         return 1 if stale else 0
     for path in stale:
         path.write_text(wanted[path], encoding="utf-8")

@@ -46,10 +46,13 @@ TINY: dict[str, list[str]] = {
     "benchmarks/bench_perception.py": ["--episodes", "1", "--steps", "3", "--repeats", "2"],
     "benchmarks/bench_recording.py": ["-n", "1", "--dataset", "{ds}", "--all-cores", *SMALL],
     "benchmarks/bench_render.py": ["--frames", "2", "--raycast-frames", "1"],
+    "benchmarks/bench_study.py": ["--dataset", "{ds}", "--out", "{tmp}/study"],
     "benchmarks/bench_vlfm_map.py": ["--frames", "{frames}", "--vlfm-maps", "", "--warmup", "1"],
     "scripts/compare_records.py": ["{run}", "{run}"],
     "scripts/config_fields.py": ["--preset", "robust", "--sections"],
     "scripts/fit_in_pool.py": ["{traces}", "{traces}", "--all"],
+    "scripts/gen_config_docs.py": ["--check"],
+    "scripts/interval_widths.py": ["{run}", "{run}", "--labels", "a", "b"],
     "scripts/trigger_traces.py": ["--dataset", "{ds}", "--episodes", "1", "--out", "{tmp}/traces"],
 }
 # what the tiny run must print (the script reached its numbers, not just its start)
@@ -64,10 +67,13 @@ PRINTS = {
     "benchmarks/bench_perception.py": "pool quality",
     "benchmarks/bench_recording.py": "records identical",
     "benchmarks/bench_render.py": "raycast",
+    "benchmarks/bench_study.py": "whole study with instant answers",
     "benchmarks/bench_vlfm_map.py": "ours",
     "scripts/compare_records.py": "identical",
     "scripts/config_fields.py": "rcj.policy",
     "scripts/fit_in_pool.py": "agent.trigger.in_pool_weights",
+    "scripts/gen_config_docs.py": "are current",
+    "scripts/interval_widths.py": "houses",
     "scripts/trigger_traces.py": "",  # it prints nothing: its traces are checked below
 }
 NEEDS = {"benchmarks/bench_recording.py": "rerun"}  # an optional extra (procompnav[viz])

@@ -158,7 +158,7 @@ def test_a_full_disk_in_the_cli_is_one_error_line_and_exit_2(tmp_path, a_run, ca
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "rep" / "tables.md"))
 
-    monkeypatch.setattr("procompnav.eval.report.table_paired", full)
+    monkeypatch.setattr("procompnav.eval.report.paired_report", full)
     monkeypatch.setattr("pathlib.Path.write_text", full)
     assert main(["report", str(a_run), "--out", str(tmp_path / "rep"), "--maps", "0"]) == 2
     assert "No space left on device" in _one_error_line(capsys)

@@ -340,8 +340,9 @@ def run_matrix(
 
     cells = matrix_cells(agents, splits, presets, worlds)
     configs = check_matrix(presets, overrides, agents)
-    for split in splits:  # a split this matrix generates must fit, before any cell runs
-        _check_generated(dataset_fn(split, episodes))
+    firsts = {(c.split, c.world): c for c in cells}.values()  # one cell per split and world
+    for cell in firsts:  # a split this matrix generates must fit, before any cell runs
+        _check_generated(_cell_dataset(dataset_fn, cell, episodes))
     out = prepare_out_dir(out)
     result = MatrixResult()
     sharing = _sharing_agents(agents) if share_prefix else set()

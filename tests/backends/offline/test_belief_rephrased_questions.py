@@ -1,7 +1,7 @@
 """The belief policy never asks a relation again in other words (issue 28 item 10).
 
 The offline proposer offers a nearby object's more general form ("a pink tall chair nearby") once
-its specific form ("... next to it") was asked (its documented fallback); `belief_skip_overlapping`
+its specific form ("... next to it") was asked (its documented fallback); `rcj.policy.skip_overlapping`
 must see that as the same question. The candidates are those of `procompnav demo --preset robust
 --seed 0`, which asked both forms of two objects.
 """
@@ -13,6 +13,7 @@ import numpy as np
 from procompnav.backends.offline.entailment import FactEntailmentModel
 from procompnav.backends.offline.proposer import OfflineAttributeProposer
 from procompnav.config import load_config
+from procompnav.core.config import BeliefPolicy
 from procompnav.core.rcj import RecursiveComparativeJudgment
 from procompnav.core.rcj_belief import content_words, overlaps
 from procompnav.core.types import Answer, Candidate
@@ -45,7 +46,7 @@ def _candidates():
 
 def test_the_robust_preset_does_not_ask_next_to_it_and_nearby_of_one_object():
     cfg = load_config("robust").rcj
-    assert cfg.policy == "belief" and cfg.belief_skip_overlapping
+    assert isinstance(cfg.policy, BeliefPolicy) and cfg.policy.skip_overlapping
     user = YesUser()
     RecursiveComparativeJudgment(cfg, OfflineAttributeProposer(), FactEntailmentModel()).run(
         _candidates(), "desk", user
