@@ -39,3 +39,14 @@ def test_the_local_llm_build_flags_keep_avx512_out_and_common_off_and_ci_require
     ci = (root / ".ci" / "run").read_text()
     assert "PROCOMPNAV_REQUIRE_LLM=1" in ci
     assert ci.index("scripts/setup local-llm") < ci.index("scripts/test")
+
+
+def test_the_habitat_extra_names_only_what_the_code_imports():
+    # issue 30: it named habitat-lab, which no module imports and no release of which works with
+    # habitat-sim 0.2.2; habitat-sim itself comes from conda (or the CPU rig), never from pip
+    data = tomllib.loads(PYPROJECT.read_text(encoding="utf-8"))
+    extra = data["project"]["optional-dependencies"]["habitat"]
+    assert not any(re.match(r"habitat[-_]lab", req) for req in extra), extra
+    src = PYPROJECT.parent / "src" / "procompnav"
+    lab = re.compile(r"^\s*(?:import habitat(?:\.|\s|$)|from habitat(?:\.| import))", re.M)
+    assert not [p for p in src.rglob("*.py") if lab.search(p.read_text(encoding="utf-8"))]
