@@ -1,149 +1,30 @@
 """The adapter's own logic (state, frames, metrics, target camera) against a scripted habitat_sim stand-in.
 
-This checks ProCompNav's side of the seam only: the stand-in below mimics the few habitat-sim
+This checks ProCompNav's side of the seam only: the stand-in (``habitat_fakes``) mimics the few habitat-sim
 calls the adapter makes (flat floor, Euclidean "geodesic", a 2-D kinematic agent). Whether real
 habitat-sim behaves so is checked by ``test_habitat_adapter.py`` where habitat_sim is installed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import pickle
 import sys
-import types
 
 import numpy as np
 import pytest
+from habitat_fakes import fake_habitat_sim
 
+from procompnav.errors import SimulatorError
 from procompnav.sim.habitat.frames import quat_to_matrix
 from procompnav.sim.types import Action, CameraSpec, Episode, Goal
 
 
-def _fake_habitat_sim() -> types.ModuleType:
-    hs = types.ModuleType("habitat_sim")
-
-    class Obj:
-        def __init__(self, *args, **kwargs):
-            self.args, self.__dict__["kw"] = args, kwargs
-            for k, v in kwargs.items():
-                setattr(self, k, v)
-
-    class SensorState:
-        def __init__(self, position, rotation):
-            self.position, self.rotation = position, rotation
-
-    class AgentState:
-        def __init__(self):
-            self.position = np.zeros(3, np.float32)
-            self.rotation = np.array([0.0, 0.0, 0.0, 1.0])
-            self.sensor_states = {}
-
-    class Agent:
-        def __init__(self, sim):
-            self.sim, self.state = sim, AgentState()
-
-        def set_state(self, state, reset_sensors=True):
-            self.state = AgentState()
-            self.state.position = np.asarray(state.position, np.float64).copy()
-            self.state.rotation = np.asarray(state.rotation, np.float64).copy()
-
-        def get_state(self):
-            s = AgentState()
-            s.position, s.rotation = self.state.position.copy(), self.state.rotation.copy()
-            r = quat_to_matrix(s.rotation)
-            for spec in self.sim.specs:
-                offset = np.asarray(spec.position, np.float64)
-                s.sensor_states[spec.uuid] = SensorState(s.position + r @ offset, s.rotation.copy())
-            return s
-
-    class PathFinder:
-        is_loaded = True
-
-        def snap_point(self, p):
-            return np.array([p[0], 0.0, p[2]], np.float32)
-
-        def find_path(self, path):
-            ends = np.asarray(path.requested_ends, np.float64).reshape(-1, 3)
-            start = np.asarray(path.requested_start, np.float64)
-            path.geodesic_distance = (
-                float(np.min(np.linalg.norm(ends - start, axis=1))) if len(ends) else math.inf
-            )
-            return True
-
-    class Simulator:
-        def __init__(self, configuration):
-            self.configuration = configuration
-            self.agent_cfg = configuration.args[1][0]
-            self.specs = list(self.agent_cfg.sensor_specifications)
-            self.pathfinder = PathFinder()
-            self.agent = Agent(self)
-            self.sensor_calls = []
-
-        def reconfigure(self, configuration):
-            self.__init__(configuration)
-
-        def seed(self, s):
-            self.seeded = s
-
-        def initialize_agent(self, i):
-            self.agent = Agent(self)
-            return self.agent
-
-        def get_agent(self, i):
-            return self.agent
-
-        def add_sensor(self, spec, agent_id):
-            self.specs.append(spec)
-
-        def get_sensor_observations(self):
-            out = {}
-            state = self.agent.get_state()
-            self.sensor_calls.append((state.position.copy(), state.rotation.copy()))
-            for spec in self.specs:
-                h, w = spec.resolution
-                if spec.sensor_type == "DEPTH":
-                    d = np.full((h, w), 2.0, np.float32)
-                    d[0, 0], d[0, 1] = 7.0, np.nan  # beyond range, invalid
-                    out[spec.uuid] = d
-                else:
-                    out[spec.uuid] = np.full((h, w, 4), 100, np.uint8)
-            return out
-
-        def step(self, name):
-            s = self.agent.state
-            theta = 2.0 * math.atan2(s.rotation[1], s.rotation[3])  # rotation about +Y
-            amount = self.agent_cfg.action_space[name].args[1].amount
-            if name == "move_forward":
-                s.position = s.position + amount * np.array([-math.sin(theta), 0.0, -math.cos(theta)])
-            else:
-                theta += math.radians(amount) * (1 if name == "turn_left" else -1)
-                s.rotation = np.array([0.0, math.sin(theta / 2), 0.0, math.cos(theta / 2)])
-            obs = self.get_sensor_observations()
-            obs["collided"] = False
-            return obs
-
-        def close(self):
-            self.closed = True
-
-    hs.SimulatorConfiguration = Obj
-    hs.CameraSensorSpec = Obj
-    hs.Configuration = Obj
-    hs.NavMeshSettings = Obj
-    hs.AgentState = AgentState
-    hs.Simulator = Simulator
-    hs.MultiGoalShortestPath = Obj
-    hs.SensorType = types.SimpleNamespace(COLOR="COLOR", DEPTH="DEPTH")
-    hs.SensorSubType = types.SimpleNamespace(PINHOLE="PINHOLE")
-    hs.agent = types.SimpleNamespace(AgentConfiguration=Obj, ActionSpec=Obj, ActuationSpec=Obj)
-    common = types.SimpleNamespace(
-        quat_from_coeffs=lambda c: np.asarray(c, np.float64), quat_to_coeffs=np.asarray
-    )
-    hs.utils = types.SimpleNamespace(common=common)
-    return hs
-
-
 @pytest.fixture
 def sim(monkeypatch, tmp_path):
-    monkeypatch.setitem(sys.modules, "habitat_sim", _fake_habitat_sim())
+    monkeypatch.setitem(sys.modules, "habitat_sim", fake_habitat_sim())
+    monkeypatch.setenv("HSIM_DISABLE_CUDA_DEVICE", "1")  # the adapter decides it; restored after the test
     from procompnav.sim.habitat import HabitatConfig, HabitatSimulator
 
     (tmp_path / "scene.glb").write_bytes(b"glb")
@@ -223,3 +104,68 @@ def test_target_image_restores_the_agent(sim):
     np.testing.assert_allclose(after.position, before.position)
     np.testing.assert_allclose(after.rotation, before.rotation)
     assert "target_16x12_50.000" in {s.uuid for s in sim._sim.specs}
+
+
+@pytest.mark.parametrize("value", [0.0, np.nan, np.inf])
+def test_a_first_frame_that_sees_nothing_is_an_error_naming_the_scene(sim, value):
+    sim._ensure_scene("scene.glb")
+    type(sim._sim).depth_value = value
+    try:
+        with pytest.raises(
+            SimulatorError,
+            match=r"scene 'scene.glb' \(episode e\): the first depth frame has no valid return",
+        ):
+            sim.reset(_episode())
+    finally:
+        type(sim._sim).depth_value = 2.0
+    with pytest.raises(SimulatorError, match="before reset"):
+        sim.step(Action.MOVE_FORWARD)  # the failed episode cannot be played on
+
+
+@pytest.mark.parametrize(("height", "shown"), [(100.0, "inf"), (-100.0, "nan")])
+def test_no_path_to_any_goal_is_an_error_naming_the_scene(sim, height, shown):
+    episode = _episode(view_points=[[0.0, height, -2.0], [5.0, height, 5.0]])
+    with pytest.raises(SimulatorError, match=rf"scene 'scene.glb'.*every goal view point \(2\) is {shown}"):
+        sim.reset(episode)
+
+
+def test_one_reachable_goal_is_enough(sim):
+    sim.reset(_episode(view_points=[[0.0, 100.0, -2.0], [0.0, 0.0, -3.0]]))
+    assert sim.measure().shortest_path == pytest.approx(3.0)
+
+
+def test_a_start_off_the_navmesh_is_an_error_naming_the_scene(sim):
+    with pytest.raises(SimulatorError, match="scene 'scene.glb'.*start position is off the navmesh"):
+        sim.reset(_episode(start_position=[100.0, 0.0, 0.0]))
+
+
+def test_checkpoint_restore_continues_as_the_uninterrupted_episode(sim):
+    script = [Action.TURN_LEFT, Action.MOVE_FORWARD, Action.MOVE_FORWARD, Action.TURN_RIGHT]
+    sim.reset(_episode())
+    for action in script[:2]:
+        sim.step(action)
+    saved = sim.checkpoint()
+    assert pickle.loads(pickle.dumps(saved)) == saved  # plain data
+    straight = [sim.step(a).pose for a in script[2:]] + [sim.step(Action.STOP).pose]
+    m_straight = sim.measure()
+    sim.reset(_episode())
+    back = sim.restore(saved)
+    assert back.step == 2
+    resumed = [sim.step(a).pose for a in script[2:]] + [sim.step(Action.STOP).pose]
+    assert resumed == straight and sim.measure() == m_straight
+    other = dataclasses.replace(_episode(), episode_id="other")
+    sim.reset(other)
+    with pytest.raises(SimulatorError, match="checkpoint is of episode 'e'"):
+        sim.restore(saved)
+
+
+def test_semantic_sensor_gives_instance_ids(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "habitat_sim", fake_habitat_sim())
+    monkeypatch.setenv("HSIM_DISABLE_CUDA_DEVICE", "1")
+    from procompnav.sim.habitat import HabitatConfig, HabitatSimulator
+
+    (tmp_path / "scene.glb").write_bytes(b"glb")
+    s = HabitatSimulator(HabitatConfig(width=16, height=12), scenes_dir=tmp_path, semantic=True)
+    obs = s.reset(_episode())
+    assert obs.instance_ids.dtype == np.int32 and obs.instance_ids.shape == (12, 16)
+    assert (obs.instance_ids[:, :8] == 7).all() and (obs.instance_ids[:, 8:] == 0).all()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import math
 from pathlib import Path
@@ -10,8 +11,10 @@ from typing import Any
 import numpy as np
 
 from procompnav.core import metrics
+from procompnav.core.embodiment import Embodiment
 from procompnav.errors import DependencyNotInstalled, SimulatorError
 from procompnav.sim.habitat.config import HabitatConfig
+from procompnav.sim.habitat.cuda import CudaDecision, prepare_habitat_env
 from procompnav.sim.habitat.frames import (
     camera_to_world_from_habitat,
     habitat_quat_from_yaw_pitch,
@@ -33,6 +36,7 @@ __all__ = [
     "HABITAT_INSTALL_HINT",
     "HabitatSimulator",
     "build_habitat_simulator",
+    "degenerate_reset",
     "import_habitat_sim",
     "target_camera",
 ]
@@ -40,11 +44,10 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 HABITAT_INSTALL_HINT = (
-    "habitat-sim is not installed and has no usable PyPI wheel. Install it with conda: "
+    "habitat-sim is not installed. With an NVIDIA GPU install it with conda: "
     "`conda install habitat-sim withbullet headless -c conda-forge -c aihabitat` "
-    "(Python 3.9 for habitat-sim <= 0.3.3, 3.10-3.12 from 0.3.4), or build v0.2.4 from source "
-    "(`pip install . --no-build-isolation` in a habitat-sim checkout). Headless rendering needs "
-    "an NVIDIA GPU with EGL."
+    "(Python 3.9 for habitat-sim <= 0.3.3, 3.10-3.12 from 0.3.4); habitat-lab is not needed. "
+    "On a CPU-only Linux machine docs/habitat.md describes a test rig (Python 3.13)."
 )
 
 _ACTION_NAMES = {
@@ -70,13 +73,48 @@ def target_camera(spec: CameraSpec, config: HabitatConfig) -> tuple[np.ndarray, 
     return position, float(spec.yaw), pitch, hfov
 
 
-def import_habitat_sim() -> Any:
-    """Import ``habitat_sim`` or raise :class:`DependencyNotInstalled` with the conda recipe."""
+def import_habitat_sim() -> tuple[Any, CudaDecision]:
+    """Import ``habitat_sim`` after deciding whether it may look for CUDA (:mod:`~procompnav.sim.habitat.cuda`).
+
+    Returns:
+        The module and the CUDA decision (its message is logged).
+
+    Raises:
+        DependencyNotInstalled: habitat_sim does not import (the message has the conda recipe).
+    """
+    decision = prepare_habitat_env()  # before habitat-sim exists: without CUDA it would exit(1)
+    logger.info("habitat-sim: %s", decision.message)
     try:
         import habitat_sim
     except ImportError as exc:
-        raise DependencyNotInstalled(HABITAT_INSTALL_HINT) from exc
-    return habitat_sim
+        raise DependencyNotInstalled(f"{HABITAT_INSTALL_HINT} ({type(exc).__name__}: {exc})") from exc
+    return habitat_sim, decision
+
+
+def degenerate_reset(raw_depth: np.ndarray, d0: float, start_navigable: bool, n_goals: int) -> str | None:
+    """Why a reset's first frame or geometry cannot give a meaningful episode, or ``None``.
+
+    Degenerate: the start is off the navmesh, the depth frame has no valid return (all 0, NaN or
+    infinite: the camera sees no geometry at all, e.g. a house loaded on its side), or the
+    geodesic distance to every goal view point is infinite or NaN (no navigable path).
+
+    Args:
+        raw_depth: the depth sensor's frame before the range clip.
+        d0: geodesic distance from the start to the nearest goal view point.
+        start_navigable: whether the pathfinder calls the start navigable.
+        n_goals: number of goal view points.
+    """
+    if not start_navigable:
+        return "the start position is off the navmesh"
+    depth = np.asarray(raw_depth, dtype=np.float64)
+    if not (np.isfinite(depth) & (depth > 0.0)).any():
+        return (
+            "the first depth frame has no valid return (all zero or not finite): the camera sees no "
+            "geometry; a y-up glTF stage without its <scene>.stage_config.json (up [0, 1, 0]) loads on its side"
+        )
+    if not math.isfinite(d0):
+        return f"the geodesic distance to every goal view point ({n_goals}) is {d0}: no navigable path"
+    return None
 
 
 class HabitatSimulator:
@@ -93,21 +131,40 @@ class HabitatSimulator:
     summed from Euclidean step displacements; distractor success = STOP within
     ``success_distance + distractor_margin`` (geodesic) of a distractor centre (authors' code §6.4).
 
+    A reset whose start is off the navmesh, whose first depth frame sees nothing or from which no
+    goal view point can be reached raises :class:`SimulatorError` naming the scene
+    (:func:`degenerate_reset`). With ``semantic=True`` a semantic sensor gives every observation
+    its per-pixel ``instance_ids`` (the scene's semantic mesh must carry the ids).
+    :meth:`checkpoint` / :meth:`restore` put an episode back into an earlier state (the shared pool
+    stage of :mod:`procompnav.agents.prefix_cache`).
+
     Args:
         config: agent, camera and task settings.
         scenes_dir: directory that episode ``scene_id`` paths are relative to
             (habitat's ``data/scene_datasets``).
+        embodiment: the agent, camera and task (default ``config.embodiment``).
+        semantic: add a semantic sensor (observations carry ``instance_ids``).
     """
 
-    def __init__(self, config: HabitatConfig | None = None, scenes_dir: str | Path = ".") -> None:
-        self.hs = import_habitat_sim()
+    def __init__(
+        self,
+        config: HabitatConfig | None = None,
+        scenes_dir: str | Path = ".",
+        embodiment: Embodiment | None = None,
+        semantic: bool = False,
+    ) -> None:
+        self.hs, self.cuda = import_habitat_sim()
         self.config = config or HabitatConfig()
-        self.embodiment = self.config.embodiment  # what the explorer driving this agent reads too
+        # what the explorer driving this agent reads too
+        self.embodiment = embodiment if embodiment is not None else self.config.embodiment
         self.scenes_dir = Path(scenes_dir)
+        self.semantic = bool(semantic)
         self._sim: Any = None
         self._scene: str | None = None
+        self._scene_digest: str | None = None
         self._target_sensors: set[str] = set()
         self._episode: Episode | None = None
+        self._collided = False
         body = self.embodiment
         self._intrinsics = CameraIntrinsics.from_hfov(body.width, body.height, body.hfov_deg)
 
@@ -131,7 +188,10 @@ class HabitatSimulator:
         sim_cfg.enable_physics = False
         sim_cfg.allow_sliding = body.allow_sliding
         sensors = []
-        for uuid, kind in (("rgb", hs.SensorType.COLOR), ("depth", hs.SensorType.DEPTH)):
+        kinds = [("rgb", hs.SensorType.COLOR), ("depth", hs.SensorType.DEPTH)]
+        if self.semantic:
+            kinds.append(("semantic", hs.SensorType.SEMANTIC))
+        for uuid, kind in kinds:
             spec = hs.CameraSensorSpec()
             spec.uuid = uuid
             spec.sensor_type = kind
@@ -139,6 +199,7 @@ class HabitatSimulator:
             spec.resolution = [body.height, body.width]
             spec.hfov = float(body.hfov_deg)
             spec.position = [0.0, body.camera_height, 0.0]
+            spec.orientation = [math.radians(body.camera_pitch_deg), 0.0, 0.0]  # about +X: up > 0
             sensors.append(spec)
         agent_cfg = hs.agent.AgentConfiguration()
         agent_cfg.height = body.agent_height
@@ -156,7 +217,11 @@ class HabitatSimulator:
     def _ensure_scene(self, scene_id: str) -> None:
         if self._scene == scene_id and self._sim is not None:
             return
-        configuration = self._configuration(self._scene_path(scene_id))
+        path = self._scene_path(scene_id)
+        configuration = self._configuration(path)
+        # the last line before habitat-sim starts its GL context: if the process dies there
+        # (a C++ exit, no Python exception), the log says where and with which CUDA setting
+        logger.info("habitat-sim: loading scene %s (%s)", path, self.cuda.message)
         try:
             if self._sim is None:
                 self._sim = self.hs.Simulator(configuration)
@@ -166,14 +231,19 @@ class HabitatSimulator:
             raise SimulatorError(f"habitat-sim could not load scene {scene_id!r}: {exc}") from exc
         self._target_sensors.clear()
         self._scene = scene_id
+        self._scene_digest = None
         if self.config.recompute_navmesh or not self._sim.pathfinder.is_loaded:
             self._recompute_navmesh()
+
+    def _navmesh_settings(self, ns: Any) -> None:
+        """Fill habitat's ``NavMeshSettings`` beyond its defaults: the agent's radius and height."""
+        ns.agent_radius = self.embodiment.agent_radius
+        ns.agent_height = self.embodiment.agent_height
 
     def _recompute_navmesh(self) -> None:
         ns = self.hs.NavMeshSettings()
         ns.set_defaults()
-        ns.agent_radius = self.embodiment.agent_radius
-        ns.agent_height = self.embodiment.agent_height
+        self._navmesh_settings(ns)
         if hasattr(ns, "include_static_objects"):  # habitat-sim >= 0.3
             ns.include_static_objects = True
             ok = self._sim.recompute_navmesh(self._sim.pathfinder, ns)
@@ -242,12 +312,24 @@ class HabitatSimulator:
         self._steps = 0
         self._stop_called = False
         self._done = False
+        self._collided = False
         self._path_length = 0.0
         self._position = np.asarray(agent.get_state().position, np.float64)
         self._d0 = self._geodesic(self._position, self._view_points)
-        if not math.isfinite(self._d0):
-            logger.warning("episode %s: no navigable path from the start to a view point", episode.episode_id)
-        return self._observe(self._sim.get_sensor_observations(), collided=False)
+        raw = self._sim.get_sensor_observations()
+        why = degenerate_reset(
+            raw["depth"],
+            self._d0,
+            bool(self._sim.pathfinder.is_navigable(self._position.astype(np.float32))),
+            len(self._view_points),
+        )
+        if why is not None:
+            self._episode = None  # nothing may step or measure this episode
+            raise SimulatorError(
+                f"scene {episode.scene_id!r} (episode {episode.episode_id}): {why}; start "
+                f"{[round(float(v), 3) for v in self._position]} (habitat y-up)"
+            )
+        return self._observe(raw, collided=False)
 
     def step(self, action: Action) -> Observation:
         """Apply ``action``; STOP ends the episode (further calls raise ``SimulatorError``)."""
@@ -257,6 +339,7 @@ class HabitatSimulator:
         if action == Action.STOP:
             self._stop_called = True
             self._done = True
+            self._collided = False
             return self._observe(self._sim.get_sensor_observations(), collided=False)
         name = _ACTION_NAMES.get(Action(action))
         if name is None:
@@ -265,7 +348,62 @@ class HabitatSimulator:
         new = np.asarray(self._sim.get_agent(0).get_state().position, np.float64)
         self._path_length += float(np.linalg.norm(new - self._position))
         self._position = new
-        return self._observe(obs, collided=bool(obs.get("collided", False)))
+        self._collided = bool(obs.get("collided", False))
+        return self._observe(obs, collided=self._collided)
+
+    # ----------------------------------------------------------------------- checkpoint/restore
+    #: the episode's moving state besides the agent's pose
+    _MOVING = ("_steps", "_stop_called", "_done", "_collided", "_path_length")
+
+    def _digest(self) -> str:
+        """A digest of the loaded scene file (the scene a checkpoint is of)."""
+        if self._scene_digest is None:
+            data = Path(self._scene_path(str(self._scene))).read_bytes()
+            self._scene_digest = hashlib.blake2b(data, digest_size=16).hexdigest()
+        return self._scene_digest
+
+    def checkpoint(self) -> dict[str, Any]:
+        """The episode's moving state (agent position and rotation, path length, steps, flags), for :meth:`restore`.
+
+        Raises:
+            SimulatorError: before ``reset``.
+        """
+        if self._episode is None:
+            raise SimulatorError("checkpoint() called before reset()")
+        state = self._sim.get_agent(0).get_state()
+        coeffs = self.hs.utils.common.quat_to_coeffs(state.rotation)
+        return {
+            "episode_id": str(self._episode.episode_id),
+            "scene": self._digest(),
+            "position": [float(v) for v in state.position],
+            "rotation": [float(v) for v in coeffs],
+            **{name: getattr(self, name) for name in self._MOVING},
+        }
+
+    def restore(self, checkpoint: dict[str, Any]) -> Observation:
+        """Put the episode reset last back into a :meth:`checkpoint` of it; return that frame (rendered again).
+
+        Raises:
+            SimulatorError: no episode was reset, or the checkpoint is of another episode or scene file.
+        """
+        if self._episode is None or checkpoint.get("episode_id") != str(self._episode.episode_id):
+            raise SimulatorError(
+                f"restore(): the checkpoint is of episode {checkpoint.get('episode_id')!r}, the "
+                f"simulator was reset to {getattr(self._episode, 'episode_id', None)!r}"
+            )
+        if checkpoint.get("scene") != self._digest():
+            raise SimulatorError(
+                f"restore(): the checkpoint of episode {checkpoint['episode_id']!r} is of another scene "
+                f"file than {self._scene!r} (a scene of the same name with other contents)"
+            )
+        state = self.hs.AgentState()
+        state.position = np.asarray(checkpoint["position"], np.float64)  # habitat keeps float32: exact
+        state.rotation = self.hs.utils.common.quat_from_coeffs(np.asarray(checkpoint["rotation"], np.float64))
+        self._sim.get_agent(0).set_state(state, reset_sensors=True)
+        for name in self._MOVING:
+            setattr(self, name, checkpoint[name])
+        self._position = np.asarray(self._sim.get_agent(0).get_state().position, np.float64)
+        return self._observe(self._sim.get_sensor_observations(), collided=self._collided)
 
     def measure(self) -> NavigationMeasures:
         """habitat-lab metrics of the current episode so far."""
@@ -308,6 +446,9 @@ class HabitatSimulator:
         c2w = camera_to_world_from_habitat(
             sensor.position, self.hs.utils.common.quat_to_coeffs(sensor.rotation)
         )
+        ids = None
+        if "semantic" in obs:
+            ids = np.asarray(obs["semantic"]).reshape(body.height, body.width).astype(np.int32)
         return Observation(
             rgb=rgb,
             depth=depth,
@@ -316,6 +457,7 @@ class HabitatSimulator:
             intrinsics=self._intrinsics,
             step=self._steps,
             collided=collided,
+            instance_ids=ids,
         )
 
     # ----------------------------------------------------------------------------- target image
@@ -365,13 +507,21 @@ class HabitatSimulator:
 def build_habitat_simulator(config: Any, dataset: Any) -> HabitatSimulator:
     """The ``habitat`` simulator (``plugins.SIMULATORS``) for ``dataset``'s episodes.
 
+    A ProcHouse dataset (one whose own simulator is ``prochouse``, played here because of
+    ``sim.backend=habitat``) gets a :class:`~procompnav.sim.habitat.prochouse.ProcHouseHabitatSimulator`:
+    the same houses and the same agent as the ProcHouse simulator, rendered and moved by habitat-sim.
+
     Args:
         config: the ``sim`` config section (its ``habitat`` block; ``None`` = defaults).
         dataset: the dataset; its ``scenes_dir`` is habitat's ``data/scene_datasets``
-            (default ``data/scene_datasets``).
+            (default ``data/scene_datasets``), or a ProcHouse dataset's scenes folder.
     """
     from procompnav.sim.habitat.datasets import DEFAULT_SCENES_DIR
 
+    if getattr(dataset, "simulator", None) == "prochouse":
+        from procompnav.sim.habitat.prochouse import ProcHouseHabitatSimulator
+
+        return ProcHouseHabitatSimulator(config, dataset.scenes_dir)
     habitat = config.habitat if config is not None else HabitatConfig()
     return HabitatSimulator(
         habitat, scenes_dir=getattr(dataset, "scenes_dir", None) or Path(DEFAULT_SCENES_DIR)
