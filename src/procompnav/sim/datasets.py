@@ -89,15 +89,25 @@ class Dataset:
     simulator: str = "prochouse"
 
     def make_simulator(self, config: Any = None) -> Simulator:
-        """A simulator for these episodes: ``factory(config, self)`` of :attr:`simulator`.
+        """A simulator for these episodes: ``factory(config, self)`` of :attr:`simulator`, or of ``config.backend``.
 
         Args:
-            config: the ``sim`` config section (``ProcHouseConfig``; ``None`` = its defaults).
+            config: the ``sim`` config section (``ProcHouseConfig``; ``None`` = its defaults). Its
+                ``backend`` (``sim.backend``) other than ``dataset`` replaces :attr:`simulator`:
+                ``habitat`` plays a ProcHouse dataset through habitat-sim.
 
         Raises:
-            UnknownPlugin, PluginImportError: :attr:`simulator` names nothing that imports.
+            ConfigError: ``sim.backend=prochouse`` for a dataset ProcHouse cannot play.
+            UnknownPlugin, PluginImportError: the simulator named imports nothing.
         """
-        return plugins.load("simulator", self.simulator)(config, self)  # type: ignore[no-any-return]
+        backend = getattr(config, "backend", "dataset")
+        name = self.simulator if backend == "dataset" else backend
+        if name == "prochouse" and self.simulator != "prochouse":
+            raise ConfigError(
+                f"sim.backend=prochouse plays ProcHouse datasets only; {self.name} is played by "
+                f"{self.simulator!r}: drop the setting or use --set sim.backend=dataset"
+            )
+        return plugins.load("simulator", name)(config, self)  # type: ignore[no-any-return]
 
 
 def default_cache_dir() -> Path:

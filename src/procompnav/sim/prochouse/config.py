@@ -14,6 +14,10 @@ __all__ = ["HouseConfig", "ProcHouseConfig"]
 
 #: Renderers ProcHouse can use: moderngl on headless EGL (main) or the numpy ray caster (fallback).
 RENDERERS: tuple[str, ...] = ("moderngl", "raycast")
+#: ``sim.backend``: what plays a dataset's episodes. ``dataset``: the dataset's own simulator
+#: (ProcHouse for ``prochouse:``, habitat-sim for ``coin:``/``textnav:``); ``habitat``: habitat-sim,
+#: for any dataset (docs/habitat.md); ``prochouse``: the embedded simulator (ProcHouse datasets only).
+BACKENDS: tuple[str, ...] = ("dataset", "prochouse", "habitat")
 
 
 @dataclass(frozen=True)
@@ -114,7 +118,11 @@ class ProcHouseConfig:
         lp_num_threads: llvmpipe render threads; 0 leaves Mesa's default (renderer-study: set 1 when
             several simulator processes share the cores).
         habitat: the habitat-sim adapter's settings, used instead of the fields above when the
-            dataset is a habitat one (``coin:``/``textnav:``; paper Sec. 5.1 configuration).
+            dataset is a habitat one (``coin:``/``textnav:``; paper Sec. 5.1 configuration). A
+            ProcHouse dataset played by habitat-sim keeps the agent of the fields above and takes
+            only ``gpu_device_id``, ``scene_dataset_config`` and the target-image fields from here.
+        backend: what plays the episodes: ``dataset`` (the dataset's own simulator), ``habitat``
+            (habitat-sim, also for ProcHouse datasets: docs/habitat.md) or ``prochouse``.
     """
 
     house: HouseConfig = field(default_factory=HouseConfig)
@@ -141,6 +149,7 @@ class ProcHouseConfig:
     target_image_hfov_deg: float = ranged(60.0, 5.0, 170.0)
     lp_num_threads: int = ranged(0, 0, 256)
     habitat: HabitatConfig = field(default_factory=HabitatConfig)
+    backend: str = one_of("dataset", BACKENDS)
 
     def __post_init__(self) -> None:
         validate(self, "sim")

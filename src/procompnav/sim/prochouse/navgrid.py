@@ -16,9 +16,9 @@ import numpy as np
 from procompnav.sim.prochouse.house import House
 from procompnav.sim.prochouse.raycast import cast_rays
 
-__all__ = ["NavGrid", "obstacle_rects", "point_rect_distance"]
+__all__ = ["FLOOR_CLEARANCE", "NavGrid", "obstacle_rects", "point_rect_distance"]
 
-_FLOOR_CLEARANCE = 0.02  # boxes lower than this (floors, rugs) do not block the agent
+FLOOR_CLEARANCE = 0.02  # boxes lower than this (floors, rugs) do not block the agent
 
 
 def point_rect_distance(xy: np.ndarray, rects: np.ndarray) -> np.ndarray:
@@ -33,7 +33,7 @@ def point_rect_distance(xy: np.ndarray, rects: np.ndarray) -> np.ndarray:
 def obstacle_rects(house: House, agent_height: float) -> np.ndarray:
     """Floor rectangles (N, 4) ``[x0, y0, x1, y1]`` of the boxes that block an agent of ``agent_height``."""
     b = house.boxes
-    return b[(b[:, 5] > _FLOOR_CLEARANCE) & (b[:, 2] < agent_height)][:, [0, 1, 3, 4]]
+    return b[(b[:, 5] > FLOOR_CLEARANCE) & (b[:, 2] < agent_height)][:, [0, 1, 3, 4]]
 
 
 class NavGrid:
