@@ -61,7 +61,7 @@ def test_backend_habitat_plays_a_prochouse_dataset_with_the_prochouse_agent(data
 def test_a_dataset_without_stage_files_gets_them_when_habitat_plays_it(dataset, fake_hs):
     scene = dataset.episodes[0].scene_id
     stage = dataset.scenes_dir / f"{scene}.stage_config.json"
-    semantic = dataset.scenes_dir / f"{scene}.semantic.ply"
+    semantic = dataset.scenes_dir / f"{scene}.semantic.glb"
     written = stage.read_bytes(), semantic.read_bytes()
     stage.unlink()
     semantic.unlink()  # a dataset written before the export carried them

@@ -3,7 +3,7 @@
 Checked on the written files (no habitat-sim): the ``<scene>.stage_config.json`` beside each
 ``.glb`` (``"up": [0, 1, 0]``, ``"front": [0, 0, -1]``, found from the name the CoIN
 ``scene_id`` gives), and the semantic mesh it names, whose triangles are the ``.glb``'s and
-whose vertex ids are the house's instance ids.
+whose vertex ids (``_OBJECT_ID``) are the house's instance ids.
 """
 
 from __future__ import annotations
@@ -21,20 +21,16 @@ from procompnav.sim.prochouse.habitat_stage import stage_files_problem, write_st
 from procompnav.sim.prochouse.scene_io import load_scene, save_scene
 
 
-def read_ply(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions (N, 3), object ids (N,) and triangles (M, 3) of a binary PLY written by write_semantic_ply."""
-    data = path.read_bytes()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    header = data[:end].decode("ascii").splitlines()
-    assert header[:2] == ["ply", "format binary_little_endian 1.0"]
-    n_v = int(next(h for h in header if h.startswith("element vertex")).split()[-1])
-    n_f = int(next(h for h in header if h.startswith("element face")).split()[-1])
-    props = [h.split()[-1] for h in header if h.startswith("property") and "list" not in h]
-    assert props == ["x", "y", "z", "object_id"]
-    verts = np.frombuffer(data, dtype=[("p", "<f4", 3), ("id", "<u2")], count=n_v, offset=end)
-    faces = np.frombuffer(data, dtype=[("n", "u1"), ("v", "<u4", 3)], count=n_f, offset=end + verts.nbytes)
-    assert end + verts.nbytes + faces.nbytes == len(data) and (faces["n"] == 3).all()
-    return verts["p"].astype(np.float64), verts["id"].astype(np.int64), faces["v"].astype(np.int64)
+def read_semantic(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Positions (N, 3), ids (N,), colours (N, 3) and triangles (M, 3) of the one-mesh semantic GLB."""
+    doc, binary = read_glb(path)
+    (mesh,) = doc["meshes"]
+    prim = mesh["primitives"][0]
+    pos = accessor_array(doc, binary, prim["attributes"]["POSITION"]).astype(np.float64)
+    ids = accessor_array(doc, binary, prim["attributes"]["_OBJECT_ID"]).astype(np.int64)
+    colors = accessor_array(doc, binary, prim["attributes"]["COLOR_0"])
+    faces = accessor_array(doc, binary, prim["indices"]).reshape(-1, 3).astype(np.int64)
+    return pos, ids, colors, faces
 
 
 def glb_triangles(path: Path) -> np.ndarray:
@@ -91,10 +87,13 @@ def test_dataset_generate_writes_a_stage_config_habitat_finds_from_each_scene_id
 
 def test_semantic_mesh_is_the_glb_geometry_with_the_instance_ids(tmp_path, small_house):
     paths = save_scene(small_house, tmp_path)
-    pos, ids, faces = read_ply(paths["semantic"])
+    pos, ids, colors, faces = read_semantic(paths["semantic"])
     house = small_house
     assert len(pos) == 24 * len(house.boxes)
     np.testing.assert_array_equal(ids, np.repeat(house.box_ids, 24))  # a vertex's id is its box's
+    # habitat-sim wants vertex colours on a semantic mesh: one per id (red low byte, green high byte)
+    code = np.rint(colors * 255).astype(np.int64)
+    np.testing.assert_array_equal(code[:, 0] + 256 * code[:, 1], ids)
     assert set(ids[ids > 0]) == {o.id for o in house.scene_graph.objects}
     np.testing.assert_array_equal(
         _sorted_triangles(pos[faces]), _sorted_triangles(glb_triangles(paths["glb"]))

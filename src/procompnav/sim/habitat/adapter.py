@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -76,6 +77,8 @@ def target_camera(spec: CameraSpec, config: HabitatConfig) -> tuple[np.ndarray, 
 def import_habitat_sim() -> tuple[Any, CudaDecision]:
     """Import ``habitat_sim`` after deciding whether it may look for CUDA (:mod:`~procompnav.sim.habitat.cuda`).
 
+    ``HABITAT_SIM_LOG`` and ``MAGNUM_LOG`` default to ``quiet`` (set them to see habitat-sim's log).
+
     Returns:
         The module and the CUDA decision (its message is logged).
 
@@ -84,6 +87,9 @@ def import_habitat_sim() -> tuple[Any, CudaDecision]:
     """
     decision = prepare_habitat_env()  # before habitat-sim exists: without CUDA it would exit(1)
     logger.info("habitat-sim: %s", decision.message)
+    # habitat-sim logs every asset and Magnum every GL extension to stderr; unless asked for
+    for name in ("HABITAT_SIM_LOG", "MAGNUM_LOG"):
+        os.environ.setdefault(name, "quiet")
     try:
         import habitat_sim
     except ImportError as exc:

@@ -10,7 +10,7 @@ What differs from the ProcHouse simulator is habitat-sim's: the renderer (its ow
 geodesics (a Recast navmesh instead of an 8-connected grid) and the movement (navmesh-constrained
 steps with habitat's sliding instead of axis-aligned sliding on the grid). The ground truth the
 embedded models read stays the dataset's: the scene graph from ``<scene>.scene.json`` and the
-per-pixel instance ids from habitat-sim's semantic sensor on ``<scene>.semantic.ply``.
+per-pixel instance ids from habitat-sim's semantic sensor on ``<scene>.semantic.glb``.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from procompnav.errors import SimulatorError
 from procompnav.sim.habitat.adapter import HabitatSimulator
@@ -77,7 +79,7 @@ class ProcHouseHabitatSimulator(HabitatSimulator):
     Args:
         config: the ``sim`` section (``None``: its defaults).
         scenes_dir: the dataset's scenes folder (``<scene>.glb``, ``.scene.json``,
-            ``.house.json``, ``.stage_config.json``, ``.semantic.ply``).
+            ``.house.json``, ``.stage_config.json``, ``.semantic.glb``).
 
     Raises:
         SimulatorError: ``scenes_dir`` is ``None`` (a ProcHouse dataset always has one).
@@ -128,6 +130,18 @@ class ProcHouseHabitatSimulator(HabitatSimulator):
         ns.cell_size = float(self.prochouse.nav_grid_resolution)
         ns.cell_height = NAVMESH_CELL_HEIGHT
         ns.agent_max_climb = FLOOR_CLEARANCE
+
+    def _episode_points(self, episode: Any) -> None:
+        """The episode's points, with the start lifted onto the navmesh surface.
+
+        ProcHouse starts lie on the floor (y = 0); Recast's surface lies up to a voxel
+        (``NAVMESH_CELL_HEIGHT``) above it, where habitat-sim puts the agent after its first step.
+        Starting there keeps that lift out of the path length.
+        """
+        super()._episode_points(episode)
+        snapped = np.asarray(self._sim.pathfinder.snap_point(self._start.astype(np.float32)), np.float64)
+        if np.isfinite(snapped).all() and np.hypot(*(snapped - self._start)[[0, 2]]) < 1e-3:
+            self._start = np.array([self._start[0], snapped[1], self._start[2]])
 
     def _house(self, name: str) -> House:
         house = self._houses.get(name)

@@ -12,7 +12,7 @@ import numpy as np
 from procompnav.errors import DatasetError
 from procompnav.sim.prochouse.geometry import box_mesh
 
-__all__ = ["read_glb", "write_glb"]
+__all__ = ["OBJECT_ID_ATTRIBUTE", "accessor_array", "read_glb", "write_glb"]
 
 _MAGIC, _VERSION = 0x46546C67, 2  # "glTF"
 _JSON, _BIN = 0x4E4F534A, 0x004E4942  # chunk types "JSON", "BIN\0"
@@ -25,8 +25,15 @@ def _to_yup(v: np.ndarray) -> np.ndarray:
     return np.stack([v[:, 0], v[:, 2], -v[:, 1]], axis=1)
 
 
+#: the vertex attribute of per-vertex instance ids (magnum's GltfImporter reads it as ObjectId)
+OBJECT_ID_ATTRIBUTE = "_OBJECT_ID"
+
+
 def write_glb(
-    path: str | Path, meshes: list[tuple[str, np.ndarray, np.ndarray]], generator: str = "procompnav"
+    path: str | Path,
+    meshes: list[tuple[str, np.ndarray, np.ndarray]],
+    generator: str = "procompnav",
+    object_ids: list[np.ndarray] | None = None,
 ) -> None:
     """Write meshes of boxes as one GLB file, one node and mesh per entry, per-vertex colours.
 
@@ -34,6 +41,8 @@ def write_glb(
         path: output ``.glb`` path.
         meshes: ``(name, boxes (K, 6) z-up world, colors (K, 3) uint8)`` per mesh.
         generator: the ``asset.generator`` string.
+        object_ids: per mesh, the (K,) instance id of each box, written as the unsigned-int
+            vertex attribute ``_OBJECT_ID`` (glTF's prefix for application attributes); ``None``: none.
     """
     blob = bytearray()
     views: list[dict[str, Any]] = []
@@ -58,7 +67,7 @@ def write_glb(
         accessors.append(acc)
         return len(accessors) - 1
 
-    for name, boxes, colors in meshes:
+    for k, (name, boxes, colors) in enumerate(meshes):
         pos, nrm, idx = box_mesh(boxes)
         col = np.repeat(np.asarray(colors, dtype=np.float32).reshape(-1, 3) / 255.0, 24, axis=0)
         # glTF COLOR_0 is linear; the stored sRGB-like values give the intended look in most viewers
@@ -67,6 +76,9 @@ def write_glb(
             "NORMAL": add(_to_yup(nrm).astype(np.float32), "VEC3", _FLOAT, _ARRAY_BUFFER, False),
             "COLOR_0": add(col.astype(np.float32), "VEC3", _FLOAT, _ARRAY_BUFFER, False),
         }
+        if object_ids is not None:
+            ids = np.repeat(np.asarray(object_ids[k], dtype=np.uint32).reshape(-1), 24)
+            attrs[OBJECT_ID_ATTRIBUTE] = add(ids, "SCALAR", _UINT, _ARRAY_BUFFER, False)
         ind = add(idx.astype(np.uint32), "SCALAR", _UINT, _ELEMENT_ARRAY_BUFFER, False)
         gl_meshes.append(
             {"name": name, "primitives": [{"attributes": attrs, "indices": ind, "material": 0, "mode": 4}]}

@@ -4,10 +4,11 @@ habitat-sim reads a bare ``.glb`` z-up (the Matterport convention), so a y-up gl
 lie on its side: depth all 0, an infinite geodesic distance, no error. A stage config named
 ``<scene>.stage_config.json`` beside the file, with ``"up": [0, 1, 0]`` and ``"front": [0, 0, -1]``,
 loads it upright, also when ``scene_id`` names the ``.glb`` itself (habitat-sim finds the config by
-the asset's name). The same config names a semantic mesh, ``<scene>.semantic.ply``: the house's
-boxes (y-up, like the ``.glb``) with each vertex's ``object_id`` = the instance id of its box
+the asset's name). The same config names a semantic mesh, ``<scene>.semantic.glb``: the house's
+boxes (y-up, like the ``.glb``) with each vertex's ``_OBJECT_ID`` = the instance id of its box
 (0 = structure), so habitat-sim's semantic sensor yields the same per-pixel instance ids as the
-ProcHouse renderer. Plain files, written with the scene (:func:`save_scene`); no habitat-sim needed.
+ProcHouse renderer (the rig's habitat-sim 0.2.2 rendered a PLY semantic mesh as all 0, with or
+without its ``object_id``). Plain files, written with the scene (:func:`save_scene`); no habitat-sim needed.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from procompnav.sim.prochouse.geometry import box_mesh
+from procompnav.sim.prochouse.gltf import write_glb
 
 __all__ = [
     "SEMANTIC_SUFFIX",
@@ -27,12 +28,12 @@ __all__ = [
     "FRONT",
     "stage_config",
     "stage_files_problem",
-    "write_semantic_ply",
+    "write_semantic_glb",
     "write_stage_files",
 ]
 
 STAGE_SUFFIX = ".stage_config.json"
-SEMANTIC_SUFFIX = ".semantic.ply"
+SEMANTIC_SUFFIX = ".semantic.glb"
 #: glTF's frame: y up, -z forward (glTF 2.0 spec, "Coordinate System and Units")
 UP = (0.0, 1.0, 0.0)
 FRONT = (0.0, 0.0, -1.0)
@@ -55,42 +56,32 @@ def _bytes_json(doc: dict[str, Any]) -> bytes:
     return (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode("utf-8")
 
 
-def write_semantic_ply(path: str | Path, boxes: np.ndarray, box_ids: np.ndarray) -> None:
-    """Binary PLY of ``boxes`` (z-up world, (N, 6)) in glTF's y-up frame, per-vertex ``object_id``.
+def write_semantic_glb(path: str | Path, boxes: np.ndarray, box_ids: np.ndarray) -> None:
+    """The semantic mesh: ``boxes`` (z-up world, (N, 6)) as one y-up GLB mesh with per-vertex instance ids.
 
-    Each box has its own 24 vertices, so a vertex's id is its box's; ids must fit 16 bits
-    (habitat-sim stores them so).
+    The ids go into the ``_OBJECT_ID`` vertex attribute (magnum's GltfImporter reads it as the
+    mesh's object ids; habitat-sim then renders them on its semantic sensor). habitat-sim also
+    requires vertex colours on a semantic mesh; these encode the id (red = low byte, green = high
+    byte), one colour per id. Ids must fit 16 bits (habitat-sim stores them so).
     """
-    pos, _, idx = box_mesh(boxes)
-    ids = np.repeat(np.asarray(box_ids, dtype=np.int64), 24)
+    ids = np.asarray(box_ids, dtype=np.int64).reshape(-1)
     if len(ids) and (ids.min() < 0 or ids.max() > 65535):
         raise ValueError(f"instance ids must lie in [0, 65535] for habitat-sim, got {ids.min()}..{ids.max()}")
-    yup = np.stack([pos[:, 0], pos[:, 2], -pos[:, 1]], axis=1).astype("<f4")
-    verts = np.zeros(len(yup), dtype=[("p", "<f4", 3), ("id", "<u2")])
-    verts["p"], verts["id"] = yup, ids.astype("<u2")
-    tris = idx.reshape(-1, 3).astype("<u4")
-    faces = np.zeros(len(tris), dtype=[("n", "u1"), ("v", "<u4", 3)])
-    faces["n"], faces["v"] = 3, tris
-    header = (
-        "ply\nformat binary_little_endian 1.0\ncomment procompnav ProcHouse semantic mesh (y up)\n"
-        f"element vertex {len(verts)}\nproperty float x\nproperty float y\nproperty float z\n"
-        "property ushort object_id\n"
-        f"element face {len(faces)}\nproperty list uchar uint vertex_indices\nend_header\n"
-    )
-    Path(path).write_bytes(header.encode("ascii") + verts.tobytes() + faces.tobytes())
+    colors = np.stack([ids & 0xFF, ids >> 8, np.zeros_like(ids)], axis=1).astype(np.uint8)
+    write_glb(path, [("semantic", boxes, colors)], "procompnav ProcHouse semantic mesh", object_ids=[ids])
 
 
 def write_stage_files(
     directory: str | Path, scene_id: str, boxes: np.ndarray, box_ids: np.ndarray
 ) -> dict[str, Path]:
-    """Write ``<scene_id>.stage_config.json`` and ``<scene_id>.semantic.ply`` into ``directory``.
+    """Write ``<scene_id>.stage_config.json`` and ``<scene_id>.semantic.glb`` into ``directory``.
 
     Returns:
         The paths by kind (``stage``, ``semantic``).
     """
     d = Path(directory)
     paths = {"stage": d / f"{scene_id}{STAGE_SUFFIX}", "semantic": d / f"{scene_id}{SEMANTIC_SUFFIX}"}
-    write_semantic_ply(paths["semantic"], boxes, box_ids)
+    write_semantic_glb(paths["semantic"], boxes, box_ids)
     paths["stage"].write_bytes(_bytes_json(stage_config(scene_id)))
     return paths
 

@@ -2,7 +2,7 @@
 
 Beside the ``.glb`` go the two files habitat-sim needs to load it upright with instance ids
 (:mod:`procompnav.sim.prochouse.habitat_stage`): ``<scene>.stage_config.json`` and
-``<scene>.semantic.ply``.
+``<scene>.semantic.glb``.
 """
 
 from __future__ import annotations
