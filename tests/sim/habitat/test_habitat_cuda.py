@@ -6,6 +6,9 @@ process with status 1 when it starts its GL context: no exception, no record.
 
 from __future__ import annotations
 
+import importlib.util
+import os
+import subprocess
 import sys
 
 import pytest
@@ -76,3 +79,64 @@ def test_the_variable_is_set_before_habitat_sim_is_imported(tmp_path, monkeypatc
 
     module, decision = import_habitat_sim()
     assert module.SEEN == "1" and decision.set_here
+
+
+_BARE = """
+import habitat_sim as hs
+c = hs.SimulatorConfiguration()
+c.scene_id = "NONE"
+s = hs.CameraSensorSpec()
+s.uuid, s.resolution = "rgb", [8, 8]
+a = hs.agent.AgentConfiguration()
+a.sensor_specifications = [s]
+hs.Simulator(hs.Configuration(c, [a])).get_sensor_observations()
+print("rendered")
+"""
+
+_ADAPTED = """
+import sys
+from procompnav.sim.habitat import HabitatConfig, HabitatSimulator
+from procompnav.sim.prochouse.generator import generate_house
+from procompnav.sim.prochouse.scene_io import save_scene
+
+paths = save_scene(generate_house(3), sys.argv[1])
+sim = HabitatSimulator(HabitatConfig(width=16, height=16, recompute_navmesh=True), scenes_dir=sys.argv[1])
+sim._ensure_scene(paths["glb"].name)
+print("rendered", sim._sim.get_sensor_observations()["rgb"].shape, sim.cuda.message)
+"""
+
+
+@pytest.mark.habitat
+@pytest.mark.skipif(
+    importlib.util.find_spec("habitat_sim") is None,
+    reason="habitat_sim is not importable here (conda with an NVIDIA GPU, or the CPU rig of docs/habitat.md)",
+)
+def test_where_bare_habitat_sim_exits_the_adapter_renders(tmp_path):
+    if cuda_device_usable()[0]:
+        pytest.skip("a CUDA device is usable here: habitat-sim does not exit")
+    env = {k: v for k, v in os.environ.items() if k != DISABLE_CUDA_ENV}
+    env["HABITAT_SIM_LOG"] = env["MAGNUM_LOG"] = "quiet"
+    bare = subprocess.run([sys.executable, "-c", _BARE], env=env, capture_output=True, text=True, timeout=600)
+    # the defect: a C++ exit with status 1, no Python exception a worker could record
+    assert bare.returncode == 1 and "unable to find EGL device for CUDA device" in bare.stderr
+    adapted = subprocess.run(
+        [sys.executable, "-c", _ADAPTED, str(tmp_path)], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert adapted.returncode == 0, adapted.stderr[-2000:]
+    assert "rendered (16, 16, 4) HSIM_DISABLE_CUDA_DEVICE=1 set: no NVIDIA driver"  # RGBA in adapted.stdout
+
+
+@pytest.mark.habitat
+@pytest.mark.skipif(
+    importlib.util.find_spec("habitat_sim") is None, reason="habitat_sim is not importable here"
+)
+def test_doctor_reports_the_cuda_decision_and_a_working_context():
+    from procompnav.doctor import _habitat_rows
+
+    env_before = dict(os.environ)
+    row, context = _habitat_rows(600.0)
+    assert dict(os.environ) == env_before  # decided on a copy of the environment
+    assert row["available"] and context["available"], context["hint"]
+    usable, _ = cuda_device_usable()
+    assert row["device"] == ("CUDA" if usable else "EGL without CUDA")
+    assert ("CUDA device usable" if usable else "HSIM_DISABLE_CUDA_DEVICE") in row["hint"]

@@ -205,3 +205,35 @@ def test_the_four_agents_play_through_habitat_sim(dataset, agent, tmp_path):
         assert math.isfinite(record["distance_to_goal"])
     # the ground-truth detector saw instances through habitat-sim's semantic sensor
     assert any(record["pool_size"] > 0 for record in records)
+
+
+def test_the_shared_pool_stage_resumes_through_checkpoint_and_restore(dataset, sims, tmp_path):
+    # procompnav saves its episode state where the pool stage ends (the simulator's part is
+    # checkpoint()); pooled restores it and must write the record it writes from the start
+    from procompnav.agents.episode import run_episode
+    from procompnav.agents.models import build_models
+    from procompnav.agents.prefix_cache import PrefixCache
+    from procompnav.config import load_config
+
+    _, habitat = sims
+    fast = [f"sim.width={SIZE}", f"sim.height={SIZE}", "sim.backend=habitat", "agent.trigger_step=100"]
+
+    def cfg(agent):
+        return load_config(None, [*fast, f"agent.name={agent}"])
+
+    def stable(record):
+        d = record.to_dict()
+        d.pop("timings")
+        return d
+
+    models = build_models(cfg("procompnav"))
+    cache = PrefixCache(tmp_path / "prefixes")
+    resumed = 0
+    for episode in dataset.episodes[:2]:
+        solo = run_episode(cfg("pooled"), episode, habitat, models, seed=3)
+        run_episode(cfg("procompnav"), episode, habitat, models, seed=3, prefix_cache=cache)
+        shared = run_episode(cfg("pooled"), episode, habitat, models, seed=3, prefix_cache=cache)
+        assert shared.error is None, shared.error
+        assert stable(shared) == stable(solo)
+        resumed += "prefix_shared" in shared.timings
+    assert resumed >= 1, "no episode reached the pool stage's end; lower agent.trigger_step"
