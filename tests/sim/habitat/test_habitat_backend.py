@@ -10,6 +10,7 @@ import dataclasses
 import importlib.util
 import sys
 
+import numpy as np
 import pytest
 from habitat_fakes import fake_habitat_sim
 
@@ -52,7 +53,8 @@ def test_backend_habitat_plays_a_prochouse_dataset_with_the_prochouse_agent(data
         assert sim.house.scene_id == episode.scene_id
         # the navmesh is rebuilt for the ProcHouse agent, which climbs over nothing above 2 cm
         ns = sim._sim.navmesh_settings
-        assert (ns.agent_radius, ns.agent_height, ns.cell_size) == (0.18, 1.41, 0.05)
+        assert (ns.agent_radius, ns.agent_height) == (0.18, 1.41)
+        assert ns.cell_size == pytest.approx(0.045)  # divides the radius: Recast erodes it exactly
         assert ns.agent_max_climb == 0.02 and ns.cell_height == NAVMESH_CELL_HEIGHT
     finally:
         sim.close()
@@ -99,3 +101,31 @@ def test_an_unknown_backend_names_the_choices():
 def test_backend_habitat_without_habitat_sim_says_what_to_install(dataset):
     with pytest.raises(DependencyNotInstalled, match="conda install habitat-sim"):
         dataset.make_simulator(dataclasses.replace(CFG, backend="habitat"))
+
+
+def test_the_navmesh_cell_divides_the_radius_and_is_no_coarser_than_the_grid():
+    from procompnav.sim.habitat.prochouse import navmesh_cell_size
+
+    for radius, res in ((0.18, 0.05), (0.17, 0.05), (0.2, 0.05), (0.3, 0.1), (0.05, 0.05)):
+        cell = navmesh_cell_size(radius, res)
+        assert cell <= res + 1e-12
+        assert radius / cell == pytest.approx(round(radius / cell), abs=1e-9)
+
+
+@pytest.mark.parametrize(("shift", "moved"), [(0.03, True), (0.3, False)])
+def test_a_start_just_off_the_navmesh_moves_onto_it(dataset, fake_hs, shift, moved):
+    sim = dataset.make_simulator(dataclasses.replace(CFG, backend="habitat"))
+    try:
+        episode = dataset.episodes[0]
+        sim._ensure_scene(episode.scene_id)
+        pathfinder = type(sim._sim.pathfinder)
+        original = pathfinder.snap_point
+        pathfinder.snap_point = lambda self, p: original(self, p) + np.array([shift, 0.0, 0.0], np.float32)
+        try:
+            obs = sim.reset(episode)
+        finally:
+            pathfinder.snap_point = original
+        expected = episode.start_position[0] + (shift if moved else 0.0)
+        assert obs.pose.x == pytest.approx(expected, abs=1e-5)
+    finally:
+        sim.close()

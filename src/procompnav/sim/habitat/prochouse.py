@@ -16,6 +16,7 @@ per-pixel instance ids from habitat-sim's semantic sensor on ``<scene>.semantic.
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 from typing import Any
 
@@ -33,13 +34,30 @@ from procompnav.sim.prochouse.simulator import scene_basename
 from procompnav.sim.prochouse.topdown import TopDownMap, topdown_map
 from procompnav.sim.scenegraph import SceneGraph
 
-__all__ = ["NAVMESH_CELL_HEIGHT", "ProcHouseHabitatSimulator", "habitat_config_of"]
+__all__ = [
+    "NAVMESH_CELL_HEIGHT",
+    "START_SNAP_CELLS",
+    "ProcHouseHabitatSimulator",
+    "habitat_config_of",
+    "navmesh_cell_size",
+]
 
 logger = logging.getLogger(__name__)
 
 #: Recast's vertical voxel size (m) for ProcHouse houses: fine enough that a climb limit of
 #: FLOOR_CLEARANCE (2 cm) is two voxels (habitat's default, 0.2 m, would make it zero)
 NAVMESH_CELL_HEIGHT = 0.01
+#: a ProcHouse start off the navmesh by at most this many navmesh cells is moved onto it
+START_SNAP_CELLS = 1.5
+
+
+def navmesh_cell_size(agent_radius: float, grid_resolution: float) -> float:
+    """The navmesh cell: the largest size <= the grid's that divides the agent radius.
+
+    Recast erodes the walkable area by the radius rounded up to whole cells (0.18 m on 5 cm cells
+    erodes 0.20 m); a cell that divides the radius erodes it exactly.
+    """
+    return agent_radius / math.ceil(agent_radius / grid_resolution - 1e-9)
 
 
 def habitat_config_of(cfg: ProcHouseConfig) -> HabitatConfig:
@@ -121,27 +139,42 @@ class ProcHouseHabitatSimulator(HabitatSimulator):
         return str(glb)
 
     def _navmesh_settings(self, ns: Any) -> None:
-        """The ProcHouse agent on habitat's navmesh: radius, height, the grid's cell, no climbing.
+        """The ProcHouse agent on habitat's navmesh: radius, height, a cell like the grid's, no climbing.
 
         A box more than ``FLOOR_CLEARANCE`` (2 cm) high blocks the ProcHouse agent; habitat's
-        default climb (0.2 m) would let it walk over small objects on the floor.
+        default climb (0.2 m) would let it walk over small objects on the floor. The cell is
+        :func:`navmesh_cell_size` (0.045 m for the default 0.18 m radius and 5 cm grid).
         """
         super()._navmesh_settings(ns)
-        ns.cell_size = float(self.prochouse.nav_grid_resolution)
+        ns.cell_size = navmesh_cell_size(self.embodiment.agent_radius, self.prochouse.nav_grid_resolution)
         ns.cell_height = NAVMESH_CELL_HEIGHT
         ns.agent_max_climb = FLOOR_CLEARANCE
 
     def _episode_points(self, episode: Any) -> None:
-        """The episode's points, with the start lifted onto the navmesh surface.
+        """The episode's points, with the start put onto the navmesh surface.
 
         ProcHouse starts lie on the floor (y = 0); Recast's surface lies up to a voxel
-        (``NAVMESH_CELL_HEIGHT``) above it, where habitat-sim puts the agent after its first step.
-        Starting there keeps that lift out of the path length.
+        (``NAVMESH_CELL_HEIGHT``) above it, where habitat-sim puts the agent after its first step:
+        starting there keeps that lift out of the path length. A start that the grid calls free
+        but that lies within ``START_SNAP_CELLS`` navmesh cells outside the navmesh (Recast marks a
+        cell blocked when an obstacle touches any part of it) moves onto its nearest point, which
+        is logged; one farther off stays, and reset() reports it.
         """
         super()._episode_points(episode)
         snapped = np.asarray(self._sim.pathfinder.snap_point(self._start.astype(np.float32)), np.float64)
-        if np.isfinite(snapped).all() and np.hypot(*(snapped - self._start)[[0, 2]]) < 1e-3:
+        if not np.isfinite(snapped).all():
+            return
+        off = float(np.hypot(*(snapped - self._start)[[0, 2]]))
+        cell = navmesh_cell_size(self.embodiment.agent_radius, self.prochouse.nav_grid_resolution)
+        if off < 1e-3:
             self._start = np.array([self._start[0], snapped[1], self._start[2]])
+        elif off <= START_SNAP_CELLS * cell:
+            logger.info(
+                "episode %s: start moved %.3f m onto the navmesh (habitat-sim's cells are coarser than the grid's)",
+                episode.episode_id,
+                off,
+            )
+            self._start = snapped
 
     def _house(self, name: str) -> House:
         house = self._houses.get(name)
