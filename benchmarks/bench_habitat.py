@@ -89,7 +89,11 @@ def main() -> None:
             episode_id="bench",
             scene_id=house.scene_id,
             object_category="x",
-            goal=Goal(object_id=0, position=(*goal_xy, 0.0), view_points=(tuple(goal_xy),)),
+            goal=Goal(
+                object_id=0,
+                position=(float(goal_xy[0]), float(goal_xy[1]), 0.0),
+                view_points=((float(goal_xy[0]), float(goal_xy[1])),),
+            ),
             start_position=(float(start[0]), float(start[1])),
             start_yaw=float(yaws[0]),
             max_steps=10_000,

@@ -15,6 +15,7 @@ import argparse
 import dataclasses
 import math
 import statistics
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ def main() -> None:
     ds = load_dataset(
         args.dataset, cache_dir=args.scenes_dir, config=dataclasses.replace(cfg, renderer="moderngl")
     )
-    native = ds.make_simulator(cfg)
+    native: Any = ds.make_simulator(cfg)  # a ProcHouseSimulator: its navgrid gives the free poses
     habitat = ds.make_simulator(dataclasses.replace(cfg, backend="habitat"))
     rng = np.random.default_rng(0)
     scenes = sorted({e.scene_id: e for e in ds.episodes}.values(), key=lambda e: e.scene_id)
