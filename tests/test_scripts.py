@@ -32,6 +32,12 @@ TINY: dict[str, list[str]] = {
     "benchmarks/bench_episode.py": ["-n", "1", "--dataset", "{ds}", "--all-cores", *SMALL],
     "benchmarks/bench_eval.py": ["--fake", "--episodes", "2", "--workers", "1", "--out", "{tmp}/run"],
     "benchmarks/bench_generate.py": ["--houses", "1", "--episodes", "1"],
+    "benchmarks/bench_habitat.py": ["--frames", "2", "--steps", "2", "--size", "32"],
+    "benchmarks/habitat_parity_diff.py": ["{run}", "{run}"],
+    "benchmarks/habitat_sliding.py": ["--poses", "2", "--dataset", "{ds}"],
+    "benchmarks/perturbed_start.py": [
+        *("--agent", "first-detection", "--episodes", "1", "--dataset", "{ds}", "--out", "{tmp}/p", *SMALL),
+    ],
     "benchmarks/bench_local_llm.py": [
         *("--skip-llm", "--episodes", "1", "--dataset", "{ds}", "--out", "{tmp}/llm", *SMALL),
     ],
@@ -61,6 +67,10 @@ PRINTS = {
     "benchmarks/bench_episode.py": "wall per episode",
     "benchmarks/bench_eval.py": "episodes/min",
     "benchmarks/bench_generate.py": "per house (median)",
+    "benchmarks/bench_habitat.py": "render",
+    "benchmarks/habitat_parity_diff.py": "trajectories identical",
+    "benchmarks/habitat_sliding.py": "steps shortened",
+    "benchmarks/perturbed_start.py": "start headings turned by",
     "benchmarks/bench_local_llm.py": "offline",
     "benchmarks/bench_matrix.py": "full matrix",
     "benchmarks/bench_navigation.py": "coverage over 1 houses",
@@ -76,7 +86,11 @@ PRINTS = {
     "scripts/interval_widths.py": "houses",
     "scripts/trigger_traces.py": "",  # it prints nothing: its traces are checked below
 }
-NEEDS = {"benchmarks/bench_recording.py": "rerun"}  # an optional extra (procompnav[viz])
+NEEDS = {  # an optional extra or a simulator the suite does not install
+    "benchmarks/bench_recording.py": "rerun",  # procompnav[viz]
+    "benchmarks/bench_habitat.py": "habitat_sim",  # docs/habitat.md
+    "benchmarks/habitat_sliding.py": "habitat_sim",
+}
 
 
 def _name(path: Path) -> str:
