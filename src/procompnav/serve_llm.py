@@ -1,14 +1,16 @@
 r"""``procompnav serve-llm``: a real language model on this CPU, served on loopback.
 
-Starts llama-cpp-python's OpenAI-compatible server with Gemma 3 270M (the ``local-llm`` extra) or
-a GGUF file of your own, prints the base URL and the ``--set`` lines that point the text roles at
-it, and keeps serving until Ctrl-C::
+Starts llama-cpp-python's OpenAI-compatible server with SmolLM2-135M-Instruct (``bash scripts/setup
+local-llm``), another packaged model (``--model gemma-3-270m``) or a GGUF file of your own, prints
+the base URL and the ``--set`` lines that point the text roles at it, and keeps serving until
+Ctrl-C::
 
     procompnav serve-llm                       # a free port; prints the --set lines
     procompnav serve-llm --port 8080 --threads 2
     procompnav eval --agent procompnav --dataset prochouse:val_seen --episodes 5 --out runs/llm \
         --set models.proposer=llm --set models.remote.llm.base_url=http://127.0.0.1:8080/v1 \
-        --set models.remote.llm.model=gemma-3-270m --set models.remote.llm.max_tokens=64 --set models.remote.llm.timeout_s=600
+        --set models.remote.llm.model=smollm2-135m-instruct --set models.remote.llm.max_tokens=64 \
+        --set models.remote.llm.timeout_s=600 --set models.remote.llm.prompts=small
 """
 
 from __future__ import annotations
@@ -18,6 +20,9 @@ import signal
 import sys
 from typing import Any
 
+from procompnav.backends.prompt_sets import PROMPT_SET_NAMES
+from procompnav.backends.remote.gguf import DEFAULT_MODEL, PACKAGED_MODELS
+
 __all__ = ["add_parser", "run"]
 
 
@@ -26,18 +31,34 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     p: argparse.ArgumentParser = sub.add_parser(
         "serve-llm",
         help="serve a language model on this CPU (llama-cpp-python, loopback) for the text roles",
-        description="Start llama-cpp-python's OpenAI-compatible server on loopback with Gemma 3 270M "
-        "(pip install 'procompnav[local-llm]') or your GGUF file; print the base URL and the --set "
-        "lines for `procompnav eval`; serve until Ctrl-C.",
+        description="Start llama-cpp-python's OpenAI-compatible server on loopback with "
+        "SmolLM2-135M-Instruct (bash scripts/setup local-llm), another packaged model or your GGUF "
+        "file; print the base URL and the --set lines for `procompnav eval`; serve until Ctrl-C.",
     )
-    p.add_argument("--model", default="", help="GGUF file (default: Gemma 3 270M from the local-llm extra)")
+    p.add_argument(
+        "--model",
+        default="",
+        help=f"GGUF file or packaged model ({', '.join(PACKAGED_MODELS)}; default {DEFAULT_MODEL})",
+    )
     p.add_argument("--host", default="127.0.0.1", help="loopback address (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=0, help="TCP port (default: a free one)")
-    p.add_argument("--alias", default=None, help="model name the server answers to (default gemma-3-270m)")
     p.add_argument(
-        "--chat-format", default="gemma", help="llama-cpp-python chat format (the GGUF has no template)"
+        "--alias",
+        default="",
+        help="model name the server answers to (default: the model's name or file stem)",
     )
-    p.add_argument("--n-ctx", type=int, default=1024, help="context length in tokens (default 1024)")
+    p.add_argument(
+        "--chat-format",
+        default="",
+        help="llama-cpp-python chat format (default: the GGUF's own template; Gemma 3 270M: gemma)",
+    )
+    p.add_argument(
+        "--prompts",
+        choices=PROMPT_SET_NAMES,
+        default=None,
+        help="prompt set to print in the --set lines (default: the packaged model's; small for a file)",
+    )
+    p.add_argument("--n-ctx", type=int, default=1536, help="context length in tokens (default 1536)")
     p.add_argument("--threads", type=int, default=0, help="generation threads (default: half the cores)")
     p.add_argument(
         "--no-logprobs",
@@ -60,17 +81,18 @@ def run(args: argparse.Namespace) -> int:
     """Start the server, print how to use it, serve until interrupted; the server's exit status."""
     from procompnav.backends.remote.llama_server import (
         DEFAULT_MAX_TOKENS,
-        DEFAULT_MODEL_ALIAS,
         LlamaServer,
         LlamaServerConfig,
         endpoint_overrides,
     )
 
+    packaged = PACKAGED_MODELS.get(args.model or DEFAULT_MODEL)
+    prompts = args.prompts or (packaged.prompts if packaged else "small")
     cfg = LlamaServerConfig(
         model_path=args.model,
         host=args.host,
         port=args.port,
-        model_alias=args.alias or DEFAULT_MODEL_ALIAS,
+        model_alias=args.alias,
         chat_format=args.chat_format,
         n_ctx=args.n_ctx,
         n_threads=args.threads,
@@ -80,14 +102,16 @@ def run(args: argparse.Namespace) -> int:
     )
     server = LlamaServer(cfg, log_path=args.log)
     out = sys.stdout
-    out.write(f"starting llama-cpp-python's server ({cfg.model_path or 'Gemma 3 270M'}) ...\n")
+    what = packaged.summary if packaged else cfg.model_path
+    out.write(f"starting llama-cpp-python's server ({what}) ...\n")
     out.flush()
     server.start()
     sets = endpoint_overrides(
-        server.base_url, server.config.model_alias, args.max_tokens or DEFAULT_MAX_TOKENS
+        server.base_url, server.config.model_alias, args.max_tokens or DEFAULT_MAX_TOKENS, prompts
     )
+    template = server.config.chat_format or "the GGUF's own template"
     out.write(
-        f"serving {server.config.model_path}\n"
+        f"serving {server.config.model_path} as {server.config.model_alias} (chat format: {template})\n"
         f"base URL: {server.base_url}   (ready after {server.startup_s:.1f} s; log: {server.log_path})\n"
         "use it with procompnav eval / demo, e.g. for the attribute proposer:\n"
         "  --set models.proposer=llm " + " ".join(f"--set {s}" for s in sets) + "\n"

@@ -13,7 +13,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from procompnav.backends import prompts
+from procompnav.backends.prompt_sets import RolePrompt
 from procompnav.backends.remote.chat import ChatClient, Image
+from procompnav.backends.remote.llm import ask, client_prompts
 from procompnav.backends.remote.parsing import parse_yes_no, strip_reasoning
 from procompnav.core.types import Answer, Question, checked_answer
 from procompnav.errors import BackendError
@@ -33,7 +35,7 @@ class VLMUser:
     authors' template (authors' code §1.18, built from ``question.category``/``question.attribute``)
     and decided by :func:`parse_yes_no` (first-token logprobs when present, else the text, so
     "Yes, it does." is yes). An undecidable reply is re-asked up to ``parse_retries`` times
-    (authors' code §1.20: 3); after that, or when the server fails, the answer carries ``error`` and
+    (authors' code §1.20: 3; sampled, :meth:`ChatClient.build_payload`); after that, or when the server fails, the answer carries ``error`` and
     ``value=None`` -- never a default "yes" (the authors' code records "Yes", authors' code §8.3).
     RL counts ``usage.completion_tokens`` of the accepted reply only (authors' code §4.3); if the
     server sends no usage, whitespace-separated words are counted instead and a debug line says so.
@@ -116,9 +118,9 @@ class VLMUser:
         except BackendError as exc:
             return self._failed(exc)
 
-    def _open_answer(self, prompt: str, images: Sequence[Image]) -> Answer:
+    def _open_answer(self, prompt: str, images: Sequence[Image], role: RolePrompt | None = None) -> Answer:
         """An open answer: the reply's text (reasoning stripped), no yes/no value."""
-        result = self.client.complete(prompt, images)
+        result = ask(self.client, role or RolePrompt(), prompt, images)
         text = strip_reasoning(result.text)
         return Answer(
             text=text, value=None, tokens=self._tokens(result.completion_tokens, result.usage_reported, text)
@@ -129,7 +131,9 @@ class VLMUser:
         logger.warning("%s simulator failed: %s", type(self).__name__, exc)
         return Answer(text="", value=None, tokens=0, error=f"{type(exc).__name__}: {exc}")
 
-    def _yes_no(self, question: Question, images: Sequence[Image], context: str = "") -> Answer:
+    def _yes_no(
+        self, question: Question, images: Sequence[Image], context: str = "", role: RolePrompt | None = None
+    ) -> Answer:
         if question.attribute:
             prompt = prompts.USER_YES_NO_QUESTION.format(
                 category=question.category, attribute=question.attribute
@@ -139,8 +143,14 @@ class VLMUser:
         prompt = context + prompt
         text = ""
         for attempt in range(self.parse_retries + 1):
-            result = self.client.complete(
-                prompt, images, max_tokens=self.max_tokens, top_logprobs=self.top_logprobs
+            result = ask(
+                self.client,
+                role or RolePrompt(),
+                prompt,
+                images,
+                reask=attempt,
+                max_tokens=self.max_tokens,
+                top_logprobs=self.top_logprobs,
             )
             text = result.text
             parsed = parse_yes_no(result.text, result.top_logprobs)
@@ -170,7 +180,8 @@ class TextUser(VLMUser):
     prompt (authors' code §1.18) with the ground-truth description of the target in place of its
     image (:data:`~procompnav.backends.prompts.USER_TARGET_DESCRIPTION` before it). Parsing,
     re-asks, error answers and RL are the VLM user's: an undecidable reply is an error answer,
-    never a "yes".
+    never a "yes". The client's prompt set (``config.prompts``, e.g. ``small``) adds its system
+    line and worked examples.
 
     Args:
         client: chat client of the text LLM.
@@ -215,11 +226,12 @@ class TextUser(VLMUser):
             context = prompts.USER_TARGET_DESCRIPTION.format(
                 category=question.category, description=self.description
             )
+            role = client_prompts(self.client)
             if question.kind == "yes_no":
-                return self._yes_no(question, (), context)
+                return self._yes_no(question, (), context, role.user_yes_no)
             prompt = context + prompts.USER_OPEN_ANSWER_FROM_TEXT.format(
                 category=question.category, question=question.text
             )
-            return self._open_answer(prompt, ())
+            return self._open_answer(prompt, (), role.user_open)
         except BackendError as exc:
             return self._failed(exc)

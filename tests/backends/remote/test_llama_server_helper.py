@@ -6,18 +6,21 @@ probe, then either exits with a message or serves ``GET /v1/models`` on the give
 
 from __future__ import annotations
 
+import struct
 import sys
 import textwrap
 import urllib.request
 
 import pytest
 
+from procompnav.backends.remote.gguf import chat_template, read_metadata
 from procompnav.backends.remote.llama_server import (
     LlamaServer,
     LlamaServerConfig,
     endpoint_overrides,
     free_port,
     is_loopback,
+    resolve,
     server_command,
 )
 from procompnav.cli import main
@@ -25,20 +28,39 @@ from procompnav.config import load_config
 from procompnav.errors import BackendError, ConfigError
 
 
-def test_command_names_gemmas_chat_format_and_all_logits():
+def write_gguf(path, metadata: dict) -> str:
+    """A GGUF v3 header holding ``metadata`` (strings, ints, a token array) and no tensors."""
+
+    def string(text: str) -> bytes:
+        data = text.encode()
+        return struct.pack("<Q", len(data)) + data
+
+    out = b"GGUF" + struct.pack("<IQQ", 3, 0, len(metadata) + 1)
+    out += string("tokenizer.ggml.tokens") + struct.pack("<IIQ", 9, 8, 3) + b"".join(map(string, "abc"))
+    for key, value in metadata.items():
+        out += string(key)
+        out += (
+            struct.pack("<I", 8) + string(value) if isinstance(value, str) else struct.pack("<Ii", 5, value)
+        )
+    path.write_bytes(out)
+    return str(path)
+
+
+def test_command_uses_the_ggufs_own_template_unless_a_format_is_named():
     argv = server_command(LlamaServerConfig(model_path="/m.gguf", port=8123, n_threads=2), "py")
     assert argv[:3] == ["py", "-m", "llama_cpp.server"]
     pairs = dict(zip(argv[3::2], argv[4::2]))
     assert pairs == {
         "--model": "/m.gguf",
-        "--model_alias": "gemma-3-270m",
+        "--model_alias": "m",
         "--host": "127.0.0.1",
         "--port": "8123",
-        "--chat_format": "gemma",
         "--logits_all": "true",
-        "--n_ctx": "1024",
+        "--n_ctx": "1536",
         "--n_threads": "2",
     }
+    gemma = server_command(LlamaServerConfig(model_path="/m.gguf", port=1, chat_format="gemma"))
+    assert dict(zip(gemma[3::2], gemma[4::2]))["--chat_format"] == "gemma"
     assert "--n_threads" not in server_command(LlamaServerConfig(model_path="/m.gguf", port=1))
     no_logits = server_command(LlamaServerConfig(model_path="/m.gguf", port=1, logits_all=False))
     assert dict(zip(no_logits[3::2], no_logits[4::2]))["--logits_all"] == "false"
@@ -57,8 +79,41 @@ def test_only_loopback_hosts_are_served():
 def test_printed_overrides_are_valid_config_assignments():
     cfg = load_config(None, ["models.proposer=llm", *endpoint_overrides("http://127.0.0.1:8123/v1")])
     llm = cfg.models.remote.llm
-    assert (llm.base_url, llm.model, llm.max_tokens) == ("http://127.0.0.1:8123/v1", "gemma-3-270m", 64)
+    assert (llm.base_url, llm.model, llm.max_tokens) == (
+        "http://127.0.0.1:8123/v1",
+        "smollm2-135m-instruct",
+        64,
+    )
     assert llm.timeout_s == 600.0  # a CPU server is slow and timeout_s bounds a whole request
+    assert llm.prompts == "small"  # the system line and worked examples for a small model
+
+
+def test_gguf_metadata_is_read_and_a_model_without_a_template_needs_a_named_format(tmp_path):
+    chatml = "{% for m in messages %}<|im_start|>{{ m['role'] }}{% endfor %}"
+    with_template = write_gguf(
+        tmp_path / "chat.gguf", {"general.name": "tiny", "tokenizer.chat_template": chatml}
+    )
+    assert read_metadata(with_template) == {"general.name": "tiny", "tokenizer.chat_template": chatml}
+    assert chat_template(with_template) == chatml
+    assert resolve(LlamaServerConfig(model_path=with_template)).model_alias == "chat"
+    base = write_gguf(tmp_path / "base.gguf", {"general.name": "base", "llama.block_count": 30})
+    assert read_metadata(base, ["llama.block_count"]) == {"llama.block_count": 30}
+    with pytest.raises(ConfigError, match="no chat template.*--chat-format"):
+        resolve(LlamaServerConfig(model_path=base))
+    assert resolve(LlamaServerConfig(model_path=base, chat_format="chatml")).chat_format == "chatml"
+    (tmp_path / "x.gguf").write_bytes(b"GGUF\x03\x00")
+    with pytest.raises(ConfigError, match="truncated"):
+        chat_template(tmp_path / "x.gguf")
+    with pytest.raises(ConfigError, match="neither a GGUF file nor a packaged model"):
+        resolve(LlamaServerConfig(model_path=str(tmp_path / "missing.gguf")))
+
+
+def test_serve_llm_refuses_a_gguf_without_a_template_in_one_line(capsys, tmp_path):
+    base = write_gguf(tmp_path / "base.gguf", {"general.name": "base"})
+    python, _ = _fake_python(tmp_path, "sys.exit(3)\n")
+    code = main(["serve-llm", "--model", base, "--python", python])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("error: ") and "--chat-format" in err
 
 
 def _fake_python(tmp_path, body: str):
@@ -77,9 +132,8 @@ def _fake_python(tmp_path, body: str):
         + textwrap.dedent(body)
     )
     script.chmod(0o755)
-    model = tmp_path / "m.gguf"
-    model.write_bytes(b"GGUF")
-    return str(script), str(model)
+    model = write_gguf(tmp_path / "m.gguf", {"tokenizer.chat_template": "{{ messages }}"})
+    return str(script), model
 
 
 def test_a_server_that_dies_at_start_is_a_backend_error_with_its_log(tmp_path):
@@ -108,14 +162,13 @@ def test_start_waits_for_the_models_endpoint_and_stop_ends_the_process(tmp_path)
     with LlamaServer(LlamaServerConfig(model_path=model, python=python)) as server:
         assert server.alive() and server.config.port > 0
         with urllib.request.urlopen(server.base_url + "/models", timeout=5) as response:
-            assert b"gemma-3-270m" in response.read()
+            assert b'"id": "m"' in response.read()  # the file's stem
         process = server.process
     assert process is not None and process.poll() is not None and not server.alive()
 
 
 def test_serve_llm_without_llama_cpp_says_how_to_install(capsys, tmp_path):
-    model = tmp_path / "m.gguf"
-    model.write_bytes(b"GGUF")
+    model = write_gguf(tmp_path / "m.gguf", {"tokenizer.chat_template": "{{ messages }}"})
     code = main(["serve-llm", "--model", str(model), "--python", str(tmp_path / "no-such-python")])
     assert code == 2 and 'pip install "procompnav[local-llm]"' in capsys.readouterr().err
 

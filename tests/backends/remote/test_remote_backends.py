@@ -42,7 +42,7 @@ def test_paper_prompts_are_verbatim_fragments():
 
 def test_proposer_prompt_paper_default_and_reference_options(make_client, completion):
     client, script, _ = make_client(
-        completion("1. brown wood\n2. Brown wood\nred"), completion("x"), completion("")
+        completion("1. brown wood\n2. Brown wood\nred"), completion("x"), *[completion("")] * 3
     )
     proposer = LLMAttributeProposer(client)
     assert isinstance(proposer, AttributeProposer)
@@ -58,11 +58,30 @@ def test_proposer_prompt_paper_default_and_reference_options(make_client, comple
     sent = script.bodies[1]["messages"][-1]["content"]
     assert "distinctive properties of this [cabinet]" in sent
     assert sent.endswith("DO NOT USE the following properties: [red, tall]")
-    assert proposer.propose(["a", "b"], "cabinet", []) == []  # empty reply -> empty list, no default
+    assert proposer.propose(["a", "b"], "cabinet", []) == []  # empty replies -> empty list, no default
+    # the paper's prompt alone, then two sampled re-asks of the reply with no usable line
+    assert [len(b["messages"]) for b in script.bodies] == [1, 1, 1, 1, 1]
+    assert [(b["temperature"], b["seed"]) for b in script.bodies[2:]] == [(0.0, 42), (0.7, 43), (0.7, 44)]
+
+
+def test_the_small_prompt_set_sends_a_system_line_and_worked_examples(make_client, completion):
+    from procompnav.backends.prompt_sets import prompt_set
+
+    client, script, _ = make_client(completion("brown color"), prompts="small")
+    assert LLMAttributeProposer(client).propose(["a brown cabinet"], "cabinet", []) == ["brown color"]
+    (body,) = script.bodies
+    roles = [m["role"] for m in body["messages"]]
+    small = prompt_set("small").proposer
+    assert roles == ["system"] + ["user", "assistant"] * len(small.shots) + ["user"]
+    assert body["messages"][0]["content"] == small.system
+    assert body["messages"][1]["content"] == small.shots[0][0]
+    assert body["messages"][-1]["content"].startswith("You are given the description of one [cabinet]")
 
 
 def test_textnav_goal_attributes_fall_back_to_the_goal_text(make_client, completion):
-    client, _, _ = make_client(completion("- white ceramic\n- next to a mirror"), completion("Format:"))
+    client, _, _ = make_client(
+        completion("- white ceramic\n- next to a mirror"), *[completion("Format:")] * 3
+    )
     proposer = LLMAttributeProposer(client)
     assert proposer.goal_attributes("A white sink. Next to a mirror.", "sink") == [
         "white ceramic",

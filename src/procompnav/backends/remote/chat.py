@@ -109,6 +109,7 @@ class ChatStats:
     calls: int = 0
     failures: int = 0
     retries: int = 0
+    reasks: int = 0
     seconds: float = 0.0
     prompt_tokens: int = 0
     completion_tokens: int = 0
@@ -120,6 +121,7 @@ class ChatStats:
             "calls": self.calls,
             "failures": self.failures,
             "retries": self.retries,
+            "reasks": self.reasks,
             "seconds": round(self.seconds, 6),
             "prompt_tokens": self.prompt_tokens,
             "completion_tokens": self.completion_tokens,
@@ -196,8 +198,16 @@ class ChatClient:
         system: str | None = None,
         max_tokens: int | None = None,
         top_logprobs: int | None = None,
+        shots: Sequence[tuple[str, str]] = (),
+        reask: int = 0,
     ) -> dict[str, Any]:
-        """Return the JSON body of a chat-completions request (exposed for tests and records)."""
+        """Return the JSON body of a chat-completions request (exposed for tests and records).
+
+        ``shots`` are worked examples, sent as earlier (user, assistant) turns after the system
+        message. ``reask`` > 0 marks a re-ask after an unparseable reply: it is sampled at
+        ``config.retry_temperature`` with seed ``config.seed + reask`` (a greedy re-ask of the same
+        request would repeat the same reply on a deterministic server).
+        """
         cfg = self.config
         content: list[dict[str, Any]] = [
             {
@@ -212,18 +222,20 @@ class ChatClient:
         messages: list[dict[str, Any]] = []
         if system:
             messages.append({"role": "system", "content": system})
+        for question, reply in shots:
+            messages += [{"role": "user", "content": question}, {"role": "assistant", "content": reply}]
         # A text-only message is sent as a plain string: some servers reject part lists without images.
         messages.append({"role": "user", "content": content if images else prompt})
         body: dict[str, Any] = {
             "model": cfg.model,
             "messages": messages,
-            "temperature": cfg.temperature,
+            "temperature": cfg.retry_temperature if reask > 0 and cfg.retry_temperature else cfg.temperature,
             "top_p": cfg.top_p,
             "max_tokens": int(max_tokens if max_tokens is not None else cfg.max_tokens),
             "stream": False,
         }
         if cfg.seed is not None:
-            body["seed"] = cfg.seed
+            body["seed"] = cfg.seed + max(0, int(reask))
         if cfg.frequency_penalty:
             body["frequency_penalty"] = cfg.frequency_penalty
         if cfg.presence_penalty:
@@ -241,6 +253,8 @@ class ChatClient:
         system: str | None = None,
         max_tokens: int | None = None,
         top_logprobs: int | None = None,
+        shots: Sequence[tuple[str, str]] = (),
+        reask: int = 0,
     ) -> ChatResult:
         """Send one user message and return the parsed completion.
 
@@ -251,6 +265,9 @@ class ChatClient:
             max_tokens: overrides ``config.max_tokens``.
             top_logprobs: if set, ask for that many first-token alternatives
                 (``logprobs=True, top_logprobs=k``).
+            shots: worked examples as (user, assistant) turns before ``prompt``.
+            reask: 0 for a first question; k > 0 for the k-th re-ask after an unparseable reply
+                (sampled, see :meth:`build_payload`; counted in ``stats.reasks``).
 
         Raises:
             BackendTimeout: every attempt timed out (or the last one did).
@@ -258,8 +275,16 @@ class ChatClient:
             MalformedResponse: the server's last reply was a 200 whose body is not a completion.
         """
         body = self.build_payload(
-            prompt, images, system=system, max_tokens=max_tokens, top_logprobs=top_logprobs
+            prompt,
+            images,
+            system=system,
+            max_tokens=max_tokens,
+            top_logprobs=top_logprobs,
+            shots=shots,
+            reask=reask,
         )
+        if reask > 0:
+            self.stats.reasks += 1
         httpx: Any = self._httpx
         attempts = self.config.max_retries + 1
         last_problem = ""

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.cfg import positive, ranged, validate
+from procompnav.backends.prompt_sets import PROMPT_SET_NAMES
+from procompnav.cfg import one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
 
 __all__ = ["ChatEndpointConfig"]
@@ -34,6 +35,13 @@ class ChatEndpointConfig:
         frequency_penalty: authors' code §0.5 MLLM client uses 0.6; 0 keeps greedy decoding unbiased.
         presence_penalty: authors' code §0.5 MLLM client uses 0.3; 0 by default for the same reason.
         jpeg_quality: JPEG quality of camera frames sent as data URLs (authors' code §0.5: 90).
+        retry_temperature: sampling temperature of a re-ask after an unparseable reply, with seed
+            ``seed + k`` for the k-th re-ask: a greedy re-ask of the same request repeats the same
+            reply on a deterministic server. 0 = re-ask at ``temperature``.
+        prompts: the prompt set of the text roles on this endpoint
+            (:data:`~procompnav.backends.prompt_sets.PROMPT_SETS`): ``paper`` = the paper's prompts
+            alone (App. H; for served large models); ``small`` = the same prompts after a system
+            line and worked examples, for a small instruction-tuned model on a CPU.
     """
 
     base_url: str = "http://localhost:8000/v1"
@@ -50,6 +58,8 @@ class ChatEndpointConfig:
     frequency_penalty: float = ranged(0.0, -2.0, 2.0)
     presence_penalty: float = ranged(0.0, -2.0, 2.0)
     jpeg_quality: int = ranged(90, 1, 100)  # authors' code §0.5: numpy frames as JPEG q90
+    retry_temperature: float = ranged(0.7, 0.0, 2.0)
+    prompts: str = one_of("paper", PROMPT_SET_NAMES)
 
     def __post_init__(self) -> None:
         validate(self, "")

@@ -10,7 +10,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from procompnav.backends import prompts
-from procompnav.backends.remote.chat import ChatClient, Image
+from procompnav.backends.prompt_sets import PromptSet, RolePrompt, prompt_set
+from procompnav.backends.remote.chat import ChatClient, ChatResult, Image
 from procompnav.backends.remote.parsing import (
     parse_attribute_lines,
     parse_labelled,
@@ -36,6 +37,37 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 
+def client_prompts(client: ChatClient) -> PromptSet:
+    """The prompt set of ``client``'s endpoint (``config.prompts``; ``paper`` for a client without one)."""
+    return prompt_set(getattr(getattr(client, "config", None), "prompts", "paper"))
+
+
+def ask(
+    client: ChatClient,
+    role: RolePrompt,
+    prompt: str,
+    images: Sequence[Image] = (),
+    *,
+    reask: int = 0,
+    max_tokens: int | None = None,
+    top_logprobs: int | None = None,
+) -> ChatResult:
+    """``client.complete(prompt)`` with ``role``'s system line and worked examples (if any).
+
+    With neither (the ``paper`` set), the request is the prompt alone, as the paper sends it.
+    ``reask`` is the re-ask count after unparseable replies (sampled, see :class:`ChatClient`).
+    """
+    return client.complete(
+        prompt,
+        images,
+        system=role.system,
+        max_tokens=max_tokens,
+        top_logprobs=top_logprobs,
+        shots=role.shots,
+        reask=reask,
+    )
+
+
 @dataclass(frozen=True)
 class ProposerOptions:
     """Prompt options of the attribute proposer.
@@ -58,14 +90,37 @@ class ProposerOptions:
 class LLMAttributeProposer:
     """Shared-property extraction with the paper's App. H prompt (paper Sec. 4.3.2, step i).
 
+    A reply without a usable property line is re-asked up to ``parse_retries`` times (sampled,
+    :meth:`ChatClient.build_payload`); after that the proposal is empty (the strategy then tries
+    another group or ends the comparison), never a made-up attribute.
+
     Args:
-        client: the chat client of the text LLM.
+        client: the chat client of the text LLM; its ``config.prompts`` picks the prompt set.
         options: prompt additions from the authors' code, off by default (paper wording).
+        parse_retries: re-asks after a reply without a usable line.
     """
 
-    def __init__(self, client: ChatClient, options: ProposerOptions | None = None) -> None:
+    def __init__(
+        self, client: ChatClient, options: ProposerOptions | None = None, parse_retries: int = 2
+    ) -> None:
         self.client = client
         self.options = options or ProposerOptions()
+        self.parse_retries = parse_retries
+        self.prompts = client_prompts(client)
+
+    def _attributes(
+        self, role: RolePrompt, prompt: str, exclude: Sequence[str], instructions: str
+    ) -> list[str]:
+        text = ""
+        for attempt in range(self.parse_retries + 1):
+            text = ask(self.client, role, prompt, reask=attempt).text
+            attrs = parse_attribute_lines(
+                text, exclude, self.options.max_attributes, instructions=instructions
+            )
+            if attrs:
+                return attrs
+            logger.info("no usable property line (try %d): %r", attempt + 1, text[:200])
+        return []
 
     def propose(self, descriptions: Sequence[str], category: str, exclude: Sequence[str]) -> list[str]:
         """Return at most 10 attributes shared by all ``descriptions``, none of ``exclude``.
@@ -82,7 +137,6 @@ class LLMAttributeProposer:
             do_not_use_line=self.options.do_not_use_line,
             at_most_line=self.options.at_most_line,
         )
-        result = self.client.complete(prompt)
         # the prompt without the descriptions: lines echoing it are not properties
         instructions = prompts.shared_property_prompt(
             [""] * len(descriptions),
@@ -91,24 +145,18 @@ class LLMAttributeProposer:
             do_not_use_line=self.options.do_not_use_line,
             at_most_line=self.options.at_most_line,
         )
-        attrs = parse_attribute_lines(
-            result.text, exclude, self.options.max_attributes, instructions=instructions
-        )
-        if not attrs:
-            logger.info("attribute proposer returned no usable line: %r", result.text[:200])
-        return attrs
+        return self._attributes(self.prompts.proposer, prompt, exclude, instructions)
 
     def goal_attributes(self, goal: str, category: str) -> list[str]:
         """TextNav: the goal's distinctive observable attributes (authors' code §1.29).
 
         Returns:
-            At most 10 attributes; the raw goal text as the single attribute if none parse.
+            At most 10 attributes; the raw goal text as the single attribute if none parse after
+            the re-asks.
         """
         prompt = prompts.TEXT_GOAL_PROPERTY_EXTRACTION.format(category=category, goal=goal)
         instructions = prompts.TEXT_GOAL_PROPERTY_EXTRACTION.format(category=category, goal="")
-        attrs = parse_attribute_lines(
-            self.client.complete(prompt).text, (), self.options.max_attributes, instructions=instructions
-        )
+        attrs = self._attributes(self.prompts.goal_attributes, prompt, (), instructions)
         return attrs or [" ".join(goal.split())]
 
 
@@ -149,20 +197,29 @@ class _YesNoAsker:
         self.top_logprobs = top_logprobs
         self.max_tokens = max_tokens
         self.parse_retries = parse_retries
+        self.prompts = client_prompts(client)
         self.last_p_yes: float | None = None
 
-    def _ask(self, prompt: str, images: Sequence[Image], what: str) -> bool:
+    def _ask(self, prompt: str, images: Sequence[Image], what: str, role: RolePrompt | None = None) -> bool:
         text = ""
-        for _ in range(self.parse_retries + 1):
-            result = self.client.complete(
-                prompt, images, max_tokens=self.max_tokens, top_logprobs=self.top_logprobs
+        for attempt in range(self.parse_retries + 1):
+            result = ask(
+                self.client,
+                role or RolePrompt(),
+                prompt,
+                images,
+                reask=attempt,
+                max_tokens=self.max_tokens,
+                top_logprobs=self.top_logprobs,
             )
             parsed = parse_yes_no(result.text, result.top_logprobs)
             text = result.text
             if parsed.value is not None:
                 self.last_p_yes = parsed.p_yes
                 return parsed.value
-        raise MalformedResponse(f"{what} gave no yes/no answer", raw=text)
+        raise MalformedResponse(
+            f"{what} gave no yes/no answer after {self.parse_retries + 1} tries", raw=text
+        )
 
 
 class VLMCategoryVerifier(_YesNoAsker):
@@ -210,7 +267,7 @@ class LLMTextGoalVerifier(_YesNoAsker):
         prompt = prompts.TEXT_GOAL_MATCHING.format(
             category=category, reference_description=goal, candidate_description=description
         )
-        return self._ask(prompt, (), "the text-goal verifier")
+        return self._ask(prompt, (), "the text-goal verifier", self.prompts.verifier)
 
 
 class LLMMatchingReasoner:
@@ -228,6 +285,7 @@ class LLMMatchingReasoner:
     def __init__(self, client: ChatClient, parse_retries: int = 2) -> None:
         self.client = client
         self.parse_retries = parse_retries
+        self.prompts = client_prompts(client)
         self._cache: tuple[tuple[str, str, str], float, str] | None = None
 
     def _score_and_question(self, description: str, facts: str, category: str) -> tuple[float, str]:
@@ -238,8 +296,8 @@ class LLMMatchingReasoner:
             category=category, facts=facts.strip() or prompts.NO_FACTS, description=description
         )
         text = ""
-        for _ in range(self.parse_retries + 1):
-            text = self.client.complete(prompt).text
+        for attempt in range(self.parse_retries + 1):
+            text = ask(self.client, self.prompts.score_and_question, prompt, reask=attempt).text
             score = -1.0 if not facts.strip() else parse_score(text)
             question = parse_labelled(text, "question")
             if score is not None and question:
@@ -260,7 +318,7 @@ class LLMMatchingReasoner:
         prompt = prompts.OPEN_QUESTION.format(
             category=category, facts=facts.strip() or prompts.NO_FACTS, description=description
         )
-        text = strip_reasoning(self.client.complete(prompt).text)
+        text = strip_reasoning(ask(self.client, self.prompts.open_question, prompt).text)
         question = parse_labelled(text, "question")
         if question is None:  # a bare question line is fine too
             question = text.splitlines()[0].strip() if text else ""
@@ -273,7 +331,7 @@ class LLMMatchingReasoner:
         prompt = prompts.FACT_UPDATE.format(
             category=category, facts=facts.strip() or prompts.NO_FACTS, question=question, answer=answer
         )
-        text = strip_reasoning(self.client.complete(prompt).text)
+        text = strip_reasoning(ask(self.client, self.prompts.fact_update, prompt).text)
         if not text:
             raise MalformedResponse("the fact updater returned an empty summary")
         return text
