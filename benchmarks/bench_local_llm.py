@@ -74,6 +74,23 @@ def mean_ci(xs: list[float], z: float = 1.96) -> tuple[float, float]:
 _REAL_COMPLETE = ChatClient.complete
 
 
+def calls_from_file(path: str | None) -> list[ChatResult]:
+    """The calls a ``--calls`` file holds (written by :func:`record_calls`), as results."""
+    if not path or not Path(path).exists():
+        return []
+    rows = [json.loads(line) for line in Path(path).read_text(encoding="utf-8").splitlines() if line.strip()]
+    return [
+        ChatResult(
+            text=r["text"],
+            prompt_tokens=r["prompt_tokens"],
+            completion_tokens=r["completion_tokens"],
+            finish_reason=r["finish_reason"],
+            latency_s=r["latency_s"],
+        )
+        for r in rows
+    ]
+
+
 def record_calls(path: str | None = None) -> list[ChatResult]:
     """Wrap ChatClient.complete (one worker runs in this process) to keep every result.
 
@@ -101,6 +118,16 @@ def record_calls(path: str | None = None) -> list[ChatResult]:
 
     ChatClient.complete = complete  # type: ignore[method-assign]
     return calls
+
+
+def attribute_rounds(records: list[dict]) -> tuple[int, int]:
+    """(RCJ rounds that got a discriminative attribute, all rounds) of ``records``.
+
+    A round whose proposals gave none is recorded with no attributes ("no discriminative
+    attribute proposed") and ends the comparison in a forced choice.
+    """
+    rounds = [r for rec in records for r in rec.get("rounds") or []]
+    return sum(bool(r.get("attributes")) for r in rounds), len(rounds)
 
 
 def count_proposals() -> dict[str, int]:
@@ -322,6 +349,11 @@ def main() -> None:
     ap.add_argument("--out", default=None)
     ap.add_argument("--json", default=None, help="also write the numbers here")
     ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="print the numbers of the records in --out/llm, --calls and --server-log; run nothing",
+    )
+    ap.add_argument(
         "--time-roles", type=int, default=0, metavar="N", help="only time N fixed calls of each text role"
     )
     args = ap.parse_args()
@@ -340,7 +372,13 @@ def main() -> None:
         return
     server = None
     log = None
-    if args.base_url is None:
+    if args.report_only:  # the records, calls file and server log of an earlier (stopped) run
+        log = Path(args.server_log) if args.server_log else None
+        calls = calls_from_file(args.calls)
+        proposals = {"calls": 0, "with_attribute": 0}
+        arms["llm"] = list(read_records(out / "llm"))
+        results["llm"] = summarize("llm", arms["llm"], math.nan)
+    elif args.base_url is None:
         log = out / "server.log"
         out.mkdir(parents=True, exist_ok=True)
         server = LlamaServer(
@@ -352,14 +390,16 @@ def main() -> None:
     else:
         base_url = args.base_url
         log = Path(args.server_log) if args.server_log else None
-    calls = record_calls(args.calls)
-    proposals = count_proposals()
+    if not args.report_only:
+        calls = record_calls(args.calls)
+        proposals = count_proposals()
     try:
         role_sets, user = ROLES[args.role]
-        llm_sets = [*endpoint_overrides(base_url, args.model_alias), *role_sets, *args.overrides]
-        recs, wall = run_arm("llm", llm_sets, args, out, user)
-        arms["llm"] = recs
-        results["llm"] = summarize("llm", recs, wall)
+        if not args.report_only:
+            llm_sets = [*endpoint_overrides(base_url, args.model_alias), *role_sets, *args.overrides]
+            recs, wall = run_arm("llm", llm_sets, args, out, user)
+            arms["llm"] = recs
+            results["llm"] = summarize("llm", recs, wall)
     finally:
         if server is not None:
             server.stop()
@@ -402,6 +442,11 @@ def main() -> None:
         ids = {r["episode_id"] for r in arms["llm"]}
         arms["offline"] = [r for r in read_records(earlier) if r["episode_id"] in ids]
         results["offline"] = summarize("offline", arms["offline"], math.nan)
+    for name, recs in arms.items():
+        k, n = attribute_rounds(recs)
+        if n:
+            print(f"{name:8s} rounds with a discriminative attribute: {k} of {n} ({100 * k / n:.0f} %)")
+            results.setdefault(name, {})["attribute_rounds"] = [k, n]
     if "offline" in arms:
         for key in ("success", "nq", "rl"):
             m, h = paired(arms["offline"], arms["llm"], key)

@@ -46,6 +46,8 @@ from procompnav.sim.prochouse.generator import generate_house, seed_of_scene
 from procompnav.users.knowledge import OracleKnowledge
 
 KINDS = ("colour", "material", "size", "shape", "relation", "mixed")
+#: kinds counted together: the oracle user's one knob for material, shape and size (user.attribute_error_rate)
+POOLED = {"attribute": ("material", "size", "shape")}
 _SLOT_KIND = {"color": "colour", "material": "material", "size": "size", "shape": "shape"}
 VERIFIER_REFERENCE = "The [{category}] has this property: {attribute}."
 
@@ -211,8 +213,9 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
     for role in sorted({a["role"] for a in answers}):
         rows = [a for a in answers if a["role"] == role and a["id"] in by_id]
         per: dict[str, Any] = {}
-        for kind in (*KINDS, "all"):
-            sel = [a for a in rows if kind == "all" or by_id[a["id"]]["kind"] == kind]
+        for kind in (*KINDS, *POOLED, "all"):
+            members = POOLED.get(kind, (kind,))
+            sel = [a for a in rows if kind == "all" or by_id[a["id"]]["kind"] in members]
             if not sel:
                 continue
             decided = [a for a in sel if a["value"] is not None]

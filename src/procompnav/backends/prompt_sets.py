@@ -117,19 +117,19 @@ SMALL = PromptSet(
         shots=(
             (
                 prompts.MATCHING_SCORE_AND_QUESTION.format(
-                    category="table",
-                    facts="The table is white.",
-                    description="A white wooden table. A vase is on top of it.",
-                ),
-                "SCORE: 7\nQUESTION: Is there a vase on top of your table?",
-            ),
-            (
-                prompts.MATCHING_SCORE_AND_QUESTION.format(
                     category="sofa",
                     facts=prompts.NO_FACTS,
                     description="A large gray sofa. A lamp is next to it.",
                 ),
                 "SCORE: -1\nQUESTION: What color is your sofa?",
+            ),
+            (
+                prompts.MATCHING_SCORE_AND_QUESTION.format(
+                    category="table",
+                    facts="The table is white.",
+                    description="A white wooden table. A vase is on top of it.",
+                ),
+                "SCORE: 7\nQUESTION: Is there a vase on top of your table?",
             ),
         ),
     ),
@@ -146,19 +146,10 @@ SMALL = PromptSet(
             ),
         ),
     ),
+    # no worked example: SmolLM2 copied the example's summary ("The sofa is large and gray.") into
+    # every summary of a first AIUTA run, which then held another object's facts
     fact_update=RolePrompt(
         system="You keep a short summary of what a person said. Reply with the summary only.",
-        shots=(
-            (
-                prompts.FACT_UPDATE.format(
-                    category="sofa",
-                    facts="The sofa is large.",
-                    question="What color is your sofa?",
-                    answer="It is gray.",
-                ),
-                "The sofa is large and gray.",
-            ),
-        ),
     ),
     user_yes_no=RolePrompt(
         system=f"You know the object described to you and answer questions about it. {_YES_NO}",

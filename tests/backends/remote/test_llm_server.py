@@ -1,10 +1,11 @@
-"""The remote roles against a real server: llama-cpp-python with Gemma 3 270M on loopback.
+"""The remote roles against a real server: llama-cpp-python with SmolLM2-135M-Instruct on loopback.
 
 Marked ``llm_server``; skipped (with the reason) when ``llama_cpp`` or the model package is not
-installed (``pip install "procompnav[local-llm]"``), unless ``PROCOMPNAV_REQUIRE_LLM=1`` (set by
-``.ci/run``): then a missing package fails the tests, so CI cannot pass without the real path. The server starts once per session on a free
-loopback port; the crash test starts its own. A 270M model's answers are not checked for being
-right, only for being handled as the client promises: parsed, or recorded as an error.
+installed (``bash scripts/setup local-llm``), unless ``PROCOMPNAV_REQUIRE_LLM=1`` (set by
+``.ci/run``): then a missing package fails the tests, so CI cannot pass without the real path.
+The server starts once per session on a free loopback port; the crash test starts its own. A
+135M model's answers are not checked for being right, only for being handled as the client
+promises: parsed, or recorded as an error; and for the chat template being the model's own.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import pytest
 
 pytest.importorskip("httpx")
 
+from procompnav.backends import prompts as prompts_module  # noqa: E402
 from procompnav.backends.remote import (  # noqa: E402
     ChatClient,
     ChatEndpointConfig,
@@ -26,12 +28,14 @@ from procompnav.backends.remote import (  # noqa: E402
     LLMTextGoalVerifier,
     parse_yes_no,
 )
+from procompnav.backends.remote.gguf import chat_template  # noqa: E402
 from procompnav.backends.remote.llama_server import (  # noqa: E402
     LlamaServer,
     LlamaServerConfig,
     default_model_path,
     endpoint_overrides,
     llama_cpp_available,
+    server_command,
 )
 from procompnav.core.types import Question  # noqa: E402
 from procompnav.errors import BackendError, BackendTimeout, DependencyNotInstalled, MalformedResponse  # noqa: E402
@@ -64,9 +68,9 @@ def _model() -> Path:
 
 @pytest.fixture(scope="session")
 def server(tmp_path_factory: pytest.TempPathFactory):
-    model = _model()
+    _model()  # skips (or fails under PROCOMPNAV_REQUIRE_LLM=1) without llama_cpp or the model
     log = tmp_path_factory.mktemp("llama") / "server.log"
-    with LlamaServer(LlamaServerConfig(model_path=str(model)), log_path=log) as srv:
+    with LlamaServer(LlamaServerConfig(), log_path=log) as srv:  # the default: the packaged SmolLM2
         yield srv
 
 
@@ -78,6 +82,7 @@ def _client(server: LlamaServer, **cfg) -> ChatClient:
         backoff_s=0.05,
         max_retries=1,
         timeout_s=600.0,  # a busy 2-core CI machine: llama-cpp-python's logprobs take seconds
+        prompts="small",
     )
     settings.update(cfg)
     return ChatClient(ChatEndpointConfig(**settings))
@@ -88,19 +93,41 @@ def test_server_lists_its_model_on_loopback(server):
 
     assert server.base_url.startswith("http://127.0.0.1:") and server.alive()
     models = httpx.get(server.base_url + "/models", timeout=10).json()
-    assert [m["id"] for m in models["data"]] == ["gemma-3-270m"]
+    assert [m["id"] for m in models["data"]] == ["smollm2-135m-instruct"]
+    # no --chat_format: the server formats chats with the GGUF's own template
+    assert "--chat_format" not in server_command(server.config)
 
 
-def test_the_packaged_gguf_is_the_base_model_without_a_chat_template():
-    """Why serve-llm names Gemma's chat format: the GGUF is base Gemma 3 270M and has no template."""
+def test_the_packaged_gguf_is_smollm2_instruct_with_its_chatml_template():
+    """Why serve-llm names no chat format: the shipped GGUF is instruction-tuned and has its template."""
     path = _model()
     import llama_cpp
 
-    model = llama_cpp.Llama(model_path=str(path), vocab_only=True, verbose=False)
-    meta = model.metadata
-    assert meta["general.architecture"] == "gemma3" and meta["general.size_label"] == "270M"
-    assert meta["general.name"] == "Gemma 3 270m"  # an instruction-tuned export names its finetune
-    assert "general.finetune" not in meta and "tokenizer.chat_template" not in meta
+    meta = llama_cpp.Llama(model_path=str(path), vocab_only=True, verbose=False).metadata
+    assert meta["general.basename"] == "smollm2" and meta["general.size_label"] == "135M"
+    assert meta["general.finetune"]  # an instruction-tuned export names its finetune
+    template = meta["tokenizer.chat_template"]
+    assert "<|im_start|>" in template and "<|im_end|>" in template  # ChatML
+    assert chat_template(path) == template  # our reader agrees with llama.cpp's
+
+
+def test_the_small_prompt_set_gets_a_labelled_first_token(server):
+    """With its own template and the worked examples the model answers yes/no in its first token."""
+    with _client(server) as client:
+        verifier = LLMTextGoalVerifier(client, parse_retries=0)
+        result = client.complete(
+            prompts_module.TEXT_GOAL_MATCHING.format(
+                category="cabinet",
+                reference_description="a red cabinet next to a lamp",
+                candidate_description="A red cabinet. A lamp is next to it.",
+            ),
+            system=verifier.prompts.verifier.system,
+            shots=verifier.prompts.verifier.shots,
+            max_tokens=4,
+            top_logprobs=20,
+        )
+    parsed = parse_yes_no(result.text, result.top_logprobs)
+    assert parsed.source == "logprobs" and parsed.value is not None, result
 
 
 def test_first_token_logprobs_and_usage_are_parsed(server):
@@ -203,6 +230,7 @@ def test_a_server_killed_mid_episode_is_an_error_record_and_the_run_goes_on(tmp_
     model = _model()
     monkeypatch.setenv("PROCOMPNAV_CACHE", os.environ.get("PROCOMPNAV_CACHE", str(tmp_path / "cache")))
     srv = LlamaServer(LlamaServerConfig(model_path=str(model)), log_path=tmp_path / "server.log").start()
+    assert srv.config.model_alias == model.stem  # a file path is served under its stem
     calls = []
     real_complete = ChatClient.complete
 

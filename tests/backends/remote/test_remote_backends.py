@@ -18,7 +18,7 @@ from procompnav.backends.remote import (  # noqa: E402
 from procompnav.core.protocols import AttributeProposer, TextGoalVerifier, User  # noqa: E402
 from procompnav.core.types import Question  # noqa: E402
 from procompnav.errors import MalformedResponse  # noqa: E402
-from procompnav.users.vlm import VLMUser  # noqa: E402
+from procompnav.users.vlm import TextUser, VLMUser  # noqa: E402
 
 TARGET = np.full((32, 32, 3), 200, np.uint8)
 
@@ -171,6 +171,37 @@ def test_user_retries_unparseable_then_reports_error_never_yes(make_client, comp
     answer = VLMUser(client, TARGET).answer(yes_no())
     assert answer.value is None and answer.error and answer.tokens == 0
     assert len(script.requests) == 4  # 1 + 3 retries (authors' code §1.20)
+
+
+def test_reasks_are_sampled_so_a_deterministic_server_does_not_repeat_itself(make_client, completion):
+    """A greedy re-ask of the same request repeated the same reply (issue 31): re-asks sample."""
+    client, script, _ = make_client(*[completion("I am not sure")] * 4, prompts="small")
+    user = TextUser(client, "The cabinet is red and wooden.")
+    answer = user.answer(yes_no())
+    assert answer.value is None and answer.error and "4 tries" in answer.error  # never a yes
+    sent = [(b["temperature"], b["seed"]) for b in script.bodies]
+    assert sent == [(0.0, 42), (0.7, 43), (0.7, 44), (0.7, 45)]
+    assert client.stats.reasks == 3 and client.stats.as_dict()["reasks"] == 3
+    body = script.bodies[0]  # the small set: system line, two worked examples, then the question
+    assert [m["role"] for m in body["messages"]] == [
+        "system",
+        "user",
+        "assistant",
+        "user",
+        "assistant",
+        "user",
+    ]
+    assert {body["messages"][2]["content"], body["messages"][4]["content"]} == {"yes", "no"}
+    last = body["messages"][-1]["content"]
+    assert last.startswith("This is a description of the [cabinet]") and "PROPERTY: [red handles]" in last
+
+
+def test_verifier_with_the_small_set_raises_after_sampled_reasks_never_guesses(make_client, completion):
+    client, script, _ = make_client(*[completion("The cabinet", top=[("The", 0.9)])] * 3, prompts="small")
+    with pytest.raises(MalformedResponse, match="after 3 tries"):
+        LLMTextGoalVerifier(client).verify("a red cabinet", "a red cabinet", "cabinet")
+    assert [b["temperature"] for b in script.bodies] == [0.0, 0.7, 0.7]
+    assert script.bodies[0]["messages"][0]["role"] == "system"
 
 
 def test_user_recovers_after_one_unparseable_reply(make_client, completion):
