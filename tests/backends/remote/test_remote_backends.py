@@ -18,7 +18,7 @@ from procompnav.backends.remote import (  # noqa: E402
 from procompnav.core.protocols import AttributeProposer, TextGoalVerifier, User  # noqa: E402
 from procompnav.core.types import Question  # noqa: E402
 from procompnav.errors import MalformedResponse  # noqa: E402
-from procompnav.users.vlm import VLMUser  # noqa: E402
+from procompnav.users.vlm import TextUser, VLMUser  # noqa: E402
 
 TARGET = np.full((32, 32, 3), 200, np.uint8)
 
@@ -42,7 +42,7 @@ def test_paper_prompts_are_verbatim_fragments():
 
 def test_proposer_prompt_paper_default_and_reference_options(make_client, completion):
     client, script, _ = make_client(
-        completion("1. brown wood\n2. Brown wood\nred"), completion("x"), completion("")
+        completion("1. brown wood\n2. Brown wood\nred"), completion("x"), *[completion("")] * 3
     )
     proposer = LLMAttributeProposer(client)
     assert isinstance(proposer, AttributeProposer)
@@ -58,11 +58,30 @@ def test_proposer_prompt_paper_default_and_reference_options(make_client, comple
     sent = script.bodies[1]["messages"][-1]["content"]
     assert "distinctive properties of this [cabinet]" in sent
     assert sent.endswith("DO NOT USE the following properties: [red, tall]")
-    assert proposer.propose(["a", "b"], "cabinet", []) == []  # empty reply -> empty list, no default
+    assert proposer.propose(["a", "b"], "cabinet", []) == []  # empty replies -> empty list, no default
+    # the paper's prompt alone, then two sampled re-asks of the reply with no usable line
+    assert [len(b["messages"]) for b in script.bodies] == [1, 1, 1, 1, 1]
+    assert [(b["temperature"], b["seed"]) for b in script.bodies[2:]] == [(0.0, 42), (0.7, 43), (0.7, 44)]
+
+
+def test_the_small_prompt_set_sends_a_system_line_and_worked_examples(make_client, completion):
+    from procompnav.backends.prompt_sets import prompt_set
+
+    client, script, _ = make_client(completion("brown color"), prompts="small")
+    assert LLMAttributeProposer(client).propose(["a brown cabinet"], "cabinet", []) == ["brown color"]
+    (body,) = script.bodies
+    roles = [m["role"] for m in body["messages"]]
+    small = prompt_set("small").proposer
+    assert roles == ["system"] + ["user", "assistant"] * len(small.shots) + ["user"]
+    assert body["messages"][0]["content"] == small.system
+    assert body["messages"][1]["content"] == small.shots[0][0]
+    assert body["messages"][-1]["content"].startswith("You are given the description of one [cabinet]")
 
 
 def test_textnav_goal_attributes_fall_back_to_the_goal_text(make_client, completion):
-    client, _, _ = make_client(completion("- white ceramic\n- next to a mirror"), completion("Format:"))
+    client, _, _ = make_client(
+        completion("- white ceramic\n- next to a mirror"), *[completion("Format:")] * 3
+    )
     proposer = LLMAttributeProposer(client)
     assert proposer.goal_attributes("A white sink. Next to a mirror.", "sink") == [
         "white ceramic",
@@ -152,6 +171,37 @@ def test_user_retries_unparseable_then_reports_error_never_yes(make_client, comp
     answer = VLMUser(client, TARGET).answer(yes_no())
     assert answer.value is None and answer.error and answer.tokens == 0
     assert len(script.requests) == 4  # 1 + 3 retries (authors' code §1.20)
+
+
+def test_reasks_are_sampled_so_a_deterministic_server_does_not_repeat_itself(make_client, completion):
+    """A greedy re-ask of the same request repeated the same reply (issue 31): re-asks sample."""
+    client, script, _ = make_client(*[completion("I am not sure")] * 4, prompts="small")
+    user = TextUser(client, "The cabinet is red and wooden.")
+    answer = user.answer(yes_no())
+    assert answer.value is None and answer.error and "4 tries" in answer.error  # never a yes
+    sent = [(b["temperature"], b["seed"]) for b in script.bodies]
+    assert sent == [(0.0, 42), (0.7, 43), (0.7, 44), (0.7, 45)]
+    assert client.stats.reasks == 3 and client.stats.as_dict()["reasks"] == 3
+    body = script.bodies[0]  # the small set: system line, two worked examples, then the question
+    assert [m["role"] for m in body["messages"]] == [
+        "system",
+        "user",
+        "assistant",
+        "user",
+        "assistant",
+        "user",
+    ]
+    assert {body["messages"][2]["content"], body["messages"][4]["content"]} == {"yes", "no"}
+    last = body["messages"][-1]["content"]
+    assert last.startswith("This is a description of the [cabinet]") and "PROPERTY: [red handles]" in last
+
+
+def test_verifier_with_the_small_set_raises_after_sampled_reasks_never_guesses(make_client, completion):
+    client, script, _ = make_client(*[completion("The cabinet", top=[("The", 0.9)])] * 3, prompts="small")
+    with pytest.raises(MalformedResponse, match="after 3 tries"):
+        LLMTextGoalVerifier(client).verify("a red cabinet", "a red cabinet", "cabinet")
+    assert [b["temperature"] for b in script.bodies] == [0.0, 0.7, 0.7]
+    assert script.bodies[0]["messages"][0]["role"] == "system"
 
 
 def test_user_recovers_after_one_unparseable_reply(make_client, completion):
