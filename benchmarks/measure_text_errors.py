@@ -126,7 +126,9 @@ def measure(args: argparse.Namespace) -> None:
     from procompnav.errors import MalformedResponse
     from procompnav.users.vlm import TextUser
 
-    questions = _read_jsonl(Path(args.questions))
+    questions = [
+        q for q in _read_jsonl(Path(args.questions)) if args.first <= q["id"] < (args.last or 1 << 30)
+    ]
     answers = Path(args.answers)
     answers.parent.mkdir(parents=True, exist_ok=True)
     done = {(a["role"], a["id"]) for a in _read_jsonl(answers)}
@@ -290,10 +292,16 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument("--model", default="", help="GGUF file or packaged model for the server this starts")
     m.add_argument("--threads", type=int, default=0)
     m.add_argument("--server-log", default=None)
+    m.add_argument(
+        "--first", type=int, default=0, help="first question id to ask (several runs can share the set)"
+    )
+    m.add_argument("--last", type=int, default=0, help="ask ids below this one (0: to the end)")
     m.add_argument("-v", "--verbose", action="store_true")
     t = sub.add_parser("table", help="error rates per role and kind")
     t.add_argument("--questions", required=True)
-    t.add_argument("--answers", required=True)
+    t.add_argument(
+        "--answers", nargs="+", required=True, help="answer files (the first answer per role and id counts)"
+    )
     t.add_argument("--json", default=None)
     t.add_argument("--md", default=None)
     t.add_argument("--title", default="Measured yes/no error rates")
@@ -308,7 +316,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "measure":
         measure(args)
         return 0
-    result = table(_read_jsonl(Path(args.questions)), _read_jsonl(Path(args.answers)))
+    merged: dict[tuple[str, int], dict[str, Any]] = {}
+    for path in args.answers:
+        for a in _read_jsonl(Path(path)):
+            merged.setdefault((a["role"], a["id"]), a)
+    result = table(_read_jsonl(Path(args.questions)), list(merged.values()))
     text = markdown(result, args.title)
     sys.stdout.write(text)
     if args.json:
