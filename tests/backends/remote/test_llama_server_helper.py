@@ -108,6 +108,21 @@ def test_gguf_metadata_is_read_and_a_model_without_a_template_needs_a_named_form
         resolve(LlamaServerConfig(model_path=str(tmp_path / "missing.gguf")))
 
 
+def test_a_taken_port_is_refused_before_start_not_mistaken_for_the_new_server(tmp_path):
+    """Another server on the port answered the readiness check while the new one failed to bind."""
+    import socket
+
+    python, model = _fake_python(tmp_path, "sys.exit(3)\n")
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        server = LlamaServer(LlamaServerConfig(model_path=model, python=python, port=port))
+        with pytest.raises(ConfigError, match=f"port {port} on 127.0.0.1 is in use"):
+            server.start()
+        assert server.process is None
+
+
 def test_serve_llm_refuses_a_gguf_without_a_template_in_one_line(capsys, tmp_path):
     base = write_gguf(tmp_path / "base.gguf", {"general.name": "base"})
     python, _ = _fake_python(tmp_path, "sys.exit(3)\n")

@@ -185,11 +185,21 @@ def resolve(cfg: LlamaServerConfig) -> LlamaServerConfig:
     return replace(cfg, model_alias=cfg.model_alias or Path(name).stem)
 
 
-def free_port(host: str = "127.0.0.1") -> int:
-    """A TCP port that is free on ``host`` now (the OS picks it; another process could take it)."""
+def free_port(host: str = "127.0.0.1", port: int = 0) -> int:
+    """A TCP port that is free on ``host`` now: ``port`` itself, or one the OS picks for 0.
+
+    Raises:
+        ConfigError: ``port`` is in use (another server answering there would pass for this one).
+    """
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     with socket.socket(family, socket.SOCK_STREAM) as sock:
-        sock.bind((host.strip("[]"), 0))
+        try:
+            sock.bind((host.strip("[]"), port))
+        except OSError as exc:
+            raise ConfigError(
+                f"port {port} on {host} is in use ({exc.strerror}); stop what listens there or pick "
+                "another --port (0: a free one)"
+            ) from None
         return int(sock.getsockname()[1])
 
 
@@ -281,7 +291,8 @@ class LlamaServer:
 
         Raises:
             DependencyNotInstalled: ``llama_cpp`` (or the packaged model) is not installed.
-            ConfigError: no such model file, or a GGUF without a chat template and no format named.
+            ConfigError: no such model file, a GGUF without a chat template and no format named,
+                or ``port`` is in use.
             BackendError: the server exited or did not answer within ``startup_timeout_s``; the
                 message holds the end of its log.
         """
@@ -296,7 +307,8 @@ class LlamaServer:
                 "source; see the README's CPU section for the build flags and time)"
             )
         cfg = resolve(cfg)
-        self.config = cfg = replace(cfg, port=cfg.port or free_port(cfg.host))
+        # a taken port fails here: the server would exit on it while another one answered the check
+        self.config = cfg = replace(cfg, port=free_port(cfg.host, cfg.port))
         port = cfg.port
         if self.log_path is None:
             fd, name = tempfile.mkstemp(prefix=f"llama-server-{port}-", suffix=".log")
