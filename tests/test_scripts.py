@@ -34,6 +34,7 @@ TINY: dict[str, list[str]] = {
     "benchmarks/bench_generate.py": ["--houses", "1", "--episodes", "1"],
     "benchmarks/bench_habitat.py": ["--frames", "2", "--steps", "2", "--size", "32"],
     "benchmarks/habitat_parity_diff.py": ["{run}", "{run}"],
+    "benchmarks/measure_text_errors.py": ["build", "--records", "{run}", "--out", "{tmp}/questions.jsonl"],
     "benchmarks/habitat_sliding.py": ["--poses", "2", "--dataset", "{ds}"],
     "benchmarks/perturbed_start.py": [
         *("--agent", "first-detection", "--episodes", "1", "--dataset", "{ds}", "--out", "{tmp}/p", *SMALL),
@@ -69,6 +70,7 @@ PRINTS = {
     "benchmarks/bench_generate.py": "per house (median)",
     "benchmarks/bench_habitat.py": "render",
     "benchmarks/habitat_parity_diff.py": "trajectories identical",
+    "benchmarks/measure_text_errors.py": "questions ->",
     "benchmarks/habitat_sliding.py": "steps shortened",
     "benchmarks/perturbed_start.py": "start headings turned by",
     "benchmarks/bench_local_llm.py": "offline",
