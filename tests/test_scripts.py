@@ -8,6 +8,7 @@ so they are only parsed (``bash -n``).
 
 from __future__ import annotations
 
+import importlib.machinery
 import importlib.util
 import json
 import os
@@ -167,7 +168,8 @@ def world(tmp_path_factory):
 @pytest.mark.parametrize("script", PY_SCRIPTS, ids=_name)
 def test_tiny_arguments_run_to_the_end(script, world, tmp_path):
     name = _name(script)
-    if name in NEEDS and importlib.util.find_spec(NEEDS[name]) is None:
+    # on sys.path, not a stand-in that another test put into sys.modules (tests/sim/habitat fakes habitat_sim)
+    if name in NEEDS and importlib.machinery.PathFinder.find_spec(NEEDS[name]) is None:
         pytest.skip(f"{name} needs {NEEDS[name]} (an optional extra)")
     frames = tmp_path / "frames.npz"
     if name == "benchmarks/bench_vlfm_map.py":  # its input: bench_navigation's frames

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from procompnav.backends import prompts
+from procompnav.backends.remote.config import PROMPT_SET_NAMES
 from procompnav.errors import ConfigError
 
 __all__ = ["PROMPT_SETS", "PROMPT_SET_NAMES", "PromptSet", "RolePrompt", "prompt_set"]
@@ -172,7 +173,6 @@ SMALL = PromptSet(
 
 #: the prompt sets by name (``models.remote.<endpoint>.prompts``)
 PROMPT_SETS: dict[str, PromptSet] = {"paper": PromptSet(name="paper"), "small": SMALL}
-PROMPT_SET_NAMES: tuple[str, ...] = tuple(PROMPT_SETS)
 
 
 def prompt_set(name: str) -> PromptSet:

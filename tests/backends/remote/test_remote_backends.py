@@ -306,3 +306,11 @@ def test_text_user_rambling_is_an_error_never_a_yes(make_client, completion):
     answer = TextUser(client, "a red cabinet").answer(yes_no())
     assert answer.value is None and answer.tokens == 0 and "no yes/no" in (answer.error or "")
     assert len(script.requests) == 4  # the first try and parse_retries=3 re-asks
+
+
+def test_the_config_names_exactly_the_prompt_sets_there_are():
+    # the config section (a low layer) spells the names; backends/prompt_sets.py holds the sets
+    from procompnav.backends.prompt_sets import PROMPT_SETS
+    from procompnav.backends.remote.config import PROMPT_SET_NAMES
+
+    assert PROMPT_SET_NAMES == tuple(PROMPT_SETS)

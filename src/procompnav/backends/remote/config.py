@@ -7,11 +7,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from procompnav.backends.prompt_sets import PROMPT_SET_NAMES
 from procompnav.cfg import check_range, one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
 
-__all__ = ["ChatEndpointConfig", "ProposerOptions"]
+__all__ = ["PROMPT_SET_NAMES", "ChatEndpointConfig", "ProposerOptions"]
+
+#: the names of the prompt sets (backends/prompt_sets.py holds the sets; a test keeps the two equal)
+PROMPT_SET_NAMES: tuple[str, ...] = ("paper", "small")
 
 
 @dataclass(frozen=True)
