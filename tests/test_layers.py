@@ -42,6 +42,7 @@ LAYER = {
     "errors": 0,
     "cfg": 0,
     "plugins": 0,
+    "text": 0,
     "core": 0,
     "": 0,  # procompnav/__init__.py (lazy re-exports)
     "sections": 1,

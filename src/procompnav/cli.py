@@ -572,42 +572,41 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _print_event(event: str, payload: dict[str, Any]) -> None:
+    # models wrote the questions, answers, reasons and categories: escape sequences are shown
+    def say(line: str) -> None:
+        print(terminal_text(line), flush=True)
+
     if event == "episode_start":
-        print(f"Episode {payload.get('episode_id')}: find the {payload.get('category')}")
+        say(f"Episode {payload.get('episode_id')}: find the {payload.get('category')}")
     elif event == "target_image":
         seen = _TARGET_VIEW.get(str(payload.get("user")), f"the {payload.get('user')} user's target")
-        print(f"The {payload.get('category')} the user means ({seen}): {payload.get('path')}")
-        print(
+        say(f"The {payload.get('category')} the user means ({seen}): {payload.get('path')}")
+        say(
             f"Exploring the house for every {payload.get('category')} it could be; the questions start "
-            "once enough candidates are found ...",
-            flush=True,
+            "once enough candidates are found ..."
         )
     elif event == "re_explore":
-        print(
+        say(
             f"[step {payload.get('step')}] {payload.get('reason') or 'the answers did not single one out'}; "
-            f"exploring for more candidates (pool: {payload.get('pool')})",
-            flush=True,
+            f"exploring for more candidates (pool: {payload.get('pool')})"
         )
     elif event == "question":
         question = " ".join(str(payload.get("question", "")).split())  # prompts span lines
-        print(terminal_text(f"[step {payload.get('step')}] Robot: {question}"), flush=True)
+        say(f"[step {payload.get('step')}] Robot: {question}")
     elif event == "answer":
         err = f"  (error: {payload['error']})" if payload.get("error") else ""
-        print(terminal_text(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}"), flush=True)
+        say(f"[step {payload.get('step')}] User:  {payload.get('answer')}{err}")
     elif event == "rcj_start":
-        print(
-            f"[step {payload.get('step')}] comparing {len(payload.get('pool') or [])} candidates", flush=True
-        )
+        say(f"[step {payload.get('step')}] comparing {len(payload.get('pool') or [])} candidates")
     elif event == "round" and payload.get("belief"):  # rcj.policy=belief: why it asked, what it believes
         from procompnav.eval.demo import belief_line
 
-        print(f"[step {payload.get('step')}] {belief_line(payload['belief'])}", flush=True)
+        say(f"[step {payload.get('step')}] {belief_line(payload['belief'])}")
     elif event == "decision":
         why = f": {payload['reason']}" if payload.get("reason") else ""
-        print(
+        say(
             f"[step {payload.get('step')}] decision: candidate {payload.get('candidate')} "
-            f"({payload.get('termination')}{why})",
-            flush=True,
+            f"({payload.get('termination')}{why})"
         )
 
 

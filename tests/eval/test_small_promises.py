@@ -112,6 +112,29 @@ def test_the_demo_says_who_sees_the_target_picture(capsys, user, said, not_said)
     assert said in line and not_said not in line and "t.png" in line
 
 
+# a reason a model wrote (a reasoner's why, a verifier's reply): it retitles the window, clears the
+# screen, starts a C1 control sequence (CSI) and rings the bell
+HOSTILE = "no match\x1b]0;pwned\x07\x1b[2J here\x9b31m"
+
+
+@pytest.mark.parametrize(
+    ("event", "payload"),
+    [
+        ("decision", {"step": 3, "candidate": 2, "termination": "rcj", "reason": HOSTILE}),
+        ("re_explore", {"step": 3, "pool": 2, "reason": HOSTILE}),
+        ("episode_start", {"episode_id": "e1", "category": HOSTILE}),
+        ("target_image", {"path": "t.png", "category": HOSTILE, "user": "vlm"}),
+        ("question", {"step": 3, "question": HOSTILE}),
+        ("answer", {"step": 3, "answer": "", "error": HOSTILE}),
+    ],
+)
+def test_the_demo_lines_show_model_written_text_escaped(capsys, event, payload):
+    _print_event(event, payload)
+    out = capsys.readouterr().out
+    assert not any(c in out for c in "\x1b\x07\x9b"), repr(out)
+    assert r"no match\x1b]0;pwned\x07\x1b[2J here\x9b31m" in out  # the visible text is kept
+
+
 @pytest.mark.slow
 def test_the_demo_passes_its_user_to_the_target_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("PROCOMPNAV_CACHE", str(tmp_path / "cache"))

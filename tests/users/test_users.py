@@ -194,6 +194,28 @@ def test_human_at_a_terminal_is_not_echoed():
     assert out.getvalue().splitlines()[-1] == "You (yes/no): "
 
 
+# what a model wrote (an LLM proposer's attribute, a reasoner's question): it retitles the window,
+# clears the screen, starts a C1 control sequence (CSI) and rings the bell
+HOSTILE = "a red\x1b]0;pwned\x07\x1b[2J stripe\x9b31m"
+
+
+@pytest.mark.parametrize(
+    "question",
+    [
+        _yn(HOSTILE),  # the attribute, shown in the short question
+        Question(text=f"Is it {HOSTILE}?", kind="yes_no", category="cabinet"),  # a free-form one
+        Question(text=f"What is {HOSTILE}?", kind="open", category="cabinet"),
+    ],
+    ids=["attribute", "yes-no-text", "open"],
+)
+def test_human_sees_a_model_written_question_escaped(question):
+    out = io.StringIO()
+    HumanUser(io.StringIO("yes\n"), out).answer(question)
+    shown = out.getvalue()
+    assert not any(c in shown for c in "\x1b\x07\x9b"), repr(shown)
+    assert r"a red\x1b]0;pwned\x07\x1b[2J stripe\x9b31m" in shown  # the visible text is kept
+
+
 class _TextClient:
     """Stands in for a ChatClient: records prompts, answers "No" with 1 reported token."""
 

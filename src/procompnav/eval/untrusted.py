@@ -7,6 +7,12 @@ LaTeX (:func:`latex_text`, and :func:`latex_comment` inside a ``%`` comment), Ma
 (:func:`markdown_text`), the terminal (:func:`terminal_text`). ``index.html`` escapes with
 :func:`html.escape`; pictures draw their text literally (``plots.drawn_literally``).
 
+The terminal's escaper lives in :mod:`procompnav.text`, the lowest layer, so that the users and
+the command line print with the same one; it is re-exported here:
+
+    >>> print(terminal_text("Robot: a\x1b]0;pwned\x07?"))
+    Robot: a\x1b]0;pwned\x07?
+
 A report copies or links only files inside the run directory it reads (:func:`inside`): a link
 out of it (a collage pointing at ``/etc/shadow``) is skipped with a warning.
 """
@@ -17,6 +23,8 @@ import html
 import logging
 import re
 from pathlib import Path
+
+from procompnav.text import terminal_text
 
 __all__ = [
     "inside",
@@ -123,28 +131,6 @@ def markdown_plain(cell: str) -> str:
         'a | <b> &amp; [x](y)'
     """
     return html.unescape(cell.replace(r"\|", "|"))
-
-
-def terminal_text(text: str) -> str:
-    r"""``text`` safe to print: control characters but newline and tab shown as ``\xNN`` escapes.
-
-    An escape sequence (``ESC ]0;title BEL`` sets the window title, ``ESC [2J`` clears the
-    screen) is then printed as text instead of being obeyed by the terminal.
-
-    Example:
-        >>> print(terminal_text("SR 61.0\n\x1b]0;pwned\x07"))
-        SR 61.0
-        \x1b]0;pwned\x07
-    """
-    return _TERMINAL_RE.sub(_visible, text)
-
-
-_TERMINAL_RE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069\u2028\u2029]")
-
-
-def _visible(m: re.Match[str]) -> str:
-    code = ord(m.group(0))
-    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
 
 
 def inside(root: str | Path, path: str | Path) -> bool:

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from typing import TextIO
 
 from procompnav.core.types import Answer, Candidate, Question, checked_answer
+from procompnav.text import terminal_text
 from procompnav.users.tokens import count_tokens
 
 __all__ = ["HumanUser", "parse_yes_no", "short_question"]
@@ -43,13 +44,15 @@ def short_question(category: str, attribute: str) -> str:
 
 
 class HumanUser:
-    """Asks a person: writes the question to ``output``, reads the reply from ``input``.
+    r"""Asks a person: writes the question to ``output``, reads the reply from ``input``.
 
     Yes/no questions are re-asked on anything but y/yes/n/no, up to ``max_reasks`` times; an end of
     input or too many unparsable replies give an :class:`Answer` with ``error`` set (never a default
     yes). Open questions accept any non-empty line. Replies read from something other than a
     terminal (a pipe, a file) are echoed after the prompt, so the transcript reads like a session;
-    the end of input is said once, where it happens.
+    the end of input is said once, where it happens. Control characters in what is written (an
+    escape sequence in a model's question) are shown as ``\xNN`` text, not obeyed by the terminal
+    (:func:`procompnav.text.terminal_text`).
 
     Args:
         input: where replies are read from (default ``sys.stdin``; tests pass ``io.StringIO``).
@@ -73,7 +76,9 @@ class HumanUser:
         self._ended = False
 
     def _say(self, text: str) -> None:
-        self.output.write(text + "\n")
+        # a model wrote the questions (and a file may hold the piped replies): an escape sequence
+        # in them is shown, not obeyed by the person's terminal
+        self.output.write(terminal_text(text) + "\n")
         self.output.flush()
 
     def _read(self) -> str | None:
