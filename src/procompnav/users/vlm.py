@@ -15,8 +15,8 @@ import numpy as np
 from procompnav.backends import prompts
 from procompnav.backends.prompt_sets import RolePrompt
 from procompnav.backends.remote.chat import ChatClient, Image
-from procompnav.backends.remote.llm import ask, client_prompts
-from procompnav.backends.remote.parsing import parse_yes_no, strip_reasoning
+from procompnav.backends.remote.llm import ask, ask_yes_no, client_prompts
+from procompnav.backends.remote.parsing import strip_reasoning
 from procompnav.core.types import Answer, Question, checked_answer
 from procompnav.errors import BackendError
 from procompnav.sim.types import Episode, TargetImageRenderer
@@ -140,26 +140,21 @@ class VLMUser:
             )
         else:  # a free-form yes/no question: keep the strict answer instruction
             prompt = f"{question.text}\nAnswer strictly with 'yes' or 'no'. Do not say anything else."
-        prompt = context + prompt
-        text = ""
-        for attempt in range(self.parse_retries + 1):
-            result = ask(
-                self.client,
-                role or RolePrompt(),
-                prompt,
-                images,
-                reask=attempt,
-                max_tokens=self.max_tokens,
-                top_logprobs=self.top_logprobs,
-            )
-            text = result.text
-            parsed = parse_yes_no(result.text, result.top_logprobs)
-            if parsed.value is not None:
-                tokens = self._tokens(result.completion_tokens, result.usage_reported, text)
-                return Answer(text=text, value=parsed.value, tokens=tokens)
-            logger.info("undecidable user reply (attempt %d): %r", attempt + 1, text[:100])
+        result, parsed = ask_yes_no(
+            self.client,
+            role or RolePrompt(),
+            context + prompt,
+            images,
+            parse_retries=self.parse_retries,
+            max_tokens=self.max_tokens,
+            top_logprobs=self.top_logprobs,
+            what="a question to the user simulator",
+        )
+        if parsed.value is not None:
+            tokens = self._tokens(result.completion_tokens, result.usage_reported, result.text)
+            return Answer(text=result.text, value=parsed.value, tokens=tokens)
         return Answer(
-            text=text,
+            text=result.text,
             value=None,
             tokens=0,  # authors' code §4.3: failed attempts add nothing to RL
             error=f"no yes/no in the user simulator's reply after {self.parse_retries + 1} tries",

@@ -13,6 +13,7 @@ from procompnav.backends.prompt_sets import PromptSet, RolePrompt, prompt_set
 from procompnav.backends.remote.chat import ChatClient, ChatResult, Image
 from procompnav.backends.remote.config import ProposerOptions
 from procompnav.backends.remote.parsing import (
+    YesNo,
     parse_attribute_lines,
     parse_labelled,
     parse_score,
@@ -65,6 +66,47 @@ def ask(
         shots=role.shots,
         reask=reask,
     )
+
+
+def ask_yes_no(
+    client: ChatClient,
+    role: RolePrompt,
+    prompt: str,
+    images: Sequence[Image] = (),
+    *,
+    parse_retries: int,
+    max_tokens: int | None,
+    top_logprobs: int | None,
+    what: str,
+) -> tuple[ChatResult, YesNo]:
+    """Ask a yes/no question until a reply decides it: that reply and its :func:`parse_yes_no`.
+
+    A reply that neither its first-token logprobs nor its text decide is re-asked up to
+    ``parse_retries`` times (sampled: ``reask`` = 1, 2, ..., see :class:`ChatClient`), each logged
+    with ``what`` (who asked). After the last one the parse's ``value`` is ``None`` (the result
+    is the last reply): the caller reports it as an error, never as a "yes".
+
+    Raises:
+        ValueError: ``parse_retries`` < 0 (there would be no reply to return).
+        BackendError: a call failed after the client's own retries.
+    """
+    if parse_retries < 0:
+        raise ValueError(f"parse_retries must be 0 or more, got {parse_retries}")
+    for attempt in range(parse_retries + 1):
+        result = ask(
+            client,
+            role,
+            prompt,
+            images,
+            reask=attempt,
+            max_tokens=max_tokens,
+            top_logprobs=top_logprobs,
+        )
+        parsed = parse_yes_no(result.text, result.top_logprobs)
+        if parsed.value is not None:
+            return result, parsed
+        logger.info("undecidable reply to %s (attempt %d): %r", what, attempt + 1, result.text[:100])
+    return result, parsed
 
 
 class LLMAttributeProposer:
@@ -181,25 +223,22 @@ class _YesNoAsker:
         self.last_p_yes: float | None = None
 
     def _ask(self, prompt: str, images: Sequence[Image], what: str, role: RolePrompt | None = None) -> bool:
-        text = ""
-        for attempt in range(self.parse_retries + 1):
-            result = ask(
-                self.client,
-                role or RolePrompt(),
-                prompt,
-                images,
-                reask=attempt,
-                max_tokens=self.max_tokens,
-                top_logprobs=self.top_logprobs,
-            )
-            parsed = parse_yes_no(result.text, result.top_logprobs)
-            text = result.text
-            if parsed.value is not None:
-                self.last_p_yes = parsed.p_yes
-                return parsed.value
-        raise MalformedResponse(
-            f"{what} gave no yes/no answer after {self.parse_retries + 1} tries", raw=text
+        result, parsed = ask_yes_no(
+            self.client,
+            role or RolePrompt(),
+            prompt,
+            images,
+            parse_retries=self.parse_retries,
+            max_tokens=self.max_tokens,
+            top_logprobs=self.top_logprobs,
+            what=what,
         )
+        if parsed.value is None:
+            raise MalformedResponse(
+                f"{what} gave no yes/no answer after {self.parse_retries + 1} tries", raw=result.text
+            )
+        self.last_p_yes = parsed.p_yes
+        return parsed.value
 
 
 class VLMCategoryVerifier(_YesNoAsker):
