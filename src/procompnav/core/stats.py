@@ -126,6 +126,16 @@ def _as_vector(values: Sequence[float] | np.ndarray) -> np.ndarray:
     return arr
 
 
+def _same_length(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, what: str = "paired samples"
+) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` and ``b`` as finite vectors of one length; else ValueError naming ``what`` and both lengths."""
+    xa, xb = _as_vector(a), _as_vector(b)
+    if xa.shape != xb.shape:
+        raise ValueError(f"{what} differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    return xa, xb
+
+
 def _resampled_means(values: np.ndarray, resamples: int, seed: int) -> np.ndarray:
     """Means of ``resamples`` bootstrap samples of ``values`` (indices drawn in fixed chunks)."""
     n = values.shape[0]
@@ -210,9 +220,7 @@ def paired_bootstrap_diff(
         >>> iv.estimate, iv.n, iv.lo <= iv.estimate <= iv.hi
         (0.5, 4, True)
     """
-    xa, xb = _as_vector(a), _as_vector(b)
-    if xa.shape != xb.shape:
-        raise ValueError(f"paired samples differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    xa, xb = _same_length(a, b)
     return bootstrap_mean(xa - xb, resamples=resamples, level=level, seed=seed)
 
 
@@ -394,9 +402,7 @@ def cluster_bootstrap_ratio(
         False
     """
     _check(resamples, level)
-    xn, xd = _as_vector(num), _as_vector(den)
-    if xn.shape != xd.shape:
-        raise ValueError(f"numerators and denominators differ in length: {xn.shape[0]} and {xd.shape[0]}")
+    xn, xd = _same_length(num, den, "numerators and denominators")
     n = xn.shape[0]
     if n == 0:
         return Interval(math.nan, math.nan, math.nan, 0, level, 0)
@@ -448,9 +454,7 @@ def cluster_paired_diff(
         >>> iv.estimate, iv.n, iv.clusters
         (0.5, 4, 3)
     """
-    xa, xb = _as_vector(a), _as_vector(b)
-    if xa.shape != xb.shape:
-        raise ValueError(f"paired samples differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    xa, xb = _same_length(a, b)
     return cluster_bootstrap_mean(xa - xb, clusters, resamples, level, seed)
 
 
@@ -468,9 +472,7 @@ def cluster_paired_ratio(
         >>> cluster_paired_ratio([0.5, 0.25, 0.75], [0.25, 0.25, 0.25], ["x", "y", "z"], seed=0).estimate
         2.0
     """
-    xa, xb = _as_vector(a), _as_vector(b)
-    if xa.shape != xb.shape:
-        raise ValueError(f"paired samples differ in length: {xa.shape[0]} and {xb.shape[0]}")
+    xa, xb = _same_length(a, b)
     return cluster_bootstrap_ratio(xa, xb, clusters, resamples, level, seed)
 
 
