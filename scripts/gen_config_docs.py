@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from procompnav.cfg import allowed_values
+from procompnav.cfg import allowed_values, variant_choices
 from procompnav.config import Config, available_presets, preset_summary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -82,11 +82,12 @@ The tables below list every field: its dotted path, type, default, allowed value
 
 @dataclasses.dataclass
 class Section:
-    """One config dataclass at its dotted path in the run config."""
+    """One config dataclass at its dotted path in the run config (``title``: a variant's ``path: name``)."""
 
     path: str
     cls: type
     note: str = ""
+    title: str = ""
 
 
 def _comments_by_line(source: str) -> dict[int, str]:
@@ -168,10 +169,27 @@ def _dataclass_types(annotation: Any) -> list[type]:
 
 
 def sections(cls: type = Config, path: str = "") -> list[Section]:
-    """Every config dataclass under ``cls``, depth first, with its dotted path."""
+    """Every config dataclass under ``cls``, depth first, with its dotted path.
+
+    A variant field (``cfg.variant``) gives one section per variant that has fields of its own,
+    titled ``path: name``; the field itself is a row of its parent's table.
+    """
     found = [Section(path, cls)]
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
+        dotted = f"{path}.{f.name}" if path else f.name
+        if "variants" in f.metadata:
+            table, _ = variant_choices(f)
+            default = _default(f).name
+            for name, sub in table.items():
+                if not dataclasses.fields(sub):
+                    continue
+                sub_sections = sections(sub, dotted)
+                chosen = "the default" if name == default else f"with `{dotted}: {name}`"
+                sub_sections[0].title = f"{dotted}: {name}"
+                sub_sections[0].note = f"{chosen}; these fields exist only while `{dotted}` is `{name}`"
+                found.extend(sub_sections)
+            continue
         nested = _dataclass_types(hints.get(f.name))
         default = _default(f)
         for sub in nested:
@@ -232,25 +250,31 @@ def field_table(section: Section) -> list[str]:
     """The Markdown lines of one section: heading, summary, one row per plain field."""
     hints = typing.get_type_hints(section.cls)
     meaning, groups = field_comments(section.cls)
-    title = section.path or "top level"
+    title = section.title or section.path or "top level"
     out = [
         f"### {title}",
         "",
         f"`{section.cls.__module__}.{section.cls.__qualname__}`: {_first_paragraph(section.cls)}",
     ]
-    if section.note:
+    if section.note and section.title:
+        out[-1] += f" ({section.note})"
+    elif section.note:
         out[-1] += f" ({section.note}; setting one of its fields sets it)"
     out += ["", "| field | type | default | allowed | meaning |", "|:---|:---|:---|:---|:---|"]
     rows = 0
     for f in dataclasses.fields(section.cls):
-        if _dataclass_types(hints.get(f.name)):
+        variant = "variants" in f.metadata
+        if _dataclass_types(hints.get(f.name)) and not variant:
             continue  # a subsection: its own table
         if f.name in groups:
             out.append(f"| **{_cell(groups[f.name])}** | | | | |")
         dotted = f"{section.path}.{f.name}" if section.path else f.name
         kind = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+        default = _default(f)
+        if variant:  # a name; the chosen variant's fields are its own section
+            kind, default = "variant", default.name
         out.append(
-            f"| `{dotted}` | {_code(kind)} | {_code(_yaml(_default(f)))} | {_cell(allowed_values(f))} | "
+            f"| `{dotted}` | {_code(kind)} | {_code(_yaml(default))} | {_cell(allowed_values(f))} | "
             f"{_cell(meaning.get(f.name, ''))} |"
         )
         rows += 1

@@ -128,17 +128,18 @@ def test_doctor_probes_the_configured_model_server(capsys):
 
 
 def test_doctor_says_which_paper_weights_are_in_the_hub_cache(tmp_path, monkeypatch):
+    from procompnav.backends.hf.config import ImageEmbedderConfig, NLIConfig
     from procompnav.config import load_config
     from procompnav.doctor import _weights_rows
 
-    cfg = load_config()
-    nli = cfg.models.remote.nli.model
+    cfg = load_config()  # the offline models: the rows name the paper models' default weights
+    nli = NLIConfig().model
     snap = tmp_path / f"models--{nli.replace('/', '--')}" / "snapshots" / "abc123"
     snap.mkdir(parents=True)
     monkeypatch.setenv("HF_HUB_CACHE", str(tmp_path))
     rows = {r["name"]: r for r in _weights_rows(cfg)}
     assert rows[f"weights: {nli}"]["available"] and str(tmp_path) in rows[f"weights: {nli}"]["hint"]
-    dino = rows[f"weights: {cfg.models.remote.image_embedder.model}"]
+    dino = rows[f"weights: {ImageEmbedderConfig().model}"]
     # `hf` is huggingface_hub's command line; current releases no longer install `huggingface-cli`
     assert not dino["available"] and "`hf download facebook/dinov2-large`" in dino["hint"]
     assert "huggingface-cli" not in dino["hint"]

@@ -7,11 +7,12 @@ construction with a message naming the field path, the value and the allowed ran
 Rules that relate several fields (``max_rooms >= min_rooms``) stay explicit code after it, using
 the ``check_*`` helpers.
 
-A section that comes in variants (the RCJ policy, the comparison trigger) is a field declared with
-:func:`variant`: a name selects one of its dataclasses (``rcj.policy: belief``,
-``--set rcj.policy=belief``), the fields below it belong to the chosen one only
-(``--set rcj.policy.stop_probability=0.9``), and a run's config holds just that one, with its name
-as ``name``.
+A section that comes in variants (the RCJ policy, the comparison trigger, the implementation of a
+model seam) is a field declared with :func:`variant`: a name selects one of its dataclasses
+(``rcj.policy: belief``, ``--set rcj.policy=belief``), the fields below it belong to the chosen one
+only (``--set rcj.policy.stop_probability=0.9``), and a run's config holds just that one, with its
+name as ``name``. A variant field may also take names outside its table (a plug-in's
+``"package.module:Class"``), each as one more dataclass that keeps the name it was given.
 
 This module also turns nested dicts (from YAML) into such dataclasses, applies ``--set a.b.c=value``
 overrides by dotted path, and turns configs back into plain dicts for records.
@@ -62,6 +63,7 @@ __all__ = [
     "to_dict",
     "validate",
     "variant",
+    "variant_choices",
 ]
 
 T = TypeVar("T")
@@ -104,7 +106,7 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> None:
 
 
 # Field metadata keys read by :func:`validate`.
-_RANGE, _POSITIVE, _CHOICES, _VARIANTS = "range", "positive", "choices", "variants"
+_RANGE, _POSITIVE, _CHOICES, _VARIANTS, _OTHER = "range", "positive", "choices", "variants", "other"
 
 
 def ranged(default: Any, lo: float | None = None, hi: float | None = None) -> Any:
@@ -125,19 +127,33 @@ def one_of(default: Any, choices: Iterable[object]) -> Any:
     return dataclasses.field(default=default, metadata={_CHOICES: tuple(choices)})
 
 
-def variant(default: str, choices: Mapping[str, type]) -> Any:
+def variant(default: str, choices: Mapping[str, type], other: type | None = None) -> Any:
     """A section field chosen by name among ``choices`` (name -> frozen config dataclass).
 
     Each choice declares its name as ``name: ClassVar[str]``. The field holds an instance of one of
     them (``default``'s by default); a name given instead (``RCJConfig(policy="belief")``, YAML
     ``policy: belief``) becomes that choice with its defaults, a mapping with ``name`` that choice
     with those fields.
+
+    Args:
+        default: the name of the default choice.
+        choices: name -> dataclass.
+        other: a dataclass with an ordinary field ``name: str`` that takes every other name (a
+            plug-in's ``"package.module:Class"``); its ``__post_init__`` or the owning section
+            checks the name. ``None``: a name outside ``choices`` is refused.
     """
     table = dict(choices)
     for name, cls in table.items():
         if getattr(cls, "name", None) != name:
             raise TypeError(f"variant {name!r}: {cls.__name__}.name must be {name!r}")
-    return dataclasses.field(default_factory=table[default], metadata={_VARIANTS: table})
+    if other is not None and "name" not in {f.name for f in dataclasses.fields(other)}:
+        raise TypeError(f"variant other={other.__name__} must have a field 'name'")
+    return dataclasses.field(default_factory=table[default], metadata={_VARIANTS: table, _OTHER: other})
+
+
+def variant_choices(f: dataclasses.Field[Any]) -> tuple[dict[str, type], type | None]:
+    """A :func:`variant` field's table (name -> dataclass) and its ``other`` class (or ``None``)."""
+    return dict(f.metadata[_VARIANTS]), f.metadata.get(_OTHER)
 
 
 def allowed_values(f: dataclasses.Field[Any]) -> str:
@@ -151,7 +167,8 @@ def allowed_values(f: dataclasses.Field[Any]) -> str:
     if _CHOICES in meta:
         return f"one of {list(meta[_CHOICES])}"
     if _VARIANTS in meta:
-        return f"one of {list(meta[_VARIANTS])}"
+        more = " or 'package.module:Class'" if meta.get(_OTHER) is not None else ""
+        return f"one of {list(meta[_VARIANTS])}{more}"
     return ""
 
 
@@ -181,7 +198,8 @@ def validate(cfg: Any, section: str) -> None:
         name = f"{section}.{f.name}" if section else f.name
         value = getattr(cfg, f.name)
         if _VARIANTS in meta:
-            object.__setattr__(cfg, f.name, _variant_value(meta[_VARIANTS], value, name, None))
+            table, other = meta[_VARIANTS], meta.get(_OTHER)
+            object.__setattr__(cfg, f.name, _variant_value(table, value, name, None, other))
         elif _CHOICES in meta:
             check_choice(name, value, meta[_CHOICES])
         elif value is None:
@@ -194,18 +212,24 @@ def validate(cfg: Any, section: str) -> None:
             check_range(name, value, *meta[_RANGE])
 
 
-def _variant_value(table: Mapping[str, type], value: Any, path: str, default: type | None) -> Any:
+def _variant_value(
+    table: Mapping[str, type], value: Any, path: str, default: type | None, other: type | None = None
+) -> Any:
     """The instance a variant field holds for ``value`` (an instance, a name, or a mapping)."""
-    if isinstance(value, tuple(table.values())):
+    if isinstance(value, tuple(table.values())) or (other is not None and isinstance(value, other)):
         return value
     if isinstance(value, str):
-        if value not in table:
-            raise ConfigError(f"{path}={value!r} is not allowed; choose one of {list(table)}")
-        return table[value]()
+        if value in table:
+            return table[value]()
+        if other is not None:
+            return from_dict(other, {"name": value}, _path=path)
+        raise ConfigError(f"{path}={value!r} is not allowed; choose one of {list(table)}")
     if isinstance(value, Mapping):
         name = value.get("name")
         if name is None and default is not None:
             name = default.name  # type: ignore[attr-defined]
+        if isinstance(name, str) and name not in table and other is not None:
+            return from_dict(other, value, _path=path)
         if not isinstance(name, str) or name not in table:
             raise ConfigError(f"{path}.name={name!r} is not allowed; choose one of {list(table)}")
         rest = {k: v for k, v in value.items() if k != "name"}
@@ -304,7 +328,8 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
         table = fields[name].metadata.get(_VARIANTS)
         if table is not None:
             default = fields[name].default_factory  # type: ignore[misc]
-            kwargs[name] = _variant_value(table, value, path, default)  # type: ignore[arg-type]
+            other = fields[name].metadata.get(_OTHER)
+            kwargs[name] = _variant_value(table, value, path, default, other)  # type: ignore[arg-type]
         else:
             kwargs[name] = _convert(hints[name], value, path)
     try:

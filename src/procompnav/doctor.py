@@ -211,19 +211,29 @@ def _bundled_minilm() -> str | None:
         return None
 
 
+def _model_id(models: Any, seam: str, name: str) -> str:
+    """The model id ``models.<seam>.model`` when the config chose ``name`` there, else its default."""
+    from procompnav.backends.config import SEAM_VARIANTS
+
+    chosen = getattr(models, seam)
+    return str(chosen.model if chosen.name == name else SEAM_VARIANTS[seam][name]().model)
+
+
 def _weights_rows(config: Any) -> list[Row]:
-    """Whether the paper configuration's weights (``models.remote.*.model``) are on this machine.
+    """Whether the paper configuration's weights (``models.<seam>.model``) are on this machine.
 
     Looks for a local directory of that name, else a snapshot in the Hugging Face hub cache; never
     downloads or imports anything.
     """
-    remote = config.models.remote
     wanted = [
-        ("entailment=nli", remote.nli.model),
-        ("text_embedder=minilm", remote.text_embedder.model),
-        ("image_embedder=dinov2", remote.image_embedder.model),
-        ("detector=zero_shot", remote.detector.model),
-        ("value_scorer=itm", remote.value_scorer.model),
+        (f"{seam}={name}", _model_id(config.models, seam, name))
+        for seam, name in (
+            ("entailment", "nli"),
+            ("text_embedder", "minilm"),
+            ("image_embedder", "dinov2"),
+            ("detector", "zero_shot"),
+            ("value_scorer", "itm"),
+        )
     ]
     hub = _hub_cache()
     rows = []

@@ -175,10 +175,10 @@ def test_a_missing_extra_fails_with_the_pip_hint(monkeypatch):
 
 def test_config_round_trips_through_dicts_and_paper_preset():
     cfg = ModelsConfig.paper()
-    assert cfg.entailment == "nli" and cfg.captioner == "vlm"
+    assert cfg.implementation("entailment") == "nli" and cfg.implementation("captioner") == "vlm"
     again = from_dict(ModelsConfig, to_dict(cfg))
     assert again == cfg
-    assert cfg.remote.detector.box_threshold == 0.35 and cfg.remote.nli.batch_size == 16
+    assert cfg.detector.box_threshold == 0.35 and cfg.entailment.batch_size == 16
 
 
 def test_make_models_and_set_scene_all():

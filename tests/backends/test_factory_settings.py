@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from procompnav.backends import ModelsConfig, RemoteSettings, factory, make_proposer, make_value_scorer
+from procompnav.backends import ModelsConfig, factory, make_proposer, make_value_scorer
+from procompnav.backends.hf.config import ClipScorerConfig
 from procompnav.backends.remote.llm import LLMAttributeProposer, ProposerOptions
 from procompnav.cfg import from_dict, override, to_dict
 from procompnav.errors import ConfigError
@@ -30,7 +31,7 @@ def recording_scorer(monkeypatch):
 def test_proposer_options_reach_the_llm_proposer():
     pytest.importorskip("httpx")
     opts = ProposerOptions(do_not_use_line=True, at_most_line=True, max_attributes=7)
-    p = make_proposer(ModelsConfig(proposer="llm", remote=RemoteSettings(proposer=opts)))
+    p = make_proposer(ModelsConfig(proposer=opts))
     assert isinstance(p, LLMAttributeProposer)
     assert p.options == opts
     assert make_proposer(ModelsConfig(proposer="llm")).options == ProposerOptions()  # paper wording
@@ -38,12 +39,15 @@ def test_proposer_options_reach_the_llm_proposer():
 
 def test_proposer_options_are_settable_as_dotted_overrides():
     cfg = override(
-        ModelsConfig(), ["remote.proposer.do_not_use_line=true", "remote.proposer.max_attributes=5"]
+        ModelsConfig(), ["proposer=llm", "proposer.do_not_use_line=true", "proposer.max_attributes=5"]
     )
-    assert cfg.remote.proposer == ProposerOptions(do_not_use_line=True, max_attributes=5)
+    assert cfg.proposer == ProposerOptions(do_not_use_line=True, max_attributes=5)
     assert from_dict(ModelsConfig, to_dict(cfg)) == cfg
     with pytest.raises(ConfigError):
-        override(ModelsConfig(), ["remote.proposer.max_attributes=0"])
+        override(ModelsConfig(), ["proposer=llm", "proposer.max_attributes=0"])
+    # the options of the llm proposer exist only when it is chosen
+    with pytest.raises(ConfigError, match=r"fields of proposer=llm: set it first"):
+        override(ModelsConfig(), ["proposer.max_attributes=5"])
 
 
 def test_clip_scorer_loads_its_own_model_id(recording_scorer):
@@ -51,15 +55,15 @@ def test_clip_scorer_loads_its_own_model_id(recording_scorer):
     assert clip.cfg.model == "openai/clip-vit-base-patch32" and clip.cfg.kind == "clip"
     itm = make_value_scorer(ModelsConfig(value_scorer="itm"))
     assert itm.cfg.model == "Salesforce/blip2-itm-vit-g" and itm.cfg.kind == "auto"
-    # the shared settings (prompt, device) still come from remote.value_scorer
+    # its own model id, prompt and device come with value_scorer=clip
     cfg = override(
         ModelsConfig(value_scorer="clip"),
-        ["remote.clip_model=/models/clip-large", "remote.value_scorer.device=cpu"],
+        ["value_scorer.model=/models/clip-large", "value_scorer.device=cpu"],
     )
     clip = make_value_scorer(cfg)
-    assert clip.cfg.model == "/models/clip-large" and clip.cfg.device == "cpu"
-    with pytest.raises(ConfigError, match="clip_model"):
-        RemoteSettings(clip_model="")
+    assert clip.cfg.model == "/models/clip-large" and clip.cfg.device == "cpu" and clip.cfg.kind == "clip"
+    with pytest.raises(ConfigError, match="model"):
+        ClipScorerConfig(model="")
 
 
 def test_value_scorer_clip_from_the_top_level_config(recording_scorer):

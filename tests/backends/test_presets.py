@@ -28,17 +28,13 @@ def test_reference_preset_adds_the_authors_code_behaviour():
     assert cfg.exploration == reference.exploration and cfg.exploration != base.exploration
     assert cfg.sim.hfov_deg == 79.0  # authors' code §3.11, ProcHouse too
     assert cfg.rcj != base.rcj
-    remote = cfg.models.remote
-    assert remote.image_embedder.pooling == "patch_flatten"
-    assert remote.proposer == ProposerOptions(do_not_use_line=True, at_most_line=True)
+    assert cfg.models.image_embedder.pooling == "patch_flatten"
+    assert cfg.models.proposer == ProposerOptions(do_not_use_line=True, at_most_line=True)
     assert cfg.sim.habitat.hfov_deg == 79.0 and cfg.sim.habitat.success_distance == 1.0
     expected_models = replace(
         ModelsConfig.paper(),
-        remote=replace(
-            ModelsConfig().remote,
-            image_embedder=replace(ModelsConfig().remote.image_embedder, pooling="patch_flatten"),
-            proposer=ProposerOptions(do_not_use_line=True, at_most_line=True),
-        ),
+        image_embedder=replace(ModelsConfig.paper().image_embedder, pooling="patch_flatten"),
+        proposer=ProposerOptions(do_not_use_line=True, at_most_line=True),
     )
     assert cfg.models == expected_models
     assert (

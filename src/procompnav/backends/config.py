@@ -1,18 +1,25 @@
 """Configuration: which model back-end fills each seam, and their settings.
 
-Each seam is filled by a short name from :data:`IMPLEMENTATIONS` (``"offline"``, ``"llm"``,
-``"nli"``, ...) or by any ``"my.module:MyClass"`` string, which plugs in your own model (see
-:mod:`procompnav.backends.factory`). The default is the embedded world's offline stand-ins; the
+Each seam (``models.detector``, ``models.entailment``, ...) is a variant (:func:`procompnav.cfg.variant`):
+a short name from :data:`IMPLEMENTATIONS` (``"offline"``, ``"llm"``, ``"nli"``, ...) or any
+``"my.module:MyClass"`` string, which plugs in your own model (see
+:mod:`procompnav.backends.factory`). The settings of an implementation come with it and exist only
+when it is chosen: ``models.entailment: nli`` holds the NLI model's settings
+(``--set models.entailment=nli --set models.entailment.batch_size=8``); with
+``models.entailment: offline`` there is no ``models.entailment.batch_size``. The default is the
+embedded world's offline stand-ins (their settings in ``models.offline`` and ``models.noise``); the
 paper configuration (Sec. 5.1) is ``zero_shot`` / ``vlm`` / ``llm`` / ``nli`` / ``minilm`` /
-``dinov2`` / ``itm``, with the servers and model ids in :class:`RemoteSettings`.
+``dinov2`` / ``itm``, with the chat servers in :class:`RemoteSettings`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 from procompnav import plugins
 from procompnav.backends.hf.config import (
+    ClipScorerConfig,
     DetectorConfig,
     ImageEmbedderConfig,
     NLIConfig,
@@ -20,11 +27,20 @@ from procompnav.backends.hf.config import (
     ValueScorerConfig,
 )
 from procompnav.backends.remote.config import ChatEndpointConfig, ProposerOptions
-from procompnav.cfg import check_choice, check_range, one_of, positive, ranged, validate
+from procompnav.cfg import check_choice, check_range, one_of, positive, ranged, validate, variant
 from procompnav.errors import ConfigError
 from procompnav.plugins import MODELS
 
-__all__ = ["IMPLEMENTATIONS", "SEAMS", "ModelsConfig", "OfflineNoise", "OfflineSettings", "RemoteSettings"]
+__all__ = [
+    "IMPLEMENTATIONS",
+    "SEAMS",
+    "ModelsConfig",
+    "OfflineNoise",
+    "OfflineSettings",
+    "PluginModel",
+    "RemoteSettings",
+    "SEAM_VARIANTS",
+]
 
 #: seam → name → "module:Class": the ``models.<seam>`` tables of :mod:`procompnav.plugins`.
 IMPLEMENTATIONS: dict[str, dict[str, str]] = MODELS
@@ -40,6 +56,108 @@ def check_implementation(seam: str, value: str) -> None:
         UnknownPlugin: neither (a :class:`~procompnav.errors.ConfigError`).
     """
     plugins.check(f"models.{seam}", value, f"models.{seam}")
+
+
+# --- the implementations without settings of their own: a name and nothing else ---------------
+# (the offline ones read models.offline and models.noise; the served ones models.remote.llm/.vlm)
+
+
+@dataclass(frozen=True)
+class GroundTruthDetector:
+    """``models.detector = "ground_truth"``: the embedded world's detector (settings in ``models.offline``, ``models.noise``)."""
+
+    name: ClassVar[str] = "ground_truth"
+
+
+@dataclass(frozen=True)
+class SceneGraphCaptioner:
+    """``models.captioner = "scene_graph"``: descriptions from the scene graph (settings in ``models.offline``, ``models.noise``)."""
+
+    name: ClassVar[str] = "scene_graph"
+
+
+@dataclass(frozen=True)
+class Offline:
+    """``models.<seam> = "offline"``: the embedded world's stand-in (settings in ``models.offline``, ``models.noise``)."""
+
+    name: ClassVar[str] = "offline"
+
+
+@dataclass(frozen=True)
+class ServedLLM:
+    """``models.<seam> = "llm"``: the text LLM served at ``models.remote.llm``."""
+
+    name: ClassVar[str] = "llm"
+
+
+@dataclass(frozen=True)
+class ServedVLM:
+    """``models.<seam> = "vlm"``: the MLLM served at ``models.remote.vlm`` (else ``models.remote.llm``)."""
+
+    name: ClassVar[str] = "vlm"
+
+
+@dataclass(frozen=True)
+class HashingEmbedder:
+    """``models.text_embedder = "hashing"``: hashed text features (``models.offline.hashing_dim``)."""
+
+    name: ClassVar[str] = "hashing"
+
+
+@dataclass(frozen=True)
+class WordLlamaEmbedder:
+    """``models.text_embedder = "wordllama"``: WordLlama from its wheel (``models.offline.wordllama_dim``)."""
+
+    name: ClassVar[str] = "wordllama"
+
+
+@dataclass(frozen=True)
+class ColorLayoutEmbedder:
+    """``models.image_embedder = "color_layout"``: the colour-layout descriptor (``models.offline.image_grid``)."""
+
+    name: ClassVar[str] = "color_layout"
+
+
+@dataclass(frozen=True)
+class NoValueScorer:
+    """``models.value_scorer = "none"``: no value map; frontiers by the offline utility (``exploration``)."""
+
+    name: ClassVar[str] = "none"
+
+
+@dataclass(frozen=True)
+class PluginModel:
+    """``models.<seam> = "package.module:Class"``: your own model (built with ``Class.from_models_config``).
+
+    Attributes:
+        name: the class path (:class:`ModelsConfig` checks it is well formed; nothing is imported here).
+    """
+
+    name: str
+
+
+#: seam → name → the dataclass ``models.<seam>: name`` holds (its settings; a name only for most)
+SEAM_VARIANTS: dict[str, dict[str, type]] = {
+    "detector": {"ground_truth": GroundTruthDetector, "zero_shot": DetectorConfig},
+    "captioner": {"scene_graph": SceneGraphCaptioner, "vlm": ServedVLM},
+    "proposer": {"offline": Offline, "llm": ProposerOptions},
+    "entailment": {"offline": Offline, "nli": NLIConfig},
+    "text_embedder": {
+        "hashing": HashingEmbedder,
+        "wordllama": WordLlamaEmbedder,
+        "minilm": TextEmbedderConfig,
+    },
+    "image_embedder": {"color_layout": ColorLayoutEmbedder, "dinov2": ImageEmbedderConfig},
+    "value_scorer": {"none": NoValueScorer, "itm": ValueScorerConfig, "clip": ClipScorerConfig},
+    "reasoner": {"offline": Offline, "llm": ServedLLM},
+    "verifier": {"offline": Offline, "llm": ServedLLM},
+    "category_verifier": {"offline": Offline, "vlm": ServedVLM},
+}
+
+
+def _seam(seam: str, default: str) -> Any:
+    """The ``models.<seam>`` field: a variant over its implementations, a plug-in path besides."""
+    return variant(default, SEAM_VARIANTS[seam], other=PluginModel)
 
 
 @dataclass(frozen=True)
@@ -175,42 +293,30 @@ class OfflineSettings:
 
 @dataclass(frozen=True)
 class RemoteSettings:
-    """The paper configuration's servers and model ids (paper Sec. 5.1; authors' code §0).
+    """The chat servers of the paper configuration (paper Sec. 5.1; authors' code §0).
+
+    The in-process models' settings (NLI, MiniLM, DINOv2, the detector, the value scorer) and the
+    LLM proposer's prompt options come with their seam's implementation instead
+    (``models.entailment.model`` with ``models.entailment=nli``, ...).
 
     Attributes:
-        llm: the OpenAI-compatible server of the text LLM (proposer, reasoner, verifier).
+        llm: the OpenAI-compatible server of the text LLM (proposer, reasoner, verifier, the
+            ``llm`` user).
         vlm: the server of the captioning MLLM; ``None`` = the same as ``llm`` (authors' code §0.1:
             one Qwen3-VL-8B server is LLM, MLLM and user simulator).
-        nli: the NLI model (authors' code §0.3: DeBERTa-v3-large mnli-fever-anli-ling-wanli, bf16, batch 16).
-        text_embedder: sentence-transformers model (authors' code §0.3: all-MiniLM-L6-v2).
-        image_embedder: DINOv2 model (authors' code §0.3: dinov2-large).
-        detector: zero-shot detector and thresholds (authors' code §2.1: box 0.35, text 0.25, conf 0.45).
-        value_scorer: image-text matching settings (authors' code §3.2: BLIP-2 ITM); the ``clip``
-            scorer shares its prompt, device and dtype but loads ``clip_model``.
-        clip_model: the CLIP model of ``value_scorer="clip"`` (a lighter stand-in for BLIP-2; not
-            the paper's choice, which is ``itm``).
-        proposer: prompt options of the ``llm`` attribute proposer (off = the paper's App. H
-            wording; authors' code §1.6 for the authors' extra lines).
     """
 
     llm: ChatEndpointConfig = field(default_factory=ChatEndpointConfig)
     vlm: ChatEndpointConfig | None = None
-    nli: NLIConfig = field(default_factory=NLIConfig)
-    text_embedder: TextEmbedderConfig = field(default_factory=TextEmbedderConfig)
-    image_embedder: ImageEmbedderConfig = field(default_factory=ImageEmbedderConfig)
-    detector: DetectorConfig = field(default_factory=DetectorConfig)
-    value_scorer: ValueScorerConfig = field(default_factory=ValueScorerConfig)
-    clip_model: str = "openai/clip-vit-base-patch32"  # CLIP ViT-B/32: the common light ITM choice
-    proposer: ProposerOptions = field(default_factory=ProposerOptions)
-
-    def __post_init__(self) -> None:
-        if not self.clip_model:
-            raise ConfigError("clip_model must name a Hugging Face model id or a local directory")
 
 
 @dataclass(frozen=True)
 class ModelsConfig:
     """Which model back-end fills each seam, and their settings.
+
+    Each seam holds its implementation: a name (``models.entailment: nli``, or
+    ``--set models.entailment=nli``) with that implementation's settings below it
+    (``models.entailment.model``), which exist only when it is chosen.
 
     Attributes:
         detector: ``ground_truth`` (embedded world) | ``zero_shot`` (GroundingDINO/OWLv2) | "module:Class".
@@ -227,19 +333,25 @@ class ModelsConfig:
         seed: seed of every offline model's wording and noise.
         noise: the offline models' noise knobs.
         offline: the offline models' other settings.
-        remote: the paper configuration's servers and models.
+        remote: the chat servers of the served models (``llm``, ``vlm``).
     """
 
-    detector: str = "ground_truth"
-    captioner: str = "scene_graph"
-    proposer: str = "offline"
-    entailment: str = "offline"
-    text_embedder: str = "hashing"
-    image_embedder: str = "color_layout"
-    value_scorer: str = "none"
-    reasoner: str = "offline"
-    verifier: str = "offline"
-    category_verifier: str = "offline"
+    detector: GroundTruthDetector | DetectorConfig | PluginModel = _seam("detector", "ground_truth")
+    captioner: SceneGraphCaptioner | ServedVLM | PluginModel = _seam("captioner", "scene_graph")
+    proposer: Offline | ProposerOptions | PluginModel = _seam("proposer", "offline")
+    entailment: Offline | NLIConfig | PluginModel = _seam("entailment", "offline")
+    text_embedder: HashingEmbedder | WordLlamaEmbedder | TextEmbedderConfig | PluginModel = _seam(
+        "text_embedder", "hashing"
+    )
+    image_embedder: ColorLayoutEmbedder | ImageEmbedderConfig | PluginModel = _seam(
+        "image_embedder", "color_layout"
+    )
+    value_scorer: NoValueScorer | ValueScorerConfig | ClipScorerConfig | PluginModel = _seam(
+        "value_scorer", "none"
+    )
+    reasoner: Offline | ServedLLM | PluginModel = _seam("reasoner", "offline")
+    verifier: Offline | ServedLLM | PluginModel = _seam("verifier", "offline")
+    category_verifier: Offline | ServedVLM | PluginModel = _seam("category_verifier", "offline")
     seed: int = ranged(0, 0, 2**63 - 1)
     noise: OfflineNoise = field(default_factory=OfflineNoise)
     offline: OfflineSettings = field(default_factory=OfflineSettings)
@@ -248,7 +360,11 @@ class ModelsConfig:
     def __post_init__(self) -> None:
         validate(self, "")
         for seam in SEAMS:
-            check_implementation(seam, getattr(self, seam))
+            check_implementation(seam, self.implementation(seam))
+
+    def implementation(self, seam: str) -> str:
+        """The name of ``seam``'s implementation (``"nli"``, ``"offline"``, or a plug-in path)."""
+        return str(getattr(self, seam).name)
 
     @classmethod
     def paper(cls, **overrides: object) -> ModelsConfig:

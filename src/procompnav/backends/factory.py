@@ -4,8 +4,9 @@ A seam's name resolves through the plain table :data:`~procompnav.backends.confi
 to a ``"module:Class"`` string, or is such a string itself (your own model). The class is imported
 only then, so the base install never imports torch or httpx. Built-in classes get their settings
 from the config (the offline ones their seed, noise and settings; the remote ones a chat client
-on ``remote.llm``; the in-process ones their ``remote.<seam>`` block). A class of your own is built
-with ``Class.from_models_config(cfg, seed)`` if it defines that classmethod, else with ``Class()``.
+on ``remote.llm``; the in-process ones the settings their seam holds, ``models.<seam>.*``). A
+class of your own is built with ``Class.from_models_config(cfg, seed)`` if it defines that
+classmethod, else with ``Class()``.
 
 Example:
     >>> from procompnav.backends import ModelsConfig, make_entailment
@@ -18,7 +19,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -156,7 +157,7 @@ def _offline_kwargs(seam: str, cfg: ModelsConfig, seed: int) -> dict[str, Any]:
 
 
 def _build(seam: str, cfg: ModelsConfig, seed: Seed) -> Any:
-    name = getattr(cfg, seam)
+    name = cfg.implementation(seam)
     path = resolve(seam, name)
     if not path:
         return None
@@ -166,6 +167,7 @@ def _build(seam: str, cfg: ModelsConfig, seed: Seed) -> Any:
         factory = getattr(cls, "from_models_config", None)
         return factory(cfg, s) if callable(factory) else cls()
     r = cfg.remote
+    settings = getattr(cfg, seam)  # the chosen implementation's own settings
     builders: dict[str, Callable[[], Any]] = {
         "ground_truth": lambda: cls(**_offline_kwargs(seam, cfg, s)),
         "scene_graph": lambda: cls(**_offline_kwargs(seam, cfg, s)),
@@ -173,19 +175,19 @@ def _build(seam: str, cfg: ModelsConfig, seed: Seed) -> Any:
         "hashing": lambda: cls(dim=cfg.offline.hashing_dim, seed=s),
         "wordllama": lambda: cls(dim=cfg.offline.wordllama_dim),
         "color_layout": lambda: cls(grid=cfg.offline.image_grid),
-        "zero_shot": lambda: cls(r.detector),
+        "zero_shot": lambda: cls(settings),
         "vlm": lambda: cls(_chat_client(r.vlm or r.llm)),
         "llm": lambda: cls(_chat_client(r.llm)),
-        "nli": lambda: cls(r.nli),
-        "minilm": lambda: cls(r.text_embedder),
-        "dinov2": lambda: cls(r.image_embedder),
-        "itm": lambda: cls(r.value_scorer),
-        # CLIP has its own model id; prompt, device and dtype are the value scorer's
-        "clip": lambda: cls(replace(r.value_scorer, kind="clip", model=r.clip_model)),
+        "nli": lambda: cls(settings),
+        "minilm": lambda: cls(settings),
+        "dinov2": lambda: cls(settings),
+        "itm": lambda: cls(settings),
+        # CLIP: its own model id; prompt, device and dtype as the ITM scorer's
+        "clip": lambda: cls(settings.value_scorer_config()),
     }
     # seam-specific settings of a shared name: the proposer's prompt options (authors' code §1.6)
     if (seam, name) == ("proposer", "llm"):
-        builders["llm"] = lambda: cls(_chat_client(r.llm), r.proposer)
+        builders["llm"] = lambda: cls(_chat_client(r.llm), settings)
     model = builders[name]()
     logger.debug("models.%s = %s (%s)", seam, name, path)
     return model

@@ -217,7 +217,7 @@ def check_plugins(cfg: Any) -> None:
     from procompnav.backends.config import SEAMS
 
     named = [("agent", cfg.agent.name), ("user", cfg.user.kind)]
-    named += [(f"models.{seam}", getattr(cfg.models, seam)) for seam in SEAMS]
+    named += [(f"models.{seam}", cfg.models.implementation(seam)) for seam in SEAMS]
     for table, value in named:
         if plugins.is_path(value):
             plugins.load(table, value)

@@ -1,8 +1,14 @@
-"""Settings of the in-process transformers / sentence-transformers models (frozen, validated)."""
+"""Settings of the in-process transformers / sentence-transformers models (frozen, validated).
+
+Each is the variant of its model seam that names it (``models.entailment: nli`` holds an
+:class:`NLIConfig`, set as ``models.entailment.model=...``): a run's config has the settings of the
+implementations it uses only (:mod:`procompnav.backends.config`).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from procompnav.cfg import check_range, one_of, ranged, validate
 from procompnav.errors import ConfigError
@@ -11,6 +17,7 @@ __all__ = [
     "DEVICES",
     "DTYPES",
     "DetectorConfig",
+    "ClipScorerConfig",
     "ImageEmbedderConfig",
     "NLIConfig",
     "TextEmbedderConfig",
@@ -53,12 +60,14 @@ class _Loading:
 
 @dataclass(frozen=True)
 class NLIConfig(_Loading):
-    """NLI entailment model (paper App. C; authors' code §0.3, §1.10, §7).
+    """``models.entailment = "nli"``: the NLI entailment model (paper App. C; authors' code §0.3, §1.10, §7).
 
     Attributes:
         batch_size: pairs per forward pass (authors' code §7: 16).
         max_length: tokens per (premise, hypothesis) pair, truncated longest_first (ref §1.10).
     """
+
+    name: ClassVar[str] = "nli"
 
     model: str = "MoritzLaurer/DeBERTa-v3-large-mnli-fever-anli-ling-wanli"  # authors' code §0.3
     batch_size: int = ranged(16, 1, 4096)  # authors' code §7
@@ -71,7 +80,9 @@ class NLIConfig(_Loading):
 
 @dataclass(frozen=True)
 class TextEmbedderConfig(_Loading):
-    """Sentence embeddings of descriptions for S(i, j) (paper Sec. 4.3.1; authors' code §1.2)."""
+    """``models.text_embedder = "minilm"``: sentence embeddings for S(i, j) (paper Sec. 4.3.1; authors' code §1.2)."""
+
+    name: ClassVar[str] = "minilm"
 
     model: str = "sentence-transformers/all-MiniLM-L6-v2"  # authors' code §0.3
     batch_size: int = ranged(64, 1, 4096)
@@ -83,13 +94,15 @@ class TextEmbedderConfig(_Loading):
 
 @dataclass(frozen=True)
 class ImageEmbedderConfig(_Loading):
-    """DINOv2 image embeddings (paper App. B; authors' code §1.2, §2.9).
+    """``models.image_embedder = "dinov2"``: DINOv2 image embeddings (paper App. B; authors' code §1.2, §2.9).
 
     Attributes:
         pooling: ``cls`` (global, default: the paper's intent, authors' code §8.8), ``mean`` of patch
             tokens, or ``patch_flatten`` (the authors' code: patch tokens flattened, ref §1.2).
         batch_size: images per forward pass.
     """
+
+    name: ClassVar[str] = "dinov2"
 
     model: str = "facebook/dinov2-large"  # authors' code §0.3
     pooling: str = one_of("cls", POOLINGS)
@@ -102,7 +115,7 @@ class ImageEmbedderConfig(_Loading):
 
 @dataclass(frozen=True)
 class DetectorConfig(_Loading):
-    """Zero-shot open-vocabulary detector (GroundingDINO or OWLv2; authors' code §2.1, §2.2).
+    """``models.detector = "zero_shot"``: an open-vocabulary detector (GroundingDINO or OWLv2; authors' code §2.1, §2.2).
 
     Attributes:
         box_threshold: box score threshold (authors' code §2.1: 0.35, GroundingDINO).
@@ -112,6 +125,8 @@ class DetectorConfig(_Loading):
         sam_model: a SAM model id/path for masks (authors' code §2.2 uses MobileSAM); empty = masks
             are the filled boxes.
     """
+
+    name: ClassVar[str] = "zero_shot"
 
     model: str = "IDEA-Research/grounding-dino-tiny"  # authors' code §0.2: GroundingDINO SwinT-OGC
     box_threshold: float = 0.35  # authors' code §2.1
@@ -127,12 +142,14 @@ class DetectorConfig(_Loading):
 
 @dataclass(frozen=True)
 class ValueScorerConfig(_Loading):
-    """Image-text matching for the frontier value map (authors' code §3.2; paper App. E).
+    """``models.value_scorer = "itm"``: image-text matching for the value map (authors' code §3.2; paper App. E).
 
     Attributes:
         prompt: text matched against each frame (authors' code §3.2, §7).
         kind: ``auto`` (from the model config), ``blip2`` or ``clip``.
     """
+
+    name: ClassVar[str] = "itm"
 
     model: str = "Salesforce/blip2-itm-vit-g"  # authors' code §0.2, §3.2
     prompt: str = "Seems like there is a {category} ahead."  # authors' code §3.2
@@ -143,3 +160,38 @@ class ValueScorerConfig(_Loading):
         super().__post_init__()
         if "{category}" not in self.prompt:
             raise ConfigError(f"prompt={self.prompt!r} must contain '{{category}}'")
+
+
+@dataclass(frozen=True)
+class ClipScorerConfig(_Loading):
+    """``models.value_scorer = "clip"``: CLIP image-text matching, a lighter stand-in for BLIP-2 ITM.
+
+    Not the paper's choice (that is ``itm``). Built as a :class:`ValueScorerConfig` with
+    ``kind="clip"`` (:meth:`value_scorer_config`).
+
+    Attributes:
+        prompt: text matched against each frame (authors' code §3.2, §7).
+    """
+
+    name: ClassVar[str] = "clip"
+
+    model: str = "openai/clip-vit-base-patch32"  # CLIP ViT-B/32: the common light ITM choice
+    prompt: str = "Seems like there is a {category} ahead."  # authors' code §3.2
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.model:
+            raise ConfigError("model must name a Hugging Face model id or a local directory")
+        if "{category}" not in self.prompt:
+            raise ConfigError(f"prompt={self.prompt!r} must contain '{{category}}'")
+
+    def value_scorer_config(self) -> ValueScorerConfig:
+        """The :class:`ValueScorerConfig` the image-text matching scorer is built with."""
+        return ValueScorerConfig(
+            model=self.model,
+            prompt=self.prompt,
+            kind="clip",
+            device=self.device,
+            dtype=self.dtype,
+            allow_download=self.allow_download,
+        )

@@ -1,11 +1,12 @@
 """Settings of one OpenAI-compatible chat-completions endpoint (vLLM, llama.cpp server, Ollama, APIs).
 
-Also the attribute proposer's prompt options (:class:`ProposerOptions`, ``models.proposer``).
+Also the ``llm`` attribute proposer's prompt options (:class:`ProposerOptions`, ``models.proposer: llm``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from procompnav.cfg import check_range, one_of, positive, ranged, validate
 from procompnav.errors import ConfigError
@@ -81,7 +82,9 @@ class ChatEndpointConfig:
 
 @dataclass(frozen=True)
 class ProposerOptions:
-    """Prompt options of the attribute proposer.
+    """``models.proposer = "llm"``: the prompt options of the LLM attribute proposer (paper App. H).
+
+    Off = the paper's App. H wording; the authors' code adds two lines (§1.6).
 
     Attributes:
         do_not_use_line: append "DO NOT USE the following properties: [...]" with the attributes
@@ -89,6 +92,8 @@ class ProposerOptions:
         at_most_line: append "... Extract at most 10 valid shared properties." (authors' code §1.6).
         max_attributes: cap on returned attributes (paper App. H / authors' code §1.6: 10).
     """
+
+    name: ClassVar[str] = "llm"
 
     do_not_use_line: bool = False
     at_most_line: bool = False
