@@ -124,7 +124,7 @@ def main() -> None:
         "agent.n_min=100",
         "agent.trigger_step=100000",
         "agent.trigger_on_exhausted=false",
-        "pool.verification.enabled=true",
+        "pool.verification=verified",
     ]
     cfg = load_config(a.preset, overrides)
     evaluate(

@@ -257,10 +257,11 @@ def _convert(tp: Any, value: Any, path: str) -> Any:
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
+        options = [arg for arg in args if arg is not type(None)]
+        if len(options) == 1:  # X | None: X's own message
+            return _convert(options[0], value, path)
         errors = []
-        for arg in args:
-            if arg is type(None):
-                continue
+        for arg in options:
             try:
                 return _convert(arg, value, path)
             except ConfigError as exc:
@@ -474,8 +475,12 @@ def _check_extends_cycle(path: Path, chain: tuple[Path, ...]) -> None:
         raise ConfigError(f"{chain[-1]}: 'extends:' forms a cycle ({loop}); a preset cannot extend itself")
 
 
-def load_yaml(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+def load_yaml(path: str | Path, cls: type | None = None, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
     """Read a YAML mapping with the safe loader; ``extends:`` (a file or a list) merges bases first.
+
+    With ``cls`` (the config dataclass the file describes) the bases merge as :func:`merge` does
+    with it: a :func:`variant` field by its name (a file that names another variant than its base
+    drops the base's fields of it; one that sets fields without a name sets the base's variant's).
 
     Raises:
         ConfigError: the file is missing, is not valid YAML, or is not a mapping; or its
@@ -500,8 +505,8 @@ def load_yaml(path: str | Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]
         bases = [bases]
     merged: dict[str, Any] = {}
     for base in bases:  # later bases override earlier ones; the file itself overrides them all
-        merged = _merge(merged, load_yaml(_base_path(path, str(base)), (*_chain, path)))
-    return _merge(merged, data)
+        merged = _merge(merged, load_yaml(_base_path(path, str(base)), cls, (*_chain, path)), cls)
+    return _merge(merged, data, cls)
 
 
 def _base_path(path: Path, base: str) -> Path:

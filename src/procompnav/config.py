@@ -88,7 +88,7 @@ def load_config(preset: str | Path | None = None, overrides: list[str] | None = 
                 path = _preset_dir() / f"{part}.yaml"
                 if not path.exists():
                     raise ConfigError(f"unknown preset {part!r}; available: {available_presets()}")
-            data = merge(data, load_yaml(path), Config)
+            data = merge(data, load_yaml(path, Config), Config)
     cfg = from_dict(Config, data)
     if overrides:
         cfg = override(cfg, overrides)

@@ -38,7 +38,7 @@ def _run(episodes, *overrides):
 
 
 def test_verified_pool_compares_only_accepted_candidates_and_records_the_rejected(episodes):
-    records = _run(episodes, *NOISY, "pool.verification.enabled=true")
+    records = _run(episodes, *NOISY, "pool.verification=verified")
     rejected_junk = 0
     for rec in records:
         assert rec.error is None, rec.error
@@ -107,7 +107,7 @@ def test_early_trigger_with_verification_checks_candidates_found_while_exploring
     records = _run(
         episodes,
         *NOISY,
-        "pool.verification.enabled=true",
+        "pool.verification=verified",
         "agent.trigger=early",
         "rcj.policy=belief",
         # these short episodes compare without a counted candidate's estimate, so the configured

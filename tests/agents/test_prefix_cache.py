@@ -72,7 +72,7 @@ def test_only_agents_of_one_prefix_and_config_share(world):
     assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) == PrefixCache.key(pooled, _cfg("pooled"), ep, 3)
     assert PrefixCache.key(pcn, _cfg("procompnav"), ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 4)
     # any other field makes another key; the rcj section is read only after the pool stage
-    other = _cfg("procompnav", "pool.verification.enabled=true")
+    other = _cfg("procompnav", "pool.verification=verified")
     assert PrefixCache.key(pcn, other, ep, 3) != PrefixCache.key(pcn, _cfg("procompnav"), ep, 3)
     ablation = _cfg("procompnav", "rcj.tau=0.7", "rcj.policy=belief")
     assert PrefixCache.key(pcn, ablation, ep, 3) == PrefixCache.key(pcn, _cfg("procompnav"), ep, 3)
@@ -103,7 +103,7 @@ def test_a_damaged_file_is_ignored_and_the_episode_played_from_its_start(world, 
 
 @pytest.mark.parametrize(
     "extra",
-    [["pool.verification.enabled=true"], ["agent.trigger=early"], ["user.error_rate=0.2"]],
+    [["pool.verification=verified"], ["agent.trigger=early"], ["user.error_rate=0.2"]],
     ids=["verified_pool", "early_trigger", "user_errors"],
 )
 def test_options_that_act_before_the_trigger_share_alike(world, tmp_path, extra):

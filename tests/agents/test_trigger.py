@@ -217,10 +217,10 @@ def test_the_saturation_flag_holds_whichever_rule_fires():
 
 def test_robust_carries_the_early_trigger_and_the_paper_trigger_is_one_line_away():
     robust = load_config("robust")
-    assert robust.agent.trigger.name == "early" and robust.pool.verification.enabled
+    assert robust.agent.trigger.name == "early" and robust.pool.verification.name == "verified"
     # early_compare is robust without the check, with the clean weights
     early = load_config("early_compare")
-    assert not early.pool.verification.enabled
+    assert early.pool.verification.name == "paper"
     assert early.agent.trigger.in_pool_weights == EarlyTriggerConfig().in_pool_weights
     assert robust.agent.trigger.in_pool_weights != early.agent.trigger.in_pool_weights
     # the early rules time the comparison for any pool agent and policy; only the belief policy

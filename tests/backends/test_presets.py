@@ -18,7 +18,8 @@ def test_paper_models_preset_is_the_paper_configuration():
     paper = load_config("paper")
     # everything but the models, the user and the simulator is paper.yaml's
     assert replace(cfg, models=paper.models, user=paper.user, sim=paper.sim) == paper
-    assert cfg.sim == paper.sim  # the habitat block is the paper's default, set explicitly
+    # the habitat block set explicitly is the one a habitat run of paper.yaml gets by default
+    assert cfg.sim == paper.sim.for_simulator("habitat")
 
 
 def test_reference_preset_adds_the_authors_code_behaviour():

@@ -59,7 +59,7 @@ def test_category_check_rejects_a_planted_false_positive_and_keeps_the_real_inst
     assert sorted(pool.get(i).instance_id for i in pool.ids) == [1, 2]
     real = next(i for i in pool.ids if pool.get(i).instance_id == 1)
     fake = next(i for i in pool.ids if pool.get(i).instance_id == 2)
-    vetting = CandidateVerification(VerificationConfig(enabled=True), pool.config, "cabinet")
+    vetting = CandidateVerification(VerificationConfig(), pool.config, "cabinet")
     verifier = _verifier()
     assert isinstance(verifier, CategoryVerifier)
     decided = vetting.update(pool, verifier, step=6)
@@ -76,7 +76,7 @@ def test_category_check_rejects_a_planted_false_positive_and_keeps_the_real_inst
 
 def test_too_little_evidence_keeps_a_candidate_pending_until_settled():
     pool = _pool(list(_arc(1)))  # one frame: one view each
-    vetting = CandidateVerification(VerificationConfig(enabled=True, min_views=2), pool.config, "cabinet")
+    vetting = CandidateVerification(VerificationConfig(min_views=2), pool.config, "cabinet")
     verifier = _verifier()
     assert vetting.update(pool, verifier, step=1) == []
     assert vetting.accepted(pool.ids) == []
@@ -92,13 +92,13 @@ def test_too_little_evidence_keeps_a_candidate_pending_until_settled():
 
 def test_view_distance_and_points_thresholds():
     far = _pool(list(_arc(3, radius=4.5)))
-    cfg = VerificationConfig(enabled=True, max_view_distance_m=3.0, category_check=False)
+    cfg = VerificationConfig(max_view_distance_m=3.0, category_check=False)
     vetting = CandidateVerification(cfg, far.config, "cabinet")
     vetting.update(far, None, step=3)
     assert vetting.accepted(far.ids) == []
     assert "m > 3.0 m" in vetting.verdict(far.ids[0]).reason
     many = CandidateVerification(
-        VerificationConfig(enabled=True, min_points=10**6, max_view_distance_m=None, category_check=False),
+        VerificationConfig(min_points=10**6, max_view_distance_m=None, category_check=False),
         far.config,
         "cabinet",
     )
@@ -106,16 +106,14 @@ def test_view_distance_and_points_thresholds():
     assert "point(s) < 1000000" in many.verdict(far.ids[0]).reason
     # evidence only (no category check): enough evidence accepts, the table too
     near = _pool(list(_arc(4)))
-    plain = CandidateVerification(
-        VerificationConfig(enabled=True, category_check=False), near.config, "cabinet"
-    )
+    plain = CandidateVerification(VerificationConfig(category_check=False), near.config, "cabinet")
     plain.update(near, None, step=4)
     assert plain.accepted(near.ids) == near.ids
 
 
 def test_check_without_a_verifier_is_a_config_error_and_a_failing_check_accepts():
     pool = _pool(list(_arc(4)))
-    vetting = CandidateVerification(VerificationConfig(enabled=True), pool.config, "cabinet")
+    vetting = CandidateVerification(VerificationConfig(), pool.config, "cabinet")
     with pytest.raises(ConfigError, match="models.category_verifier"):
         vetting.update(pool, None, step=4)
 
@@ -187,6 +185,6 @@ def test_verification_config_is_validated():
         VerificationConfig(min_views=0)
     with pytest.raises(ConfigError, match="max_view_distance_m"):
         VerificationConfig(max_view_distance_m=0.0)
-    with pytest.raises(ConfigError, match="enabled"):
-        VerificationConfig(enabled="yes")  # type: ignore[arg-type]
-    assert PoolConfig().verification.enabled is False
+    with pytest.raises(ConfigError, match="category_check"):
+        VerificationConfig(category_check="yes")  # type: ignore[arg-type]
+    assert PoolConfig().verification.name == "paper"  # the paper's pool: no verification settings

@@ -108,7 +108,9 @@ def test_habitat_section_defaults_and_validation():
     from procompnav.config import Config, load_config
     from procompnav.errors import ConfigError
 
-    assert Config().sim.habitat == HabitatConfig()
+    # no block until habitat-sim plays or a field is set; then its defaults
+    assert Config().sim.habitat is None and Config().sim.for_simulator("habitat").habitat == HabitatConfig()
+    assert load_config(None, ["sim.habitat.hfov_deg=79"]).sim.habitat == HabitatConfig(hfov_deg=79.0)
     with pytest.raises(ConfigError):
         load_config(None, ["sim.habitat.hfov_deg=0"])
     with pytest.raises(ConfigError):

@@ -21,6 +21,7 @@ from procompnav.agents.dialogue import Dialogue, ProgressFn
 from procompnav.agents.models import Models
 from procompnav.agents.timing import Timer
 from procompnav.core.types import Candidate
+from procompnav.perception.config import VerificationConfig
 from procompnav.sim.types import Action, Episode, Observation, Simulator
 
 if TYPE_CHECKING:  # the run's Config sits above the agents (it holds eval's section too)
@@ -226,7 +227,7 @@ class Agent:
     def _setup_options(self, state: EpisodeState) -> None:
         """Per-episode state of the optional pool verification and early trigger."""
         verification = getattr(self.cfg.pool, "verification", None)
-        if state.vetting is None and verification is not None and verification.enabled:
+        if state.vetting is None and isinstance(verification, VerificationConfig):
             from procompnav.perception.verification import CandidateVerification
 
             state.vetting = CandidateVerification(verification, self.cfg.pool, state.category)

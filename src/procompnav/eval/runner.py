@@ -24,7 +24,7 @@ import logging
 import os
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -282,6 +282,10 @@ def evaluate(
         cfg,
     )
     ds_name = dataset_spec if isinstance(dataset_spec, str) else str(getattr(dataset, "name", "dataset"))
+    # the config of the simulator that plays: sim.habitat exactly when habitat-sim does
+    plays = getattr(dataset, "plays", None)  # a Dataset; another object with episodes plays as it is
+    if callable(plays):
+        cfg = replace(cfg, sim=cfg.sim.for_simulator(plays(cfg.sim)))
     all_episodes = dataset_episodes(dataset)
     selected = select_episodes(all_episodes, episodes, shard_t)
     _warn_about_sizes(episodes, len(all_episodes), ds_name, workers, backend)

@@ -2,20 +2,28 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 
-from procompnav.cfg import check_positive, positive, ranged, validate
+from procompnav.cfg import check_positive, positive, ranged, validate, variant
 from procompnav.errors import ConfigError
 
-__all__ = ["PoolConfig", "VerificationConfig"]
+__all__ = ["PaperVerification", "PoolConfig", "VerificationConfig"]
+
+
+@dataclass(frozen=True)
+class PaperVerification:
+    """``pool.verification = "paper"``: every candidate counts at once (the paper, Sec. 4.2)."""
+
+    name: ClassVar[str] = "paper"
 
 
 @dataclass(frozen=True)
 class VerificationConfig:
-    """Candidate verification settings (``pool.verification``; not in the paper, off by default)."""
+    """``pool.verification = "verified"``: a candidate counts only with enough evidence (not in the paper)."""
 
-    # off = every candidate counts at once (the paper, Sec. 4.2); records are then unchanged
-    enabled: bool = False
+    name: ClassVar[str] = "verified"
+
     # views a candidate needs before it counts (one-frame detections are the typical false positive)
     min_views: int = 2
     # points (5 cm voxels, pool.voxel_size) its cloud P_i needs: about 0.025 m² of surface
@@ -28,11 +36,10 @@ class VerificationConfig:
     check_views: int = 6
 
     def __post_init__(self) -> None:
-        for name in ("enabled", "category_check"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(
-                    f"pool.verification.{name} must be true or false, got {getattr(self, name)!r}"
-                )
+        if not isinstance(self.category_check, bool):
+            raise ConfigError(
+                f"pool.verification.category_check must be true or false, got {self.category_check!r}"
+            )
         for name, lo in (("min_views", 1), ("min_points", 1), ("check_views", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < lo:
@@ -118,8 +125,11 @@ class PoolConfig:
     seed: int = 0  # seed of the point-cap subsampling
 
     # ---- optional candidate verification (not in the paper; perception/verification.py) -------
-    # evidence and a category check before a candidate counts; off by default (the paper's pool)
-    verification: VerificationConfig = field(default_factory=VerificationConfig)
+    # "paper": every candidate counts at once (Sec. 4.2); "verified": evidence and a category check
+    # before a candidate counts (--preset verified_pool); its settings exist only then
+    verification: PaperVerification | VerificationConfig = variant(
+        "paper", {"paper": PaperVerification, "verified": VerificationConfig}
+    )
 
     def __post_init__(self) -> None:
         validate(self, "pool")

@@ -2,7 +2,7 @@
 
 Not in the paper, whose pool takes every detection as it comes (Sec. 4.2); the authors' code
 filters each detection with an MLLM yes/no question (authors' code §2.2). With
-``pool.verification.enabled`` a candidate counts towards N_min and enters comparison only once
+``pool.verification=verified`` a candidate counts towards N_min and enters comparison only once
 
 1. it has enough evidence: ``min_views`` stored views, ``min_points`` cloud points and at least
    one view taken within ``max_view_distance_m`` of its centroid (until then it is *pending*);

@@ -8,8 +8,7 @@
 # for a clean detector.
 extends: robust.yaml
 pool:
-  verification:
-    enabled: false
+  verification: paper
 agent:
   trigger:
     # the field's default, fit on clean development traces without verification (docs/results/early-trigger.md

@@ -40,8 +40,7 @@ rcj:
 # candidate enters comparison only with enough evidence and a "yes" from the category check
 # (pool.verification, perception/verification.py), as in --preset verified_pool.
 pool:
-  verification:
-    enabled: true
+  verification: verified
 # The early trigger (agents/trigger.py, docs/results/early-trigger.md): compare once the target is
 # probably among the counted candidates; that estimate is the belief's prior on "not in the pool",
 # and the answers decide whether to explore on. Measurements: docs/results/early-trigger.md and, on fresh

@@ -5,5 +5,4 @@
 # record with the reason.
 extends: paper.yaml
 pool:
-  verification:
-    enabled: true
+  verification: verified

@@ -102,14 +102,24 @@ class Dataset:
             ConfigError: ``sim.backend=prochouse`` for a dataset ProcHouse cannot play.
             UnknownPlugin, PluginImportError: the simulator named imports nothing.
         """
-        backend = getattr(config, "backend", "dataset")
-        name = self.simulator if backend == "dataset" else backend
+        name = self.plays(config)
         if name == "prochouse" and self.simulator != "prochouse":
             raise ConfigError(
                 f"sim.backend=prochouse plays ProcHouse datasets only; {self.name} is played by "
                 f"{self.simulator!r}: drop the setting or use --set sim.backend=dataset"
             )
+        if hasattr(config, "for_simulator"):  # the habitat block exactly when habitat-sim plays
+            config = config.for_simulator(name)
         return plugins.load("simulator", name)(config, self)  # type: ignore[no-any-return]
+
+    def plays(self, config: Any = None) -> str:
+        """The simulator that plays these episodes: ``sim.backend``, or :attr:`simulator` for ``dataset``.
+
+        Args:
+            config: the ``sim`` config section (``None``: its defaults, ``backend=dataset``).
+        """
+        backend = getattr(config, "backend", "dataset")
+        return self.simulator if backend == "dataset" else backend
 
 
 def default_cache_dir() -> Path:

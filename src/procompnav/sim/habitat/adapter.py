@@ -528,7 +528,7 @@ def build_habitat_simulator(config: Any, dataset: Any) -> HabitatSimulator:
         from procompnav.sim.habitat.prochouse import ProcHouseHabitatSimulator
 
         return ProcHouseHabitatSimulator(config, dataset.scenes_dir)
-    habitat = config.habitat if config is not None else HabitatConfig()
+    habitat = getattr(config, "habitat", None) or HabitatConfig()
     return HabitatSimulator(
         habitat, scenes_dir=getattr(dataset, "scenes_dir", None) or Path(DEFAULT_SCENES_DIR)
     )

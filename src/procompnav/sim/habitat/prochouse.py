@@ -67,7 +67,7 @@ def habitat_config_of(cfg: ProcHouseConfig) -> HabitatConfig:
     ``gpu_device_id``, ``scene_dataset_config`` and the target-image fields. The navmesh is
     always rebuilt for the agent (ProcHouse stages carry none).
     """
-    h = cfg.habitat
+    h = cfg.habitat or HabitatConfig()
     return HabitatConfig(
         scene_dataset_config=h.scene_dataset_config,
         hfov_deg=cfg.hfov_deg,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 from procompnav.cfg import check_range, one_of, positive, ranged, validate
@@ -119,6 +119,8 @@ class ProcHouseConfig:
             dataset is a habitat one (``coin:``/``textnav:``; paper Sec. 5.1 configuration). A
             ProcHouse dataset played by habitat-sim keeps the agent of the fields above and takes
             only ``gpu_device_id``, ``scene_dataset_config`` and the target-image fields from here.
+            ``None`` (the default) = habitat-sim's defaults (:class:`HabitatConfig`); a run's config
+            holds the block exactly when habitat-sim plays it (:meth:`for_simulator`).
         backend: what plays the episodes: ``dataset`` (the dataset's own simulator), ``habitat``
             (habitat-sim, also for ProcHouse datasets: docs/habitat.md) or ``prochouse``.
     """
@@ -146,7 +148,7 @@ class ProcHouseConfig:
     episodes_per_house: int = ranged(5, 1, 1000)
     target_image_hfov_deg: float = ranged(60.0, 5.0, 170.0)
     lp_num_threads: int = ranged(0, 0, 256)
-    habitat: HabitatConfig = field(default_factory=HabitatConfig)
+    habitat: HabitatConfig | None = None
     backend: str = one_of("dataset", BACKENDS)
 
     def __post_init__(self) -> None:
@@ -158,6 +160,20 @@ class ProcHouseConfig:
                 f"sim.view_point_radius={self.view_point_radius} must exceed "
                 f"sim.agent_radius={self.agent_radius}, or no view point is navigable"
             )
+
+    def for_simulator(self, simulator: str) -> ProcHouseConfig:
+        """This section as a run played by ``simulator`` holds it (``Dataset.plays``).
+
+        ``habitat``: with the ``habitat`` block (its defaults where none was set); ``prochouse``:
+        without it (ProcHouse reads none of it); another (a plug-in) simulator: as it is. The eval
+        runner applies it before the run's config is written and its identity taken, and
+        ``Dataset.make_simulator`` before a simulator is built, so both agree.
+        """
+        if simulator == "habitat" and self.habitat is None:
+            return replace(self, habitat=HabitatConfig())
+        if simulator == "prochouse" and self.habitat is not None:
+            return replace(self, habitat=None)
+        return self
 
     @cached_property
     def embodiment(self) -> Embodiment:
