@@ -63,6 +63,18 @@ cfg = load_config("tau_0.7", ["agent.n_min=6", "sim.hfov_deg=42"])
   (`tau_0.7+realistic`). `extends: NAME` (or a list) names a file next to the YAML if there is one,
   else a shipped preset, so `extends: paper` works anywhere; a chain that comes back to itself
   fails with the chain (`'extends:' forms a cycle (a.yaml -> b.yaml -> a.yaml)`).
+- **Variants**: a section that comes in variants is chosen by name, and its fields exist only
+  while it is chosen: `rcj.policy` (`paper` | `belief`), `agent.trigger` (`paper` | `early`),
+  `pool.verification` (`paper` | `verified`) and each model seam `models.<seam>`, whose
+  implementation brings its settings (`--set models.entailment=nli --set
+  models.entailment.batch_size=8`, in either order; a plug-in `package.module:Class` has none). A
+  field of a variant not chosen fails and names it (`models.entailment: unknown field(s)
+  ['batch_size']; ... (those are fields of models.entailment=nli: set it first)`). `--preset a+b`
+  and `extends:` merge a variant by its name: naming the one chosen keeps its fields, naming
+  another drops them, fields without a name go to the one named before. The tables below show each
+  variant's fields under `path: name`. `sim.habitat` is `null` until one of its fields is set; a
+  run's saved config holds the block exactly when habitat-sim plays the run (its defaults where
+  none were set), and never for ProcHouse.
 - **Overrides**: `--set section.field=value` (repeatable) by dotted path, applied after the
   presets. The CLI flags that name a field are aliases applied before the explicit `--set`s
   (`--agent A` is `agent.name=A`, `--user U` is `user.kind=U`, `--workers K` is `eval.workers=K`,
@@ -156,6 +168,12 @@ def field_comments(cls: type) -> tuple[dict[str, str], dict[str, str]]:
         ]
         text = documented.get(name) or " ".join(above + inline)
         meaning[name] = " ".join(text.split())
+    for base in cls.__mro__[1:]:  # fields a base class declares and documents (hf.config._Loading)
+        if dataclasses.is_dataclass(base):
+            inherited, _ = field_comments(base)
+            for name, text in inherited.items():
+                if not meaning.get(name):
+                    meaning[name] = text
     return meaning, groups
 
 

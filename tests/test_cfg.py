@@ -251,3 +251,43 @@ def test_variant_fields_merge_by_name():
         "style": {"level": 2, "name": "fancy"}
     }
     assert merge({"style": {"name": "fancy", "level": 5}}, {"style": "plain"}, Host) == {"style": "plain"}
+
+
+@dataclass(frozen=True)
+class Custom:
+    name: str  # a variant for every name outside the table (a plug-in path)
+
+
+@dataclass(frozen=True)
+class Plugged:
+    style: Plain | Fancy | Custom = variant("plain", {"plain": Plain, "fancy": Fancy}, other=Custom)
+
+    def __post_init__(self):
+        validate(self, "plugged")
+
+
+def test_a_variant_with_other_takes_any_other_name_as_it_is():
+    mine = Plugged(style="my.mod:Thing")
+    assert mine.style == Custom("my.mod:Thing")
+    assert to_dict(mine) == {"style": {"name": "my.mod:Thing"}}
+    assert from_dict(Plugged, to_dict(mine)) == mine
+    assert override(Plugged(), ["style=x:Y"]).style == Custom("x:Y")
+    assert override(mine, ["style=fancy", "style.level=2"]).style == Fancy(level=2)
+    with pytest.raises(ConfigError, match=r"unknown field\(s\) \['level'\]"):
+        override(mine, ["style.level=2"])  # a plug-in's variant has no settings
+    assert (
+        allowed_values(dataclasses.fields(Plugged)[0])
+        == "one of ['plain', 'fancy'] or 'package.module:Class'"
+    )
+    with pytest.raises(TypeError, match="must have a field 'name'"):
+        variant("plain", {"plain": Plain}, other=Inner)
+
+
+def test_load_yaml_with_the_class_merges_extends_by_variant_name(tmp_path):
+    (tmp_path / "base.yaml").write_text("style: fancy\n")
+    (tmp_path / "child.yaml").write_text("extends: base.yaml\nstyle:\n  level: 2\n")
+    assert load_yaml(tmp_path / "child.yaml", Host) == {"style": {"level": 2, "name": "fancy"}}
+    assert from_dict(Host, load_yaml(tmp_path / "child.yaml", Host)).style == Fancy(level=2)
+    assert load_yaml(tmp_path / "child.yaml") == {"style": {"level": 2}}  # no class: plain mappings
+    (tmp_path / "other.yaml").write_text("extends: child.yaml\nstyle: plain\n")
+    assert load_yaml(tmp_path / "other.yaml", Host) == {"style": "plain"}

@@ -2,6 +2,15 @@
 
 Load it with :func:`load_config` from a preset name (``paper``, ``tau_0.7``, ...) or a YAML file,
 then apply ``--set section.field=value`` overrides. It is saved with every evaluation run.
+
+A run's config holds the settings of what the run uses only. A section that comes in variants is
+chosen by name and brings its own fields: ``rcj.policy`` (``paper`` | ``belief``),
+``agent.trigger`` (``paper`` | ``early``), ``pool.verification`` (``paper`` | ``verified``) and
+each model seam, ``models.<seam>`` (its implementation: ``models.entailment: nli`` holds the NLI
+model's ``model``, ``batch_size``, ...; a plug-in ``"package.module:Class"`` holds its name).
+Setting a field of a variant that is not chosen fails and names it. ``sim.habitat`` is ``null``
+until one of its fields is set; the eval runner gives a run the block exactly when habitat-sim
+plays it (``ProcHouseConfig.for_simulator``).
 """
 
 from __future__ import annotations
@@ -28,7 +37,11 @@ __all__ = ["Config", "available_presets", "load_config", "preset_summary"]
 
 @dataclass(frozen=True)
 class Config:
-    """Everything one run needs; each section is owned and validated by its package."""
+    """Everything one run needs; each section is owned and validated by its package.
+
+    ``procompnav config show`` prints it; docs/configuration.md lists every field, and every
+    variant's fields under ``path: name`` (``models.entailment: nli``).
+    """
 
     seed: int = 0  # master seed; every stochastic component derives its own Generator from it
     agent: AgentConfig = field(default_factory=AgentConfig)
