@@ -270,7 +270,7 @@ def bench_pairs(args, cfg):
             if 3.0 < d0 < 15.0:
                 break
         obs = sim.reset(episode(scene, a, float(rng.uniform(-math.pi, math.pi)), goal=b))
-        ex = Explorer(override(cfg, {"stop_radius": 0.5}), BODY)
+        ex = Explorer(override(cfg, {"approach.stop_radius": 0.5}), BODY)
         ex.reset("x")
         coll = 0
         seen_px: dict[int, int] = defaultdict(int)

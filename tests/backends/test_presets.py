@@ -63,7 +63,7 @@ def test_reference_code_preset_drives_like_the_authors_code():
     exp = load_config("reference_code").exploration
     assert exp.blacklist_permanent and exp.loop_count_rule == "reference"  # authors' code §3.7
     assert exp.rotation_strict and exp.rotation_occupancy == "non_navigable"  # authors' code §3.8
-    assert exp.approach_mode == "reference"  # authors' code §3.10
+    assert exp.approach.name == "reference" and exp.approach.stop_radius == 0.75  # authors' code §3.10
     sim = load_config("reference_code").sim
     assert sim.hfov_deg == 79.0 and sim.habitat.hfov_deg == 79.0  # authors' code §3.11
     assert load_config("paper").sim.hfov_deg == 30.0  # the paper's 30° FOV stays the default

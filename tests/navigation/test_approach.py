@@ -18,14 +18,14 @@ def test_paper_mode_measures_to_the_nearest_point():
     t = approach_target(pts, POSE, cfg)
     assert isinstance(t, ApproachTarget)
     assert t.points.shape == (2, 2)
-    assert math.isclose(t.distance, 5.0) and t.radius == cfg.stop_radius
+    assert math.isclose(t.distance, 5.0) and t.radius == cfg.approach.stop_radius
     assert t.key == (4.5, 6.0, 2.0)
 
 
 def test_reference_mode_measures_to_the_centroid():
-    cfg = ExplorationConfig(approach_mode="reference")
+    cfg = ExplorationConfig(approach="reference")
     t = approach_target(np.array([[3.0, 4.0], [6.0, 8.0]]), POSE, cfg)
-    assert math.isclose(t.distance, math.hypot(4.5, 6.0)) and t.radius == cfg.reference_stop_radius
+    assert math.isclose(t.distance, math.hypot(4.5, 6.0)) and t.radius == cfg.approach.stop_radius == 0.75
 
 
 def test_many_points_are_subsampled_evenly_but_keyed_by_all():

@@ -81,7 +81,7 @@ def test_explores_two_rooms_without_collisions_then_reports_exhausted():
 def test_approach_stops_near_the_object(mode):
     boxes = two_rooms()
     sim = BoxSim(boxes)
-    cfg = ExplorationConfig(depth_stride=2, approach_mode=mode)
+    cfg = ExplorationConfig(depth_stride=2, approach=mode)
     ex = Explorer(cfg, BODY)
     ex.reset("table")
     obs = sim.reset(1.0, 1.0, 0.0)
@@ -98,11 +98,11 @@ def test_approach_stops_near_the_object(mode):
     assert a == Action.STOP
     assert sim.collisions == 0
     if mode == "paper":
-        assert footprint_distance(boxes[-1:], np.array([[sim.x, sim.y]]))[0] < cfg.stop_radius
+        assert footprint_distance(boxes[-1:], np.array([[sim.x, sim.y]]))[0] < cfg.approach.stop_radius
         assert ex.trace.modes[-1] == "approach"
     else:
         d = math.hypot(sim.x - 8.5, sim.y - 1.25)
-        assert d < cfg.reference_stop_radius or ex.trace.modes[-1] == "stuck"
+        assert d < cfg.approach.stop_radius or ex.trace.modes[-1] == "stuck"
 
 
 def test_approach_rejects_bad_points():
@@ -147,7 +147,7 @@ def test_invisible_low_obstacle_is_learnt_from_collisions():
             break
         obs = sim.step(a)
     assert a == Action.STOP and ex.trace.modes[-1] == "approach"
-    assert math.hypot(sim.x - 4.5, sim.y - 1.0) < CFG.stop_radius
+    assert math.hypot(sim.x - 4.5, sim.y - 1.0) < CFG.approach.stop_radius
     assert 0 < sim.collisions <= 10
     assert "recover" in ex.trace.modes
     rr, cc = np.nonzero(ex.map.obstacle)

@@ -137,8 +137,8 @@ def test_rotation_trigger_threshold_and_radius_rules():
 def test_config_validation_names_the_field():
     with pytest.raises(ConfigError, match="loop_alpha"):
         ExplorationConfig(loop_alpha=0.0)
-    with pytest.raises(ConfigError, match="approach_mode"):
-        ExplorationConfig(approach_mode="centroid")
+    with pytest.raises(ConfigError, match=r"exploration\.approach='centroid' is not allowed"):
+        ExplorationConfig(approach="centroid")
     with pytest.raises(ConfigError, match="obstacle_max_height"):
         ExplorationConfig(obstacle_min_height=1.0, obstacle_max_height=0.5)
     with pytest.raises(ConfigError, match="prompt"):

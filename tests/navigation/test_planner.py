@@ -106,7 +106,7 @@ def test_approach_goal_paper_vs_reference():
     plan = plan_from(m, (1.0, 1.0), downsample=2)
     obj = np.array([[4.5, 0.6], [5.5, 0.6], [4.5, 1.4], [5.5, 1.4]])  # a table beyond the wall
     paper = approach_goal(plan, obj, ExplorationConfig())
-    ref = approach_goal(plan, obj, ExplorationConfig(approach_mode="reference"))
+    ref = approach_goal(plan, obj, ExplorationConfig(approach="reference"))
     d_paper = np.hypot(*(obj - paper).T).min()
     assert d_paper <= 0.8 - 0.1 + 1e-9
     # The shortest-path choice is on the near side of the object (towards the gap at y 2.5-3.5).

@@ -108,7 +108,7 @@ def _approach_goal_reference(plan, points, cfg):
     rr, cc = np.nonzero(reach)
     centres = plan.block_centre(np.stack([rr, cc], axis=1))
     obj_d, _ = cKDTree(points).query(centres, k=1)
-    inside = obj_d <= cfg.stop_radius - cfg.map_resolution * cfg.planner_downsample
+    inside = obj_d <= cfg.approach.stop_radius - cfg.map_resolution * cfg.planner_downsample
     if inside.any():
         j = np.nonzero(inside)[0]
         return centres[j[int(np.argmin(plan.dist[rr[j], cc[j]]))]]

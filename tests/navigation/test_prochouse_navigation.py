@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from procompnav.navigation.config import ExplorationConfig
+from procompnav.navigation.config import ExplorationConfig, PaperApproach
 from procompnav.navigation.explorer import Explorer
 from procompnav.navigation.maps import GridMap
 from procompnav.sim.types import Action, Episode, Goal
@@ -100,7 +100,7 @@ def test_planner_reaches_random_goals_in_houses_without_collisions(hfov, pitch):
             if 3.0 < d0 < 15.0:
                 break
         obs = sim.reset(episode(scene, a, float(rng.uniform(-math.pi, math.pi)), goal=b))
-        ex = Explorer(ExplorationConfig(stop_radius=0.5), BODY)
+        ex = Explorer(ExplorationConfig(approach=PaperApproach(stop_radius=0.5)), BODY)
         ex.reset("x")
         collisions = 0
         for _ in range(500):

@@ -37,8 +37,8 @@ class ApproachTarget:
 def approach_target(target_points: np.ndarray, pose: AgentPose, config: ExplorationConfig) -> ApproachTarget:
     """The approach's view of a candidate given by its world points (N, 3) or (N, 2).
 
-    ``approach_mode="paper"``: distance to the nearest point, against ``stop_radius``;
-    ``"reference"``: distance to the points' centroid, against ``reference_stop_radius`` (authors' code §3.10).
+    ``approach="paper"``: distance to the nearest point; ``"reference"``: distance to the points'
+    centroid (authors' code §3.10); either against the approach's ``stop_radius``.
 
     Raises:
         ValueError: if ``target_points`` is not (N, 3) or (N, 2) with N > 0.
@@ -52,14 +52,12 @@ def approach_target(target_points: np.ndarray, pose: AgentPose, config: Explorat
     key = (float(pts[:, 0].mean()), float(pts[:, 1].mean()), float(pts.shape[0]))
     if pts.shape[0] > APPROACH_POINTS:  # enough for nearest-point distances; deterministic
         pts = pts[np.linspace(0, pts.shape[0] - 1, APPROACH_POINTS).astype(np.int64)]
-    if config.approach_mode == "reference":
+    if config.approach.name == "reference":
         centre = pts.mean(axis=0)
         dist = math.hypot(centre[0] - pose.x, centre[1] - pose.y)
-        radius = config.reference_stop_radius
     else:
         dist = float(np.min(np.hypot(pts[:, 0] - pose.x, pts[:, 1] - pose.y)))
-        radius = config.stop_radius
-    return ApproachTarget(pts, key, dist, radius)
+    return ApproachTarget(pts, key, dist, config.approach.stop_radius)
 
 
 class StallRule:

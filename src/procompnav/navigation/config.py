@@ -3,11 +3,45 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from procompnav.cfg import check_range, one_of, positive, ranged, validate
+from procompnav.cfg import check_range, one_of, positive, ranged, validate, variant
 from procompnav.errors import ConfigError
 
-__all__ = ["ExplorationConfig"]
+__all__ = ["ExplorationConfig", "PaperApproach", "ReferenceApproach"]
+
+
+@dataclass(frozen=True)
+class PaperApproach:
+    """``exploration.approach = "paper"``: drive to the candidate's nearest point, STOP within ``stop_radius``.
+
+    Progress for the stall rule is measured along the planned path.
+    """
+
+    name: ClassVar[str] = "paper"
+
+    # 0.8 m of the nearest object point: inside the 1.0 m success distance to a view point
+    # (authors' code §3.12) with 0.2 m to spare.
+    stop_radius: float = positive(0.8)
+
+    def __post_init__(self) -> None:
+        validate(self, "exploration.approach")
+
+
+@dataclass(frozen=True)
+class ReferenceApproach:
+    """``exploration.approach = "reference"``: the authors' centroid goal, STOP within ``stop_radius`` of it.
+
+    Progress for the stall rule is the straight-line distance to the centroid (authors' code §3.10,
+    §8.12).
+    """
+
+    name: ClassVar[str] = "reference"
+
+    stop_radius: float = positive(0.75)  # authors' code §3.10
+
+    def __post_init__(self) -> None:
+        validate(self, "exploration.approach")
 
 
 @dataclass(frozen=True)
@@ -118,15 +152,15 @@ class ExplorationConfig:
     collision_blacklist: int = ranged(0, 0)
 
     # --- approach (driving to a chosen candidate) ---
-    # "paper": STOP within stop_radius of the object's nearest point; "reference": the centroid,
-    # STOP within reference_stop_radius or on a stall (authors' code §3.10, §8.12)
-    approach_mode: str = one_of("paper", ("paper", "reference"))
-    # 0.8 m of the nearest object point: inside the 1.0 m success distance to a view point
-    # (authors' code §3.12) with 0.2 m to spare.
-    stop_radius: float = positive(0.8)
-    reference_stop_radius: float = positive(0.75)  # authors' code §3.10
-    stall_steps: int = ranged(20, 1)  # authors' code §3.10
+    # either approach also STOPs on a stall: no progress by more than stall_epsilon (m) for this
+    # many calls (authors' code §3.10)
+    stall_steps: int = ranged(20, 1)
     stall_epsilon: float = ranged(0.02, 0.0)  # authors' code §3.10
+    # "paper": STOP within approach.stop_radius of the object's nearest point; "reference": the
+    # centroid, STOP within approach.stop_radius of it or on a stall (authors' code §3.10, §8.12)
+    approach: PaperApproach | ReferenceApproach = variant(
+        "paper", {"paper": PaperApproach, "reference": ReferenceApproach}
+    )
 
     @property
     def clearance_margin(self) -> float:

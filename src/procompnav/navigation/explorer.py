@@ -376,11 +376,11 @@ class Explorer:
         The candidate is given by its world points ``target_points`` (N, 3) (or (N, 2)).
         Action.STOP comes once within the stop radius of the object (or by the stall rule).
 
-        ``approach_mode="paper"``: the goal is the reachable cell with the shortest path among the
-        cells within ``stop_radius`` of the object's points (the nearest reachable cell to the object
-        if there is none); STOP when the agent is within ``stop_radius`` of the nearest point.
+        ``approach="paper"``: the goal is the reachable cell with the shortest path among the
+        cells within ``approach.stop_radius`` of the object's points (the nearest reachable cell to
+        the object if there is none); STOP when the agent is within it of the nearest point.
         ``"reference"``: the goal is the points' centroid (authors' code §3.10), STOP within
-        ``reference_stop_radius`` of it. Both also STOP when the distance has not decreased by more
+        ``approach.stop_radius`` of it. Both also STOP when the distance has not decreased by more
         than ``stall_epsilon`` for ``stall_steps`` calls, or when the goal cell is reached.
         """
         if self.map is None or self._pose is None:
@@ -403,7 +403,7 @@ class Explorer:
             return self._act(Action.STOP, "stuck")
         # Stall rule (authors' code §3.10). The paper mode measures progress along the planned path
         # (a detour around a wall moves away from the object); the reference mode by distance.
-        progress = target.distance if cfg.approach_mode == "reference" else self._remaining_path(pose)
+        progress = target.distance if cfg.approach.name == "reference" else self._remaining_path(pose)
         if self._stall.stalled(progress, cfg):
             return self._act(Action.STOP, "stuck")
         if (

@@ -310,7 +310,7 @@ def plan_from(
 def approach_goal(plan: GridPlan, points: np.ndarray, cfg: ExplorationConfig) -> np.ndarray | None:
     """The block to drive to for a candidate with world points ``points`` (N, 2), or None.
 
-    ``approach_mode="paper"``: among reachable blocks within ``stop_radius`` (minus one block, so
+    ``approach="paper"``: among reachable blocks within its ``stop_radius`` (minus one block, so
     that arriving puts the agent inside the radius) of any point, the one with the shortest path;
     if there is none, the reachable block nearest to the points. ``"reference"``: the reachable
     block nearest to the points' centroid (authors' code §3.10's goal is the centroid itself).
@@ -320,10 +320,10 @@ def approach_goal(plan: GridPlan, points: np.ndarray, cfg: ExplorationConfig) ->
         return None
     rr, cc = np.divmod(np.flatnonzero(reach), reach.shape[1])  # = np.nonzero, faster
     centres = plan.block_centre(np.stack([rr, cc], axis=1))
-    if cfg.approach_mode == "reference":
+    if cfg.approach.name == "reference":
         return centres[int(np.argmin(np.hypot(*(centres - points.mean(axis=0)).T)))]
     tree = cKDTree(points)
-    limit = cfg.stop_radius - cfg.map_resolution * cfg.planner_downsample
+    limit = cfg.approach.stop_radius - cfg.map_resolution * cfg.planner_downsample
     # Only blocks within ``limit`` of the points' bounding box (plus a margin far above rounding)
     # can be within ``limit`` of a point: query those first, the same distances as querying all
     # (each query is answered on its own), in the same order, so the same block wins.

@@ -23,7 +23,7 @@ exploration:
   loop_count_rule: reference        # authors' code §3.7: same target cell, non-decreasing loop score
   rotation_strict: true             # authors' code §3.8: openness > 0.1
   rotation_occupancy: non_navigable # authors' code §3.8: openness from the dilated map
-  approach_mode: reference          # authors' code §3.10: centroid goal, STOP within 0.75 m or by stall
+  approach: reference               # authors' code §3.10: centroid goal, STOP within 0.75 m or by stall
 sim:
   hfov_deg: 79.0                    # authors' code §3.11: hfov not overridden, habitat-lab's 79 deg
   habitat:
