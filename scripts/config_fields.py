@@ -1,8 +1,10 @@
 """Count the configuration's fields: the leaves of a run's resolved Config, by section.
 
 A run's config holds only the chosen variant of each variant section (``rcj.policy``,
-``agent.trigger``); the name of the variant counts as one field. ``--schema`` counts every field
-a config could hold instead: all variants of every section.
+``agent.trigger``, ``pool.verification``, ``exploration.approach``, each ``models.<seam>``); the
+name of the variant counts as one field, and so does a section that is ``null`` (``sim.habitat``
+until habitat-sim plays). ``--schema`` counts every field a config could hold instead: all
+variants of every section.
 
 Usage::
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import types
 import typing
 from collections import Counter
 from typing import Any
@@ -31,6 +34,15 @@ def leaves(data: Any, prefix: str = "") -> list[str]:
     return out
 
 
+def _sections(annotation: Any) -> list[type]:
+    """The config dataclasses an annotation names: itself, or the members of ``X | None``."""
+    if isinstance(annotation, type) and dataclasses.is_dataclass(annotation):
+        return [annotation]
+    if typing.get_origin(annotation) in (typing.Union, types.UnionType):
+        return [a for a in typing.get_args(annotation) if isinstance(a, type) and dataclasses.is_dataclass(a)]
+    return []
+
+
 def schema_fields(cls: type, prefix: str = "") -> list[str]:
     """Every field a config of ``cls`` could hold: nested sections walked, all variants of each."""
     hints = typing.get_type_hints(cls)
@@ -42,8 +54,9 @@ def schema_fields(cls: type, prefix: str = "") -> list[str]:
             out.append(f"{path}.name")
             for variant in table.values():
                 out += schema_fields(variant, path)
-        elif isinstance(hints[f.name], type) and dataclasses.is_dataclass(hints[f.name]):
-            out += schema_fields(hints[f.name], path)
+        elif _sections(hints[f.name]):  # a section, or one that may be null (sim.habitat)
+            for sub in _sections(hints[f.name]):
+                out += schema_fields(sub, path)
         else:
             out.append(path)
     return sorted(set(out))
