@@ -28,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from procompnav.cfg import allowed_values
+from procompnav.cfg import allowed_values, variant_choices
 from procompnav.config import Config, available_presets, preset_summary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,6 +63,18 @@ cfg = load_config("tau_0.7", ["agent.n_min=6", "sim.hfov_deg=42"])
   (`tau_0.7+realistic`). `extends: NAME` (or a list) names a file next to the YAML if there is one,
   else a shipped preset, so `extends: paper` works anywhere; a chain that comes back to itself
   fails with the chain (`'extends:' forms a cycle (a.yaml -> b.yaml -> a.yaml)`).
+- **Variants**: a section that comes in variants is chosen by name, and its fields exist only
+  while it is chosen: `rcj.policy` (`paper` | `belief`), `agent.trigger` (`paper` | `early`),
+  `pool.verification` (`paper` | `verified`) and each model seam `models.<seam>`, whose
+  implementation brings its settings (`--set models.entailment=nli --set
+  models.entailment.batch_size=8`, in either order; a plug-in `package.module:Class` has none). A
+  field of a variant not chosen fails and names it (`models.entailment: unknown field(s)
+  ['batch_size']; ... (those are fields of models.entailment=nli: set it first)`). `--preset a+b`
+  and `extends:` merge a variant by its name: naming the one chosen keeps its fields, naming
+  another drops them, fields without a name go to the one named before. The tables below show each
+  variant's fields under `path: name`. `sim.habitat` is `null` until one of its fields is set; a
+  run's saved config holds the block exactly when habitat-sim plays the run (its defaults where
+  none were set), and never for ProcHouse.
 - **Overrides**: `--set section.field=value` (repeatable) by dotted path, applied after the
   presets. The CLI flags that name a field are aliases applied before the explicit `--set`s
   (`--agent A` is `agent.name=A`, `--user U` is `user.kind=U`, `--workers K` is `eval.workers=K`,
@@ -82,11 +94,12 @@ The tables below list every field: its dotted path, type, default, allowed value
 
 @dataclasses.dataclass
 class Section:
-    """One config dataclass at its dotted path in the run config."""
+    """One config dataclass at its dotted path in the run config (``title``: a variant's ``path: name``)."""
 
     path: str
     cls: type
     note: str = ""
+    title: str = ""
 
 
 def _comments_by_line(source: str) -> dict[int, str]:
@@ -155,6 +168,12 @@ def field_comments(cls: type) -> tuple[dict[str, str], dict[str, str]]:
         ]
         text = documented.get(name) or " ".join(above + inline)
         meaning[name] = " ".join(text.split())
+    for base in cls.__mro__[1:]:  # fields a base class declares and documents (hf.config._Loading)
+        if dataclasses.is_dataclass(base):
+            inherited, _ = field_comments(base)
+            for name, text in inherited.items():
+                if not meaning.get(name):
+                    meaning[name] = text
     return meaning, groups
 
 
@@ -168,10 +187,27 @@ def _dataclass_types(annotation: Any) -> list[type]:
 
 
 def sections(cls: type = Config, path: str = "") -> list[Section]:
-    """Every config dataclass under ``cls``, depth first, with its dotted path."""
+    """Every config dataclass under ``cls``, depth first, with its dotted path.
+
+    A variant field (``cfg.variant``) gives one section per variant that has fields of its own,
+    titled ``path: name``; the field itself is a row of its parent's table.
+    """
     found = [Section(path, cls)]
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
+        dotted = f"{path}.{f.name}" if path else f.name
+        if "variants" in f.metadata:
+            table, _ = variant_choices(f)
+            default = _default(f).name
+            for name, sub in table.items():
+                if not dataclasses.fields(sub):
+                    continue
+                sub_sections = sections(sub, dotted)
+                chosen = "the default" if name == default else f"with `{dotted}: {name}`"
+                sub_sections[0].title = f"{dotted}: {name}"
+                sub_sections[0].note = f"{chosen}; these fields exist only while `{dotted}` is `{name}`"
+                found.extend(sub_sections)
+            continue
         nested = _dataclass_types(hints.get(f.name))
         default = _default(f)
         for sub in nested:
@@ -232,25 +268,31 @@ def field_table(section: Section) -> list[str]:
     """The Markdown lines of one section: heading, summary, one row per plain field."""
     hints = typing.get_type_hints(section.cls)
     meaning, groups = field_comments(section.cls)
-    title = section.path or "top level"
+    title = section.title or section.path or "top level"
     out = [
         f"### {title}",
         "",
         f"`{section.cls.__module__}.{section.cls.__qualname__}`: {_first_paragraph(section.cls)}",
     ]
-    if section.note:
+    if section.note and section.title:
+        out[-1] += f" ({section.note})"
+    elif section.note:
         out[-1] += f" ({section.note}; setting one of its fields sets it)"
     out += ["", "| field | type | default | allowed | meaning |", "|:---|:---|:---|:---|:---|"]
     rows = 0
     for f in dataclasses.fields(section.cls):
-        if _dataclass_types(hints.get(f.name)):
+        variant = "variants" in f.metadata
+        if _dataclass_types(hints.get(f.name)) and not variant:
             continue  # a subsection: its own table
         if f.name in groups:
             out.append(f"| **{_cell(groups[f.name])}** | | | | |")
         dotted = f"{section.path}.{f.name}" if section.path else f.name
         kind = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+        default = _default(f)
+        if variant:  # a name; the chosen variant's fields are its own section
+            kind, default = "variant", default.name
         out.append(
-            f"| `{dotted}` | {_code(kind)} | {_code(_yaml(_default(f)))} | {_cell(allowed_values(f))} | "
+            f"| `{dotted}` | {_code(kind)} | {_code(_yaml(default))} | {_cell(allowed_values(f))} | "
             f"{_cell(meaning.get(f.name, ''))} |"
         )
         rows += 1

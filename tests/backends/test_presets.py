@@ -18,7 +18,8 @@ def test_paper_models_preset_is_the_paper_configuration():
     paper = load_config("paper")
     # everything but the models, the user and the simulator is paper.yaml's
     assert replace(cfg, models=paper.models, user=paper.user, sim=paper.sim) == paper
-    assert cfg.sim == paper.sim  # the habitat block is the paper's default, set explicitly
+    # the habitat block set explicitly is the one a habitat run of paper.yaml gets by default
+    assert cfg.sim == paper.sim.for_simulator("habitat")
 
 
 def test_reference_preset_adds_the_authors_code_behaviour():
@@ -28,17 +29,13 @@ def test_reference_preset_adds_the_authors_code_behaviour():
     assert cfg.exploration == reference.exploration and cfg.exploration != base.exploration
     assert cfg.sim.hfov_deg == 79.0  # authors' code §3.11, ProcHouse too
     assert cfg.rcj != base.rcj
-    remote = cfg.models.remote
-    assert remote.image_embedder.pooling == "patch_flatten"
-    assert remote.proposer == ProposerOptions(do_not_use_line=True, at_most_line=True)
+    assert cfg.models.image_embedder.pooling == "patch_flatten"
+    assert cfg.models.proposer == ProposerOptions(do_not_use_line=True, at_most_line=True)
     assert cfg.sim.habitat.hfov_deg == 79.0 and cfg.sim.habitat.success_distance == 1.0
     expected_models = replace(
         ModelsConfig.paper(),
-        remote=replace(
-            ModelsConfig().remote,
-            image_embedder=replace(ModelsConfig().remote.image_embedder, pooling="patch_flatten"),
-            proposer=ProposerOptions(do_not_use_line=True, at_most_line=True),
-        ),
+        image_embedder=replace(ModelsConfig.paper().image_embedder, pooling="patch_flatten"),
+        proposer=ProposerOptions(do_not_use_line=True, at_most_line=True),
     )
     assert cfg.models == expected_models
     assert (
@@ -66,7 +63,7 @@ def test_reference_code_preset_drives_like_the_authors_code():
     exp = load_config("reference_code").exploration
     assert exp.blacklist_permanent and exp.loop_count_rule == "reference"  # authors' code §3.7
     assert exp.rotation_strict and exp.rotation_occupancy == "non_navigable"  # authors' code §3.8
-    assert exp.approach_mode == "reference"  # authors' code §3.10
+    assert exp.approach.name == "reference" and exp.approach.stop_radius == 0.75  # authors' code §3.10
     sim = load_config("reference_code").sim
     assert sim.hfov_deg == 79.0 and sim.habitat.hfov_deg == 79.0  # authors' code §3.11
     assert load_config("paper").sim.hfov_deg == 30.0  # the paper's 30° FOV stays the default
