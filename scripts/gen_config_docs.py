@@ -89,6 +89,24 @@ cfg = load_config("tau_0.7", ["agent.n_min=6", "sim.hfov_deg=42"])
   code after it. `cfg.allowed_values(field)` gives the declared range as text for help screens.
 
 The tables below list every field: its dotted path, type, default, allowed values and meaning.
+
+**Paths that moved when settings became variants** (a YAML file or `--set` written before gets
+`unknown field(s)`; a run directory made before is refused on resume, its run id having changed,
+unless `--force`):
+
+| before | now |
+|:---|:---|
+| `models.remote.nli.*` | `models.entailment.*` with `models.entailment=nli` |
+| `models.remote.text_embedder.*` | `models.text_embedder.*` with `models.text_embedder=minilm` |
+| `models.remote.image_embedder.*` | `models.image_embedder.*` with `models.image_embedder=dinov2` |
+| `models.remote.detector.*` | `models.detector.*` with `models.detector=zero_shot` |
+| `models.remote.value_scorer.*` | `models.value_scorer.*` with `models.value_scorer=itm` |
+| `models.remote.clip_model` | `models.value_scorer.model` with `models.value_scorer=clip` |
+| `models.remote.proposer.*` | `models.proposer.*` with `models.proposer=llm` |
+| `pool.verification.enabled=true` / `false` | `pool.verification=verified` / `paper` |
+| `exploration.approach_mode=X` | `exploration.approach=X` |
+| `exploration.stop_radius`, `exploration.reference_stop_radius` | `exploration.approach.stop_radius` of the chosen approach |
+| `sim.habitat.*` always present | present only when habitat-sim plays the run (`null` otherwise) |
 """
 
 
