@@ -72,6 +72,9 @@ class OfflineNoise:
         entailment_error_rate: graded NLI: probability of a wrong verdict when the premise says
             the attribute in the hypothesis' words (or is silent).
         entailment_paraphrase_error_rate: graded NLI: the same when the premise says it in other words.
+        verifier_false_accept_rate: probability the offline TextNav verifier says "yes" where its
+            overlap rule says "no" (drawn once per goal and description).
+        verifier_false_reject_rate: probability it says "no" where the rule says "yes".
     """
 
     detector_miss_rate: float = 0.0
@@ -94,6 +97,9 @@ class OfflineNoise:
     # 2/3 is chance for three classes: a graded model must do better than guessing
     entailment_error_rate: float = ranged(0.0, 0.0, 0.66)
     entailment_paraphrase_error_rate: float = ranged(0.0, 0.0, 0.66)
+    # a served verifier's yes/no errors (presets/realistic_measured.yaml: measured, docs/models-measured.md)
+    verifier_false_accept_rate: float = 0.0
+    verifier_false_reject_rate: float = 0.0
 
     def __post_init__(self) -> None:
         validate(self, "")
@@ -112,6 +118,8 @@ class OfflineNoise:
             "caption_relation_error_rate",
             "entailment_error_rate",
             "entailment_paraphrase_error_rate",
+            "verifier_false_accept_rate",
+            "verifier_false_reject_rate",
         ):
             check_range(name, getattr(self, name), 0.0, 1.0)
         if self.caption_color_omit_rate is not None:

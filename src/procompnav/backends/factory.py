@@ -144,7 +144,12 @@ def _offline_kwargs(seam: str, cfg: ModelsConfig, seed: int) -> dict[str, Any]:
             paraphrase_aware=o.paraphrase_aware,
         ),
         "reasoner": dict(seed=seed, score_noise=n.reasoner_score_noise, paraphrase_aware=o.paraphrase_aware),
-        "verifier": dict(min_overlap=o.verifier_min_overlap),
+        "verifier": dict(
+            seed=seed,
+            min_overlap=o.verifier_min_overlap,
+            false_accept_rate=n.verifier_false_accept_rate,
+            false_reject_rate=n.verifier_false_reject_rate,
+        ),
         "category_verifier": dict(
             seed=seed,
             false_accept_rate=o.category_false_accept_rate,

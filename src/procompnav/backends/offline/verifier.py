@@ -5,11 +5,16 @@ and accepts when they plausibly refer to the same object. As the paper's prompt 
 "surrounding context may differ", only the object's own attributes can veto: the candidate is
 rejected on any contradicted own attribute (colour, shape, material, size, room); otherwise it is
 accepted iff (entailed − contradicted) / (goal facts) > ``min_overlap``.
+
+It can err like a served verifier at configured rates (``models.noise.verifier_false_accept_rate``
+and ``verifier_false_reject_rate``, both 0 by default): a "no" said as "yes" and a "yes" said as
+"no", drawn once per (goal, description, category), so the same pair always gets the same verdict.
 """
 
 from __future__ import annotations
 
 from procompnav.backends.offline.language import CONTRADICTED, ENTAILED, claims_of, judge, parse_description
+from procompnav.backends.offline.seeding import stable_rng
 from procompnav.backends.offline.vocabulary import Vocabulary, default_vocabulary
 
 __all__ = ["OfflineTextGoalVerifier"]
@@ -21,11 +26,24 @@ class OfflineTextGoalVerifier:
     Args:
         min_overlap: the net share of goal facts the description must state (strictly more).
         vocab: the word lists.
+        seed: seed of the errors.
+        false_accept_rate: probability of "yes" where the overlap rule says "no".
+        false_reject_rate: probability of "no" where the overlap rule says "yes".
     """
 
-    def __init__(self, min_overlap: float = 0.5, vocab: Vocabulary | None = None) -> None:
+    def __init__(
+        self,
+        min_overlap: float = 0.5,
+        vocab: Vocabulary | None = None,
+        seed: int = 0,
+        false_accept_rate: float = 0.0,
+        false_reject_rate: float = 0.0,
+    ) -> None:
         self.min_overlap = float(min_overlap)
         self.vocab = vocab or default_vocabulary()
+        self.seed = int(seed)
+        self.false_accept_rate = float(false_accept_rate)
+        self.false_reject_rate = float(false_reject_rate)
 
     def overlap(self, goal: str, description: str, category: str) -> tuple[float, bool]:
         """(net overlap in [-1, 1], whether an own attribute is contradicted)."""
@@ -41,4 +59,8 @@ class OfflineTextGoalVerifier:
     def verify(self, goal: str, description: str, category: str) -> bool:
         """Return ``True`` if ``description`` refers to the same instance as the text ``goal``."""
         net, veto = self.overlap(goal, description, category)
-        return not veto and net > self.min_overlap
+        accept = not veto and net > self.min_overlap
+        rate = self.false_reject_rate if accept else self.false_accept_rate
+        if rate and stable_rng(self.seed, "verify", goal, description, category).random() < rate:
+            return not accept
+        return accept
