@@ -1,6 +1,7 @@
 """Measured yes/no error rates of a served text model, per attribute kind, on questions agents asked.
 
     python benchmarks/measure_text_errors.py build --records runs/a runs/b --out docs/measured/questions.jsonl
+    python benchmarks/measure_text_errors.py build --base old.jsonl --records runs/c --out new.jsonl  # old ids kept
     python benchmarks/measure_text_errors.py measure --questions docs/measured/questions.jsonl \
         --answers runs/text_errors/answers.jsonl            # starts SmolLM2 itself; resumable
     python benchmarks/measure_text_errors.py table --questions docs/measured/questions.jsonl \
@@ -12,7 +13,10 @@ writes each with the target's ground-truth description and the oracle user's tru
 (:class:`~procompnav.users.knowledge.OracleKnowledge` on the regenerated ProcHouse scene: the
 closed-world rule of the oracle user) and its kind: ``relation`` (the phrase names a nearby
 object), else the own slot it names (``colour``, ``material``, ``size``, ``shape``), ``mixed`` for
-several own slots.
+several own slots. Each question names the run it came from (``source``: the run directory) and
+the agent that asked it (``agent``: the record's). ``--base`` starts from an earlier question set:
+its questions keep their rows and ids, and the records' questions not in it are appended, so that
+answers measured on the earlier set stay valid for the larger one.
 
 ``measure`` asks each question of two roles on the served model: the text user
 (:class:`~procompnav.users.vlm.TextUser`, the target's description in the prompt, the question
@@ -63,11 +67,20 @@ def kind_of(attribute: str, category: str) -> str | None:
     return kinds.pop() if len(kinds) == 1 else "mixed"
 
 
-def build(records: list[Path], out: Path, limit: int) -> int:
-    """Write the question set of ``records`` to ``out``; returns how many questions it holds."""
+def _key(scene_id: str, target: int, attribute: str) -> tuple[str, int, str]:
+    return (scene_id, target, " ".join(str(attribute).lower().split()))
+
+
+def build(records: list[Path], out: Path, limit: int, base: Path | None = None) -> int:
+    """Write the question set of ``records`` to ``out``; returns how many questions it holds.
+
+    With ``base``, the set starts with that file's questions (ids kept) and appends only new ones.
+    """
     houses: dict[str, Any] = {}
-    seen: set[tuple[str, int, str]] = set()
-    rows: list[dict[str, Any]] = []
+    rows: list[dict[str, Any]] = _read_jsonl(base) if base is not None else []
+    if [r["id"] for r in rows] != list(range(len(rows))):
+        raise SystemExit(f"error: the ids of {base} are not 0..{len(rows) - 1} in order")
+    seen = {_key(r["scene_id"], int(r["target_id"]), r["attribute"]) for r in rows}
     for run in records:
         for rec in read_records(run):
             scene_id, target = str(rec["scene_id"]), int(rec["target_id"])
@@ -76,7 +89,7 @@ def build(records: list[Path], out: Path, limit: int) -> int:
                 if entry.get("kind") != "yes_no" or not attribute or entry.get("unanswerable"):
                     continue
                 category = str(rec["object_category"])
-                key = (scene_id, target, " ".join(str(attribute).lower().split()))
+                key = _key(scene_id, target, attribute)
                 kind = kind_of(attribute, category)
                 if key in seen or kind is None:
                     continue
@@ -103,6 +116,7 @@ def build(records: list[Path], out: Path, limit: int) -> int:
                         "truth": bool(knowledge.holds(attribute)),
                         "description": knowledge.description(),
                         "source": run.name,
+                        "agent": str(rec.get("agent") or ""),
                     }
                 )
                 if limit and len(rows) >= limit:
@@ -282,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--records", nargs="+", required=True, help="run directories (episodes.jsonl)")
     b.add_argument("--out", required=True, help="question set (JSONL)")
     b.add_argument("--limit", type=int, default=0, help="keep the first N questions (0: all)")
+    b.add_argument("--base", default=None, help="an earlier question set to keep first, ids unchanged")
     m = sub.add_parser("measure", help="ask the questions of the served model")
     m.add_argument("--questions", required=True)
     m.add_argument("--answers", required=True, help="answers (JSONL, appended; resumes)")
@@ -307,7 +322,12 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--title", default="Measured yes/no error rates")
     args = ap.parse_args(argv)
     if args.command == "build":
-        n = build([Path(r) for r in args.records], Path(args.out), args.limit)
+        n = build(
+            [Path(r) for r in args.records],
+            Path(args.out),
+            args.limit,
+            Path(args.base) if args.base else None,
+        )
         qs = _read_jsonl(Path(args.out))
         kinds = {k: sum(q["kind"] == k for q in qs) for k in KINDS}
         print(f"{n} questions -> {args.out}: " + ", ".join(f"{k} {v}" for k, v in kinds.items() if v))
