@@ -25,7 +25,7 @@ as the agents ask it) and the TextNav verifier (:class:`LLMTextGoalVerifier`, de
 is parsed, re-asked when undecidable, and written as it arrives (the run resumes where it
 stopped); an undecidable reply is counted as such, never as a yes.
 
-``table`` prints and writes, per role and kind: questions, decided, wrong among the decided
+``table`` prints and writes, per role and kind (then per source run, ``all from RUN``): questions, decided, wrong among the decided
 (the error rate, with a 95 % interval resampling targets), undecided, and the share of "yes"
 answers beside the share of true ones.
 """
@@ -229,9 +229,17 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
     for role in sorted({a["role"] for a in answers}):
         rows = [a for a in answers if a["role"] == role and a["id"] in by_id]
         per: dict[str, Any] = {}
-        for kind in (*KINDS, *POOLED, "all"):
+        # then each source run's questions (the agent that asked them), in the set's order
+        sources = [f"all from {s}" for s in dict.fromkeys(q.get("source", "") for q in questions)]
+        for kind in (*KINDS, *POOLED, "all", *(sources if len(sources) > 1 else ())):
             members = POOLED.get(kind, (kind,))
-            sel = [a for a in rows if kind == "all" or by_id[a["id"]]["kind"] in members]
+            sel = [
+                a
+                for a in rows
+                if kind == "all"
+                or by_id[a["id"]]["kind"] in members
+                or kind == f"all from {by_id[a['id']].get('source', '')}"
+            ]
             if not sel:
                 continue
             decided = [a for a in sel if a["value"] is not None]

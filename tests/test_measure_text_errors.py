@@ -55,3 +55,22 @@ def test_build_on_a_base_keeps_its_rows_and_ids_and_appends_new_questions_by_age
     ]
     # the truth is the oracle user's: the desk is large and metal
     assert [r["truth"] for r in rows[2:]] == [False, True]
+
+
+def test_table_counts_each_kind_and_each_source_run_apart():
+    m = _module()
+    q = [
+        {"id": 0, "scene_id": "s", "target_id": 1, "kind": "colour", "truth": True, "source": "a"},
+        {"id": 1, "scene_id": "s", "target_id": 2, "kind": "size", "truth": False, "source": "b"},
+        {"id": 2, "scene_id": "s", "target_id": 3, "kind": "size", "truth": True, "source": "b"},
+    ]
+    answers = [
+        {"role": "user", "id": 0, "value": False, "seconds": 1.0, "calls": 1},
+        {"role": "user", "id": 1, "value": False, "seconds": 1.0, "calls": 1},
+        {"role": "user", "id": 2, "value": None, "seconds": 1.0, "calls": 2},  # undecided: not an answer
+    ]
+    per = m.table(q, answers)["roles"]["user"]
+    assert (per["colour"]["wrong"], per["size"]["wrong"], per["size"]["undecided"]) == (1, 0, 1)
+    assert per["attribute"]["questions"] == 2  # material, shape and size pooled
+    assert (per["all from a"]["questions"], per["all from b"]["questions"]) == (1, 2)
+    assert per["all from b"]["decided"] == 1 and per["all"]["wrong"] == 1
