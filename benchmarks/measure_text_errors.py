@@ -253,6 +253,9 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
             n_wrong = sum(w for _, w in wrong)
             lo, hi = _cluster_interval(wrong)
             truths = [by_id[a["id"]]["truth"] for a in decided]
+            # one-sided rates: "yes" among the false questions, "no" among the true ones
+            on_false = [w for w, t in zip(wrong, truths, strict=True) if not t]
+            on_true = [w for w, t in zip(wrong, truths, strict=True) if t]
             per[kind] = {
                 "questions": len(sel),
                 "decided": len(decided),
@@ -264,6 +267,10 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
                 "true_share": sum(truths) / len(truths) if truths else math.nan,
                 "false_yes": sum(1 for a in decided if a["value"] and not by_id[a["id"]]["truth"]),
                 "false_no": sum(1 for a in decided if not a["value"] and by_id[a["id"]]["truth"]),
+                "false_yes_rate": sum(w for _, w in on_false) / len(on_false) if on_false else math.nan,
+                "false_yes_rate_ci": list(_cluster_interval(on_false)),
+                "false_no_rate": sum(w for _, w in on_true) / len(on_true) if on_true else math.nan,
+                "false_no_rate_ci": list(_cluster_interval(on_true)),
                 "seconds_per_question": float(np.mean([a["seconds"] for a in sel])),
                 "calls_per_question": float(np.mean([a["calls"] for a in sel])),
             }
@@ -271,15 +278,20 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
     return out
 
 
+def _pct(x: float) -> str:
+    return "—" if math.isnan(x) else f"{100 * x:.0f} %"
+
+
 def markdown(result: dict[str, Any], title: str) -> str:
     lines = [
         f"# {title}",
         "",
         f"{result['questions']} questions. Error rate = wrong answers among decided ones (95 % interval, "
-        "targets resampled); undecided = no yes/no after the re-asks (never counted as an answer).",
+        "targets resampled); undecided = no yes/no after the re-asks (never counted as an answer); "
+        "yes on false = false yes among the false questions, no on true = false no among the true ones.",
         "",
-        "| role | kind | questions | decided | undecided | wrong | error rate [95 % CI] | false yes | false no | answered yes | true | s / question |",
-        "|---|---|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|",
+        "| role | kind | questions | decided | undecided | wrong | error rate [95 % CI] | false yes | false no | yes on false | no on true | answered yes | true | s / question |",
+        "|---|---|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for role, per in result["roles"].items():
         for kind, r in per.items():
@@ -291,7 +303,8 @@ def markdown(result: dict[str, Any], title: str) -> str:
             )
             lines.append(
                 f"| {role} | {kind} | {r['questions']} | {r['decided']} | {r['undecided']} | {r['wrong']} | {ci} | "
-                f"{r['false_yes']} | {r['false_no']} | {100 * r['yes_share']:.0f} % | {100 * r['true_share']:.0f} % | "
+                f"{r['false_yes']} | {r['false_no']} | {_pct(r['false_yes_rate'])} | {_pct(r['false_no_rate'])} | "
+                f"{100 * r['yes_share']:.0f} % | {100 * r['true_share']:.0f} % | "
                 f"{r['seconds_per_question']:.1f} |"
             )
     return "\n".join(lines) + "\n"

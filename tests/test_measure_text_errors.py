@@ -74,3 +74,5 @@ def test_table_counts_each_kind_and_each_source_run_apart():
     assert per["attribute"]["questions"] == 2  # material, shape and size pooled
     assert (per["all from a"]["questions"], per["all from b"]["questions"]) == (1, 2)
     assert per["all from b"]["decided"] == 1 and per["all"]["wrong"] == 1
+    # one-sided: the false "no" on the one decided true question, no false "yes" on the false one
+    assert (per["all"]["false_no_rate"], per["all"]["false_yes_rate"]) == (1.0, 0.0)
