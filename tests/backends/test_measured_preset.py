@@ -33,5 +33,9 @@ def test_realistic_measured_sets_only_the_measured_rates_as_measured():
     assert measured.user.yes_no_punctuated == realistic.user.yes_no_punctuated
     # the TextNav verifier's one-sided rates over all its questions: "yes" to a false one, "no" to a true one
     verifier = roles["verifier"]["all"]
-    assert measured.models.noise.verifier_false_accept_rate == pytest.approx(round(verifier["false_yes_rate"], 3))
-    assert measured.models.noise.verifier_false_reject_rate == pytest.approx(round(verifier["false_no_rate"], 3))
+    assert measured.models.noise.verifier_false_accept_rate == pytest.approx(
+        round(verifier["false_yes_rate"], 3)
+    )
+    assert measured.models.noise.verifier_false_reject_rate == pytest.approx(
+        round(verifier["false_no_rate"], 3)
+    )
