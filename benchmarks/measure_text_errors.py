@@ -1,6 +1,7 @@
 """Measured yes/no error rates of a served text model, per attribute kind, on questions agents asked.
 
     python benchmarks/measure_text_errors.py build --records runs/a runs/b --out docs/measured/questions.jsonl
+    python benchmarks/measure_text_errors.py build --base old.jsonl --records runs/c --out new.jsonl  # old ids kept
     python benchmarks/measure_text_errors.py measure --questions docs/measured/questions.jsonl \
         --answers runs/text_errors/answers.jsonl            # starts SmolLM2 itself; resumable
     python benchmarks/measure_text_errors.py table --questions docs/measured/questions.jsonl \
@@ -12,7 +13,10 @@ writes each with the target's ground-truth description and the oracle user's tru
 (:class:`~procompnav.users.knowledge.OracleKnowledge` on the regenerated ProcHouse scene: the
 closed-world rule of the oracle user) and its kind: ``relation`` (the phrase names a nearby
 object), else the own slot it names (``colour``, ``material``, ``size``, ``shape``), ``mixed`` for
-several own slots.
+several own slots. Each question names the run it came from (``source``: the run directory) and
+the agent that asked it (``agent``: the record's). ``--base`` starts from an earlier question set:
+its questions keep their rows and ids, and the records' questions not in it are appended, so that
+answers measured on the earlier set stay valid for the larger one.
 
 ``measure`` asks each question of two roles on the served model: the text user
 (:class:`~procompnav.users.vlm.TextUser`, the target's description in the prompt, the question
@@ -21,7 +25,7 @@ as the agents ask it) and the TextNav verifier (:class:`LLMTextGoalVerifier`, de
 is parsed, re-asked when undecidable, and written as it arrives (the run resumes where it
 stopped); an undecidable reply is counted as such, never as a yes.
 
-``table`` prints and writes, per role and kind: questions, decided, wrong among the decided
+``table`` prints and writes, per role and kind (then per source run, ``all from RUN``): questions, decided, wrong among the decided
 (the error rate, with a 95 % interval resampling targets), undecided, and the share of "yes"
 answers beside the share of true ones.
 """
@@ -63,11 +67,20 @@ def kind_of(attribute: str, category: str) -> str | None:
     return kinds.pop() if len(kinds) == 1 else "mixed"
 
 
-def build(records: list[Path], out: Path, limit: int) -> int:
-    """Write the question set of ``records`` to ``out``; returns how many questions it holds."""
+def _key(scene_id: str, target: int, attribute: str) -> tuple[str, int, str]:
+    return (scene_id, target, " ".join(str(attribute).lower().split()))
+
+
+def build(records: list[Path], out: Path, limit: int, base: Path | None = None) -> int:
+    """Write the question set of ``records`` to ``out``; returns how many questions it holds.
+
+    With ``base``, the set starts with that file's questions (ids kept) and appends only new ones.
+    """
     houses: dict[str, Any] = {}
-    seen: set[tuple[str, int, str]] = set()
-    rows: list[dict[str, Any]] = []
+    rows: list[dict[str, Any]] = _read_jsonl(base) if base is not None else []
+    if [r["id"] for r in rows] != list(range(len(rows))):
+        raise SystemExit(f"error: the ids of {base} are not 0..{len(rows) - 1} in order")
+    seen = {_key(r["scene_id"], int(r["target_id"]), r["attribute"]) for r in rows}
     for run in records:
         for rec in read_records(run):
             scene_id, target = str(rec["scene_id"]), int(rec["target_id"])
@@ -76,7 +89,7 @@ def build(records: list[Path], out: Path, limit: int) -> int:
                 if entry.get("kind") != "yes_no" or not attribute or entry.get("unanswerable"):
                     continue
                 category = str(rec["object_category"])
-                key = (scene_id, target, " ".join(str(attribute).lower().split()))
+                key = _key(scene_id, target, attribute)
                 kind = kind_of(attribute, category)
                 if key in seen or kind is None:
                     continue
@@ -103,6 +116,7 @@ def build(records: list[Path], out: Path, limit: int) -> int:
                         "truth": bool(knowledge.holds(attribute)),
                         "description": knowledge.description(),
                         "source": run.name,
+                        "agent": str(rec.get("agent") or ""),
                     }
                 )
                 if limit and len(rows) >= limit:
@@ -215,9 +229,17 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
     for role in sorted({a["role"] for a in answers}):
         rows = [a for a in answers if a["role"] == role and a["id"] in by_id]
         per: dict[str, Any] = {}
-        for kind in (*KINDS, *POOLED, "all"):
+        # then each source run's questions (the agent that asked them), in the set's order
+        sources = [f"all from {s}" for s in dict.fromkeys(q.get("source", "") for q in questions)]
+        for kind in (*KINDS, *POOLED, "all", *(sources if len(sources) > 1 else ())):
             members = POOLED.get(kind, (kind,))
-            sel = [a for a in rows if kind == "all" or by_id[a["id"]]["kind"] in members]
+            sel = [
+                a
+                for a in rows
+                if kind == "all"
+                or by_id[a["id"]]["kind"] in members
+                or kind == f"all from {by_id[a['id']].get('source', '')}"
+            ]
             if not sel:
                 continue
             decided = [a for a in sel if a["value"] is not None]
@@ -231,6 +253,9 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
             n_wrong = sum(w for _, w in wrong)
             lo, hi = _cluster_interval(wrong)
             truths = [by_id[a["id"]]["truth"] for a in decided]
+            # one-sided rates: "yes" among the false questions, "no" among the true ones
+            on_false = [w for w, t in zip(wrong, truths, strict=True) if not t]
+            on_true = [w for w, t in zip(wrong, truths, strict=True) if t]
             per[kind] = {
                 "questions": len(sel),
                 "decided": len(decided),
@@ -242,6 +267,10 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
                 "true_share": sum(truths) / len(truths) if truths else math.nan,
                 "false_yes": sum(1 for a in decided if a["value"] and not by_id[a["id"]]["truth"]),
                 "false_no": sum(1 for a in decided if not a["value"] and by_id[a["id"]]["truth"]),
+                "false_yes_rate": sum(w for _, w in on_false) / len(on_false) if on_false else math.nan,
+                "false_yes_rate_ci": list(_cluster_interval(on_false)),
+                "false_no_rate": sum(w for _, w in on_true) / len(on_true) if on_true else math.nan,
+                "false_no_rate_ci": list(_cluster_interval(on_true)),
                 "seconds_per_question": float(np.mean([a["seconds"] for a in sel])),
                 "calls_per_question": float(np.mean([a["calls"] for a in sel])),
             }
@@ -249,15 +278,20 @@ def table(questions: list[dict[str, Any]], answers: list[dict[str, Any]]) -> dic
     return out
 
 
+def _pct(x: float) -> str:
+    return "—" if math.isnan(x) else f"{100 * x:.0f} %"
+
+
 def markdown(result: dict[str, Any], title: str) -> str:
     lines = [
         f"# {title}",
         "",
         f"{result['questions']} questions. Error rate = wrong answers among decided ones (95 % interval, "
-        "targets resampled); undecided = no yes/no after the re-asks (never counted as an answer).",
+        "targets resampled); undecided = no yes/no after the re-asks (never counted as an answer); "
+        "yes on false = false yes among the false questions, no on true = false no among the true ones.",
         "",
-        "| role | kind | questions | decided | undecided | wrong | error rate [95 % CI] | false yes | false no | answered yes | true | s / question |",
-        "|---|---|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|",
+        "| role | kind | questions | decided | undecided | wrong | error rate [95 % CI] | false yes | false no | yes on false | no on true | answered yes | true | s / question |",
+        "|---|---|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for role, per in result["roles"].items():
         for kind, r in per.items():
@@ -269,7 +303,8 @@ def markdown(result: dict[str, Any], title: str) -> str:
             )
             lines.append(
                 f"| {role} | {kind} | {r['questions']} | {r['decided']} | {r['undecided']} | {r['wrong']} | {ci} | "
-                f"{r['false_yes']} | {r['false_no']} | {100 * r['yes_share']:.0f} % | {100 * r['true_share']:.0f} % | "
+                f"{r['false_yes']} | {r['false_no']} | {_pct(r['false_yes_rate'])} | {_pct(r['false_no_rate'])} | "
+                f"{100 * r['yes_share']:.0f} % | {100 * r['true_share']:.0f} % | "
                 f"{r['seconds_per_question']:.1f} |"
             )
     return "\n".join(lines) + "\n"
@@ -282,6 +317,7 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--records", nargs="+", required=True, help="run directories (episodes.jsonl)")
     b.add_argument("--out", required=True, help="question set (JSONL)")
     b.add_argument("--limit", type=int, default=0, help="keep the first N questions (0: all)")
+    b.add_argument("--base", default=None, help="an earlier question set to keep first, ids unchanged")
     m = sub.add_parser("measure", help="ask the questions of the served model")
     m.add_argument("--questions", required=True)
     m.add_argument("--answers", required=True, help="answers (JSONL, appended; resumes)")
@@ -307,7 +343,12 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--title", default="Measured yes/no error rates")
     args = ap.parse_args(argv)
     if args.command == "build":
-        n = build([Path(r) for r in args.records], Path(args.out), args.limit)
+        n = build(
+            [Path(r) for r in args.records],
+            Path(args.out),
+            args.limit,
+            Path(args.base) if args.base else None,
+        )
         qs = _read_jsonl(Path(args.out))
         kinds = {k: sum(q["kind"] == k for q in qs) for k in KINDS}
         print(f"{n} questions -> {args.out}: " + ", ".join(f"{k} {v}" for k, v in kinds.items() if v))
