@@ -90,9 +90,10 @@ cfg = load_config("tau_0.7", ["agent.n_min=6", "sim.hfov_deg=42"])
 
 The tables below list every field: its dotted path, type, default, allowed values and meaning.
 
-**Paths that moved when settings became variants** (a YAML file or `--set` written before gets
-`unknown field(s)`; a run directory made before is refused on resume, its run id having changed,
-unless `--force`):
+**Paths that moved when settings became variants** (a YAML file or `--set` written before gets an
+error naming the new path, e.g. `models.remote.nli moved: set models.entailment=nli, then
+models.entailment.<field>`; the sections' `MOVED` tables hold them; a run directory made before is
+refused on resume, its run id having changed, unless `--force`):
 
 | before | now |
 |:---|:---|
@@ -319,26 +320,6 @@ def field_table(section: Section) -> list[str]:
     return out + [""]
 
 
-def moved_table() -> list[str]:
-    """Keys that moved to another section (a config that still sets one fails and names the new key)."""
-    rows = []
-    for section in sections():
-        for old, new in (getattr(section.cls, "MOVED", None) or {}).items():
-            rows.append(f"| `{section.path}.{old}` | {_cell(new)} |")
-    if not rows:
-        return []
-    return [
-        "## Moved keys",
-        "",
-        "A config that still sets one of these keys fails with a message naming where to set it now.",
-        "",
-        "| old key | set instead |",
-        "|:---|:---|",
-        *rows,
-        "",
-    ]
-
-
 def _flatten(data: Any, prefix: str = "") -> list[str]:
     if isinstance(data, dict):
         out = []
@@ -390,7 +371,6 @@ def config_page() -> str:
     ]
     for section in sections():
         out.extend(field_table(section))
-    out.extend(moved_table())
     return "\n".join(out).rstrip() + "\n"
 
 

@@ -47,9 +47,32 @@ def test_settings_of_an_unchosen_model_do_not_exist_and_are_refused():
         load_config(None, ["models.entailment.batch_size=8"])
     with pytest.raises(ConfigError, match=r"fields of models\.detector=zero_shot: set it first"):
         load_config(None, ["models.detector.box_threshold=0.3"])
-    # the old home of the settings is gone: models.remote holds the chat servers only
-    with pytest.raises(ConfigError, match=r"models\.remote: unknown field\(s\) \['nli'\]"):
+    # the old home of the settings is gone: models.remote holds the chat servers only, and a
+    # config written before is told where each setting went
+    with pytest.raises(ConfigError, match=r"models\.remote\.nli moved: set models\.entailment=nli"):
         load_config(None, ["models.remote.nli.batch_size=8"])
+    with pytest.raises(ConfigError, match=r"models\.remote: unknown field\(s\) \['nothing'\]"):
+        load_config(None, ["models.remote.nothing=1"])
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("models.remote.text_embedder.batch_size=8", "models.text_embedder=minilm"),
+        ("models.remote.clip_model=ViT-B-32", "models.value_scorer=clip"),
+        ("models.remote.proposer.do_not_use_line=true", "models.proposer=llm"),
+        ("pool.verification.enabled=true", "pool.verification=verified"),
+        ("exploration.approach_mode=reference", "exploration.approach=paper or reference"),
+        ("exploration.reference_stop_radius=0.5", "exploration.approach=reference"),
+        ("exploration.stop_radius=0.5", "exploration.approach.stop_radius"),
+    ],
+)
+def test_a_path_that_moved_names_where_it_went(old, new):
+    with pytest.raises(ConfigError) as err:
+        load_config(None, [old])
+    moved = str(err.value).split(" moved: ")[0]  # the path that moved: the key set, or a section above it
+    assert old.split("=")[0].startswith(moved) and new in str(err.value)
+    assert "docs/configuration.md" in str(err.value)
 
 
 def test_the_chosen_implementation_round_trips_through_dicts_and_set():

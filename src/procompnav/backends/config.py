@@ -314,6 +314,18 @@ class RemoteSettings:
             one Qwen3-VL-8B server is LLM, MLLM and user simulator).
     """
 
+    # settings that lived here before they came with their seam's implementation: a config that
+    # still sets one is told where it went (docs/configuration.md, "Paths that moved")
+    MOVED: ClassVar[dict[str, str]] = {
+        "nli": "set models.entailment=nli, then models.entailment.<field>",
+        "text_embedder": "set models.text_embedder=minilm, then models.text_embedder.<field>",
+        "image_embedder": "set models.image_embedder=dinov2, then models.image_embedder.<field>",
+        "detector": "set models.detector=zero_shot, then models.detector.<field>",
+        "value_scorer": "set models.value_scorer=itm, then models.value_scorer.<field>",
+        "clip_model": "set models.value_scorer=clip, then models.value_scorer.model",
+        "proposer": "set models.proposer=llm, then models.proposer.<field>",
+    }
+
     llm: ChatEndpointConfig = field(default_factory=ChatEndpointConfig)
     vlm: ChatEndpointConfig | None = None
 

@@ -53,6 +53,13 @@ class ExplorationConfig:
     §3, §8.11-8.12).
     """
 
+    # keys that became the exploration.approach variant: a config that still sets one is told where
+    MOVED: ClassVar[dict[str, str]] = {
+        "approach_mode": "set exploration.approach=paper or reference",
+        "stop_radius": "set exploration.approach.stop_radius (of the chosen approach)",
+        "reference_stop_radius": "set exploration.approach=reference, then exploration.approach.stop_radius",
+    }
+
     # --- maps (navigation/maps.py) ---
     # metres per map cell: coarser loses 0.8 m doors (authors' code §3.3: 1/30 m)
     map_resolution: float = ranged(0.05, 0.01, 0.5)

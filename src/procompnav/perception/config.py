@@ -16,6 +16,7 @@ class PaperVerification:
     """``pool.verification = "paper"``: every candidate counts at once (the paper, Sec. 4.2)."""
 
     name: ClassVar[str] = "paper"
+    MOVED: ClassVar[dict[str, str]] = {"enabled": "set pool.verification=verified (true) or paper (false)"}
 
 
 @dataclass(frozen=True)
@@ -23,6 +24,7 @@ class VerificationConfig:
     """``pool.verification = "verified"``: a candidate counts only with enough evidence (not in the paper)."""
 
     name: ClassVar[str] = "verified"
+    MOVED: ClassVar[dict[str, str]] = PaperVerification.MOVED
 
     # views a candidate needs before it counts (one-frame detections are the typical false positive)
     min_views: int = 2
