@@ -127,3 +127,26 @@ def test_report_refuses_records_whose_run_json_describes_another_run(tmp_path, r
     (tmp_path / "a" / RUN_FILE).write_text((tmp_path / "b" / RUN_FILE).read_text())
     with pytest.raises(EvaluationError, match="describes run"):
         load_runs([tmp_path / "a"])
+
+
+def test_shards_served_at_other_ports_are_one_run_but_another_model_is_not(tmp_path, run_fake, cfg):
+    # one server per shard (llama-server on 8080 and 8081): the address and the patience with the
+    # server are how the run executes, not what it computes; the served model is part of the run
+    at = lambda port: override(cfg, [f"models.remote.llm.base_url=http://localhost:{port}/v1"])  # noqa: E731
+    run_fake(tmp_path / "a", n=4, shard="0/2", cfg=at(8080))
+    run_fake(tmp_path / "b", n=4, shard="1/2", cfg=override(at(8081), ["models.remote.llm.timeout_s=5"]))
+    ids = {json.loads((tmp_path / d / RUN_FILE).read_text())["run_id"] for d in ("a", "b")}
+    assert len(ids) == 1
+    [merged] = load_runs([tmp_path / "a", tmp_path / "b"])
+    assert len(merged.records) == 4
+    # the address stays on record in run.json, for whoever wants to know which server answered
+    meta = json.loads((tmp_path / "b" / RUN_FILE).read_text())
+    assert meta["identity"]["config"]["models"]["remote"]["llm"]["base_url"] == "http://localhost:8081/v1"
+    # a run resumes against a server that moved
+    seen = []
+    run_fake(tmp_path / "a", n=4, shard="0/2", cfg=at(9000), on_start=seen.append)
+    assert seen[0]["done"] == 2
+    # another served model is another run
+    run_fake(tmp_path / "c", n=4, shard="1/2", cfg=override(at(8081), ["models.remote.llm.model=other"]))
+    with pytest.raises(EvaluationError, match=r"models\.remote\.llm\.model"):
+        load_runs([tmp_path / "a", tmp_path / "c"])

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from procompnav.backends.remote.config import ChatEndpointConfig
 from procompnav.cfg import to_dict
 from procompnav.errors import EvaluationError, OutputError
 from procompnav.eval.config import EXECUTION_FIELDS
@@ -74,11 +75,29 @@ def run_identity(
 
 
 def _normalised(identity: dict[str, Any]) -> dict[str, Any]:
-    """``user: None`` means the configured ``user.kind``: ``--user oracle`` resumes a run without it."""
-    if identity.get("user") is None and isinstance(identity.get("config"), dict):
-        kind = identity["config"].get("user", {}).get("kind")
-        if kind is not None:
-            return {**identity, "user": kind}
+    """The identity as runs are compared.
+
+    ``user: None`` means the configured ``user.kind``: ``--user oracle`` resumes a run without it.
+    The chat servers' execution settings (:attr:`ChatEndpointConfig.EXECUTION_FIELDS`: address,
+    key variable, timeouts, retries) are left out: ``--shard`` parts of one run served at other
+    ports are one run, and a run resumes against a server that moved.
+    """
+    conf = identity.get("config")
+    if isinstance(conf, dict):
+        remote = (conf.get("models") or {}).get("remote")
+        if isinstance(remote, dict):
+            endpoints = {
+                role: {k: v for k, v in ep.items() if k not in ChatEndpointConfig.EXECUTION_FIELDS}
+                if isinstance(ep, dict)
+                else ep
+                for role, ep in remote.items()
+            }
+            conf = {**conf, "models": {**conf["models"], "remote": endpoints}}
+            identity = {**identity, "config": conf}
+        if identity.get("user") is None:
+            kind = conf.get("user", {}).get("kind")
+            if kind is not None:
+                return {**identity, "user": kind}
     return identity
 
 

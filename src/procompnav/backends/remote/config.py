@@ -50,6 +50,18 @@ class ChatEndpointConfig:
             line and worked examples, for a small instruction-tuned model on a CPU.
     """
 
+    # where the server is and how patiently to wait for it: they change how a run executes, not
+    # what the model answers, so a run's identity leaves them out (eval/rundir.py; shards of one
+    # run on servers at other ports merge, and a run resumes against a moved server)
+    EXECUTION_FIELDS: ClassVar[tuple[str, ...]] = (
+        "base_url",
+        "api_key_env",
+        "timeout_s",
+        "max_retries",
+        "backoff_s",
+        "backoff_max_s",
+    )
+
     base_url: str = "http://localhost:8000/v1"
     model: str = "Qwen/Qwen3-VL-8B-Instruct"  # paper Sec. 5.1: Qwen3-VL-8B as MLLM, LLM, user
     api_key_env: str = "OPENAI_API_KEY"
