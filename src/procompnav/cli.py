@@ -679,25 +679,30 @@ def run_child(command: Sequence[str], grace_s: float = 10.0) -> int:
     import signal
     import subprocess
 
-    child = subprocess.Popen(list(command), start_new_session=True)
     received: list[int] = []
+    started: list[subprocess.Popen[bytes]] = []
 
     def to_group(signum: int) -> None:
         try:
-            os.killpg(child.pid, signum)
-        except (ProcessLookupError, PermissionError):  # the group is gone already
+            os.killpg(started[0].pid, signum)
+        except (IndexError, ProcessLookupError, PermissionError):  # not started yet, or gone already
             pass
 
     def forward(signum: int, _frame: Any) -> None:
         received.append(signum)
         to_group(signum)
 
+    # the handlers come first: a signal that arrives while the child starts is not lost (it is
+    # forwarded as soon as the child's group exists), and never interrupts this process midway
     handled = [signal.SIGTERM, signal.SIGINT, signal.SIGHUP]
     previous = {s: signal.signal(s, forward) for s in handled}
     try:
+        started.append(subprocess.Popen(list(command), start_new_session=True))
+        if received:
+            to_group(received[0])
         while True:
             try:
-                code = child.wait(timeout=grace_s if received else None)
+                code = started[0].wait(timeout=grace_s if received else None)
                 break
             except subprocess.TimeoutExpired:
                 to_group(signal.SIGKILL)

@@ -83,3 +83,46 @@ def test_view_forwards_the_signal_to_its_viewer_and_waits_for_it(tmp_path, sig, 
                 os.kill(pid, signal.SIGKILL)
         if view.poll() is None:
             view.kill()
+
+
+EARLY = """
+import os, signal, subprocess, sys
+real = subprocess.Popen
+def popen_then_signal(*args, **kwargs):  # Ctrl-C lands the moment the viewer has started
+    child = real(*args, **kwargs)
+    os.kill(os.getpid(), signal.SIGINT)
+    return child
+subprocess.Popen = popen_then_signal
+from procompnav.cli import run_child
+sys.exit(run_child([sys.executable, sys.argv[1], sys.argv[2]]))
+"""
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir() or sys.platform == "win32", reason="needs POSIX and /proc")
+def test_a_signal_while_the_viewer_starts_is_forwarded_not_lost(tmp_path):
+    # the race behind a flaky failure at load 10: before, the handlers were set after the child
+    # started, so a Ctrl-C in between raised KeyboardInterrupt and left the viewer running
+    launcher, pids = tmp_path / "launcher.py", tmp_path / "pids"
+    launcher.write_text(LAUNCHER)
+    env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
+    view = subprocess.Popen(
+        [sys.executable, "-c", EARLY, str(launcher), str(pids)],
+        env=env,
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        _, err = view.communicate(timeout=60)
+        assert view.returncode == 130, err
+    finally:
+        if view.poll() is None:
+            view.kill()
+        if pids.exists():  # the launcher got as far as starting the viewer: both must be gone
+            children = [int(p) for p in pids.read_text().split()]
+            gone = _wait_until(lambda: not any(_alive(p) for p in children))
+            for pid in children:
+                if _alive(pid):
+                    os.kill(pid, signal.SIGKILL)
+            assert gone
