@@ -52,20 +52,25 @@ def _wait_until(predicate, limit_s: float = 20.0) -> bool:
     return predicate()
 
 
-@pytest.mark.skipif(not Path("/proc").is_dir() or sys.platform == "win32", reason="needs POSIX and /proc")
-@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 128 + 15), (signal.SIGINT, 130)])
-def test_view_forwards_the_signal_to_its_viewer_and_waits_for_it(tmp_path, sig, code):
+def _start(tmp_path: Path, script: str) -> tuple[subprocess.Popen[str], Path]:
+    """Run ``script`` (the command under test) with the fake launcher; the launcher writes ``pids``."""
     launcher, pids = tmp_path / "launcher.py", tmp_path / "pids"
     launcher.write_text(LAUNCHER)
-    env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     view = subprocess.Popen(
-        [sys.executable, "-c", VIEW, str(launcher), str(pids)],
-        env=env,
+        [sys.executable, "-c", script, str(launcher), str(pids)],
+        env={**os.environ, "PYTHONPATH": str(REPO / "src")},
         cwd=tmp_path,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    return view, pids
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir() or sys.platform == "win32", reason="needs POSIX and /proc")
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 128 + 15), (signal.SIGINT, 130)])
+def test_view_forwards_the_signal_to_its_viewer_and_waits_for_it(tmp_path, sig, code):
+    view, pids = _start(tmp_path, VIEW)
     children: list[int] = []
     try:
         assert _wait_until(pids.exists), view.communicate(timeout=5)
@@ -102,17 +107,7 @@ sys.exit(run_child([sys.executable, sys.argv[1], sys.argv[2]]))
 def test_a_signal_while_the_viewer_starts_is_forwarded_not_lost(tmp_path):
     # the race behind a flaky failure at load 10: before, the handlers were set after the child
     # started, so a Ctrl-C in between raised KeyboardInterrupt and left the viewer running
-    launcher, pids = tmp_path / "launcher.py", tmp_path / "pids"
-    launcher.write_text(LAUNCHER)
-    env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
-    view = subprocess.Popen(
-        [sys.executable, "-c", EARLY, str(launcher), str(pids)],
-        env=env,
-        cwd=tmp_path,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    view, pids = _start(tmp_path, EARLY)
     try:
         _, err = view.communicate(timeout=60)
         assert view.returncode == 130, err
