@@ -323,9 +323,9 @@ def from_dict(cls: type[T], data: Mapping[str, Any], _path: str = "") -> T:
     if unknown:
         where = _path or cls.__name__
         moved = getattr(cls, "MOVED", None) or {}
-        hints = [f"{where}.{key} moved: {moved[key]}" for key in unknown if key in moved]
-        if hints:
-            raise ConfigError("; ".join(hints) + " (docs/configuration.md lists the moved paths)")
+        went = [f"{where}.{key} moved: {moved[key]}" for key in unknown if key in moved]
+        if went:
+            raise ConfigError("; ".join(went) + " (docs/configuration.md lists the moved paths)")
         raise ConfigError(f"{where}: unknown field(s) {unknown}; known fields: {sorted(fields)}")
     kwargs = {}
     for name, value in data.items():
